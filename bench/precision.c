@@ -204,7 +204,18 @@ static double target_of(int j) { return pow(10, -2 - j); }
 
 /* ------------------------------------------------------------- families */
 
-static int build_families(family *fams)
+/* only: NULL, or substrings of the family names to keep (the --only flags). */
+static int selected(const char *name, const char *const *only, int n_only)
+{
+    if (n_only == 0)
+        return 1;
+    for (int i = 0; i < n_only; i++)
+        if (strstr(name, only[i]))
+            return 1;
+    return 0;
+}
+
+static int build_families(family *fams, const char *const *only, int n_only)
 {
     int n = 0;
     for (size_t i = 0; i < sr_method_count(); i++) {
@@ -227,6 +238,8 @@ static int build_families(family *fams)
                 f->explicit_symplectic = (m->flags & SR_METHOD_EXPLICIT) && (m->flags & SR_METHOD_SYMPLECTIC);
                 snprintf(f->name, sizeof f->name, "%s %s %s", m->name, sr_frame_name(f->frame),
                          adaptive ? "adaptive" : sr_step_policy_name(f->step));
+                if (!selected(f->name, only, n_only))
+                    n--;
             }
         }
     }
@@ -397,7 +410,8 @@ static const char *method_colour(const sr_method *m)
         const char *name, *colour;
     } table[] = {{"yoshida6-grouped", "#1f77b4"}, {"yoshida4-grouped", "#ff7f0e"}, {"suzuki5-grouped", "#2ca02c"},
                  {"s2", "#8c564b"},               {"s4", "#9467bd"},               {"rk4", "#d62728"},
-                 {"gl4", "#17becf"},              {"dopri5", "#000000"}};
+                 {"gl4", "#17becf"},              {"dopri5", "#000000"},           {"kahanli6-grouped", "#e377c2"},
+                 {"kahanli8-grouped", "#bcbd22"}};
     for (size_t i = 0; i < sizeof table / sizeof table[0]; i++)
         if (strcmp(table[i].name, m->name) == 0)
             return table[i].colour;
@@ -621,10 +635,12 @@ static void write_readme(FILE *f, const family *fams, int n, const settings *st,
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: bench_precision [--quick] [--out DIR]\n"
+    fprintf(f, "usage: bench_precision [--quick] [--out DIR] [--only NAME]...\n"
                "  the work-precision report: every integrator x frame x step policy x tau on the fixed ray set;\n"
                "  writes precision.csv, the plots and README.md to DIR (default docs/precision).\n"
-               "  --quick: coarser sweep, one timing pass, a lower cost cap (about a minute).\n");
+               "  --quick: coarser sweep, one timing pass, a lower cost cap (about a minute).\n"
+               "  --only NAME: keep only the families whose name (\"method frame step\") contains NAME;\n"
+               "               repeatable; for experiments (write them elsewhere with --out).\n");
 }
 
 static double wall_seconds(void)
@@ -637,12 +653,15 @@ static double wall_seconds(void)
 int symray_bench_precision_main(int argc, char **argv)
 {
     const char *out = "docs/precision";
-    int quick = 0;
+    int quick = 0, n_only = 0;
+    const char *only[MAX_FAMILIES];
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--quick") == 0)
             quick = 1;
         else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
             out = argv[++i];
+        else if (strcmp(argv[i], "--only") == 0 && i + 1 < argc && n_only < MAX_FAMILIES)
+            only[n_only++] = argv[++i];
         else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
             return 0;
@@ -670,7 +689,12 @@ int symray_bench_precision_main(int argc, char **argv)
     if (bench_ray_set_build(set, (1u << BENCH_KINDS) - 1) != 0)
         goto done;
     int n_planar = set->n - set->count[BENCH_POLE], n_global = set->n;
-    int n = build_families(fams);
+    int n = build_families(fams, only, n_only);
+    if (n == 0) {
+        fprintf(stderr, "bench_precision: no family matches --only\n");
+        code = 2;
+        goto done;
+    }
     for (int i = 0; i < n; i++) {
         sweep(&fams[i], set, &st);
         fprintf(stderr, "bench_precision: %-32s %2d points  [%.0f s]\n", fams[i].name, fams[i].n_points,

@@ -58,7 +58,9 @@ fi
 
 if expect_exit bad_option 2 "$symray" render --no-such-option -o "$work/x.png" &&
     expect_exit bad_command 2 "$symray" no-such-command &&
-    expect_exit no_output 2 "$symray" render --width 32 --height 18; then
+    expect_exit no_output 2 "$symray" render --width 32 --height 18 &&
+    expect_exit bench_unknown 2 "$symray" bench no-such-report &&
+    expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q 'only --quick' "$work/err"; then
     pass "bad usage exits 2"
 else
     fail "bad usage exits 2"

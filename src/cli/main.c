@@ -683,6 +683,34 @@ static int run_serve(const cli_command *cmd, int argc, char **argv)
     return symray_serve_main(argc, argv);
 }
 
+/* `symray bench all [--quick]`: every report into its docs/ folder, one
+ * after the other (they are single-threaded and timed: running them side by
+ * side would time each against the other). */
+static int run_all_reports(int argc, char **argv)
+{
+    int quick = 0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--quick") == 0)
+            quick = 1;
+        else {
+            fprintf(stderr, "symray: bench all: unknown option %s (it takes only --quick)\n", argv[i]);
+            return 2;
+        }
+    }
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    char precision[] = "precision", paper[] = "paper", quick_flag[] = "--quick";
+    char *pr_argv[] = {precision, quick ? quick_flag : NULL, NULL};
+    char *pa_argv[] = {paper, quick ? quick_flag : NULL, NULL};
+    int code = symray_bench_precision_main(1 + quick, pr_argv);
+    if (code == 0)
+        code = symray_bench_paper_main(1 + quick, pa_argv);
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    fprintf(stderr, "symray: bench all: %s in %.0f s\n", code == 0 ? "done" : "failed",
+            (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec));
+    return code;
+}
+
 static int run_bench(const cli_command *cmd, int argc, char **argv)
 {
     /* argv[0] is the report's name and stands in for its program name */
@@ -690,11 +718,13 @@ static int run_bench(const cli_command *cmd, int argc, char **argv)
         return symray_bench_precision_main(argc, argv);
     if (argc >= 1 && strcmp(argv[0], "paper") == 0)
         return symray_bench_paper_main(argc, argv);
+    if (argc >= 1 && strcmp(argv[0], "all") == 0)
+        return run_all_reports(argc, argv);
     if (argc >= 1 && (strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "-h") == 0)) {
         print_command_help(stdout, cmd);
         return EXIT_SUCCESS;
     }
-    fprintf(stderr, "symray: bench: name a report: precision or paper (see symray bench --help)\n");
+    fprintf(stderr, "symray: bench: name a report: precision, paper or all (see symray bench --help)\n");
     return 2;
 }
 
@@ -735,12 +765,14 @@ static const cli_command commands[] = {
     {.name = "serve", .run = run_serve, .bit = 0, .usage = "symray serve [options]",
      .summary = "serve renders and traces over HTTP",
      .details = "Starts the render service; \"symray serve --help\" lists its settings."},
-    {.name = "bench", .run = run_bench, .bit = 0, .usage = "symray bench precision|paper [--quick] [--out DIR]",
-     .summary = "run a report: speed against error (precision) or the paper's Fig. 2/3 (paper)",
+    {.name = "bench", .run = run_bench, .bit = 0, .usage = "symray bench precision|paper|all [--quick] [--out DIR]",
+     .summary = "run a report: speed against error (precision), the paper reproduced (paper), or both (all)",
      .details = "precision: every integrator, frame, step policy and tau on the fixed ray set,\n"
                 "written to docs/precision/ (CSV, plots, the fastest configuration per target).\n"
-                "paper: H over 25,000 steps as in the paper's Fig. 2/3, written to docs/paper/.\n"
-                "Each takes --quick, --out DIR and --help."},
+                "paper: the paper's figures (H over 25,000 steps as in Fig. 2/3, and the rendered\n"
+                "figures with per-method times), written to docs/paper/.\n"
+                "all: precision, then paper, into their docs/ folders (under 10 minutes here).\n"
+                "precision and paper take --quick, --out DIR and --help; all takes --quick."},
     {.name = "integrators", .run = run_integrators, .bit = FOR_INTEGRATORS,
      .usage = "symray integrators [--json]",
      .summary = "list the integrator registry",

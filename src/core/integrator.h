@@ -33,11 +33,6 @@ typedef enum {
     SR_STEP_HORIZON         /* r <= rg reached inside a step */
 } sr_step_status;
 
-/* Fast cube root for the H3 flow, whose argument k is near 1 on all but the
- * coarsest steps: a short series plus one Halley step (FINDINGS.md: matches
- * libm to 7e-16, saves ~35 ns a stage); libm's cbrt otherwise. */
-double sr_cbrt_near_one(double k);
-
 typedef struct {
     long evaluations; /* right-hand side or kick evaluations */
     long iterations;  /* implicit fixed-point iterations */
@@ -75,7 +70,7 @@ void sr_hamilton_rhs(const sr_system *sys, const double y[SR_DIM], double dy[SR_
 /* The registry rows, one exported per method (methods.c collects them). */
 extern const sr_method sr_method_s2, sr_method_s4;
 extern const sr_method sr_method_yoshida4_grouped, sr_method_suzuki5_grouped,
-    sr_method_yoshida6_grouped;
+    sr_method_yoshida6_grouped, sr_method_kahanli6_grouped, sr_method_kahanli8_grouped;
 extern const sr_method sr_method_rk4, sr_method_gl4, sr_method_dopri5;
 extern const sr_method sr_method_exact;
 

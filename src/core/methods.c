@@ -15,6 +15,8 @@ static const sr_method *const registry[] = {
     &sr_method_yoshida6_grouped, /* the default */
     &sr_method_yoshida4_grouped,
     &sr_method_suzuki5_grouped,
+    &sr_method_kahanli6_grouped,
+    &sr_method_kahanli8_grouped,
     &sr_method_s2,
     &sr_method_s4,
     &sr_method_rk4,

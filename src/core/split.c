@@ -1,7 +1,8 @@
 /* split.c — the explicit symplectic methods: the paper's five exactly
  * solvable flows (Satoh et al. 2001, NOTES.md table), their symmetric
  * second-order step S2, and compositions of S2 (Yoshida 1990 triple jump
- * and order 6 "solution A", Suzuki 1990 fractal). Three families of S2:
+ * and order 6 "solution A", Suzuki 1990 fractal, Kahan-Li 1997 orders 6
+ * and 8). Three families of S2:
  *   paper, global frame: H1 H2 H3 H4 H5 H4 H3 H2 H1 in (t, r, th, ph, p*);
  *   paper, planar frame: the same with H4 = 0 and sin th = 1;
  *   grouped, planar:     V H2 H3 H2 V with V = H1 + H5, the one kick that
@@ -12,7 +13,10 @@
 
 #include "integrator.h"
 
-double sr_cbrt_near_one(double k)
+/* Fast cube root for the H3 flow, whose argument k is near 1 on all but the
+ * coarsest steps: a short series plus one Halley step (FINDINGS.md: matches
+ * libm to 7e-16, saves ~35 ns a stage); libm's cbrt otherwise. */
+static inline double cbrt_near_one(double k)
 {
     double x = k - 1.0;
     if (fabs(x) >= 0.1)
@@ -48,7 +52,7 @@ static inline int flow_h3(double rg, double y[SR_DIM], double tau)
     double k = 1.0 + 1.5 * rg * y[SR_PR] * tau / (r * r);
     if (!(k > 0))
         return SR_STEP_H3_DOMAIN;
-    double c = sr_cbrt_near_one(k);
+    double c = cbrt_near_one(k);
     y[SR_PR] *= c;
     y[SR_R] = r * c * c;
     return SR_STEP_OK;
@@ -181,8 +185,23 @@ static const double w_suzuki5[] = {SUZUKI_P, SUZUKI_P, 1.0 - 4.0 * SUZUKI_P, SUZ
 #define Y6_W0 (1.0 - 2.0 * (Y6_W1 + Y6_W2 + Y6_W3))
 static const double w_yoshida6[] = {Y6_W3, Y6_W2, Y6_W1, Y6_W0, Y6_W1, Y6_W2, Y6_W3};
 
+/* Kahan & Li 1997, Math. Comp. 66, 1089 (as tabulated in Hairer, Lubich,
+ * Wanner, Geometric Numerical Integration, V.3.2): symmetric compositions
+ * chosen for small error constants rather than few stages: s9odr6a, order 6
+ * in 9 stages, and s17odr8a, order 8 in 17. */
+static const double w_kahanli6[] = {
+    0.39216144400731413928,  0.33259913678935943860, -0.70624617255763935981,
+    0.082213596293550800230, 0.79854399093482996340, 0.082213596293550800230,
+    -0.70624617255763935981, 0.33259913678935943860, 0.39216144400731413928};
+static const double w_kahanli8[] = {
+    0.13020248308889008088,  0.56116298177510838456,  -0.38947496264484728641, 0.15884190655515560090,
+    -0.39590389413323757734, 0.18453964097831570709,  0.25837438768632204729,  0.29501172360931029887,
+    -0.60550853383003451170, 0.29501172360931029887,  0.25837438768632204729,  0.18453964097831570709,
+    -0.39590389413323757734, 0.15884190655515560090,  -0.38947496264484728641, 0.56116298177510838456,
+    0.13020248308889008088};
+
 static const composition c_s2 = {1, w_s2}, c_y4 = {3, w_yoshida4}, c_suzuki5 = {5, w_suzuki5},
-                         c_y6 = {7, w_yoshida6};
+                         c_y6 = {7, w_yoshida6}, c_kl6 = {9, w_kahanli6}, c_kl8 = {17, w_kahanli8};
 
 /* ---- the registry rows ---- */
 
@@ -209,11 +228,15 @@ static sr_step_status step_s4(const sr_system *sys, const sr_step_params *par, d
 GROUPED_STEPPER(step_yoshida4_grouped, c_y4)
 GROUPED_STEPPER(step_suzuki5_grouped, c_suzuki5)
 GROUPED_STEPPER(step_yoshida6_grouped, c_y6)
+GROUPED_STEPPER(step_kahanli6_grouped, c_kl6)
+GROUPED_STEPPER(step_kahanli8_grouped, c_kl8)
 
 static const struct sr_method_ops ops_s2 = {NULL, NULL, step_s2}, ops_s4 = {NULL, NULL, step_s4},
                                   ops_y4g = {NULL, NULL, step_yoshida4_grouped},
                                   ops_s5g = {NULL, NULL, step_suzuki5_grouped},
-                                  ops_y6g = {NULL, NULL, step_yoshida6_grouped};
+                                  ops_y6g = {NULL, NULL, step_yoshida6_grouped},
+                                  ops_kl6g = {NULL, NULL, step_kahanli6_grouped},
+                                  ops_kl8g = {NULL, NULL, step_kahanli8_grouped};
 
 const sr_method sr_method_s2 = {"s2", "the paper's symmetric 2nd-order split (H1..H5, paper order)", 2,
                                 SR_METHOD_EXPLICIT | SR_METHOD_SYMPLECTIC,
@@ -230,3 +253,9 @@ const sr_method sr_method_suzuki5_grouped = {
 const sr_method sr_method_yoshida6_grouped = {
     "yoshida6-grouped", "Yoshida 6th order (solution A, 7 stages) over the grouped planar split", 6,
     SR_METHOD_EXPLICIT | SR_METHOD_SYMPLECTIC, SR_FRAMES_PLANAR, &ops_y6g};
+const sr_method sr_method_kahanli6_grouped = {
+    "kahanli6-grouped", "Kahan-Li 6th order (s9odr6a, 9 stages) over the grouped planar split", 6,
+    SR_METHOD_EXPLICIT | SR_METHOD_SYMPLECTIC, SR_FRAMES_PLANAR, &ops_kl6g};
+const sr_method sr_method_kahanli8_grouped = {
+    "kahanli8-grouped", "Kahan-Li 8th order (s17odr8a, 17 stages) over the grouped planar split", 8,
+    SR_METHOD_EXPLICIT | SR_METHOD_SYMPLECTIC, SR_FRAMES_PLANAR, &ops_kl8g};

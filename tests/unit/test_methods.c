@@ -72,7 +72,7 @@ TEST(every_fixed_step_method_converges_at_its_claimed_order_in_every_frame)
                 continue;
             /* a step where the error is well above rounding and in the
              * asymptotic regime: larger for higher orders */
-            double tau = m->order >= 6 ? 0.4 : m->order >= 4 ? 0.2 : 0.05;
+            double tau = m->order >= 8 ? 1.0 : m->order >= 6 ? 0.4 : m->order >= 4 ? 0.2 : 0.05;
             sr_integration a = fixed(m, (sr_frame)fr, tau), b = fixed(m, (sr_frame)fr, tau / 2);
             double ea = sky_error(&a, &s, want), eb = sky_error(&b, &s, want);
             double p = log2(ea / eb);
