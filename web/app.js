@@ -44,7 +44,7 @@
     { path: 'integrator.frame', type: 'enum', choices: ['planar', 'global'], def: 'planar',
       help: "planar: integrate in each ray's own orbit plane; global: the full spherical chart (has poles)." },
     { path: 'integrator.tau', type: 'number', unit: 'length', min: 0, max: 100, exclusiveMin: true, def: '0.04',
-      help: "Step in the affine parameter: the fixed step, the hybrid policy's base step, or an adaptive method's first step." },
+      help: "Step in the affine parameter: the fixed step, the hybrid policy's base step, or an adaptive method's first step. Not given, it is 0.04 rg and follows rg; given, it is an absolute length." },
     { path: 'integrator.step', type: 'enum', choices: ['fixed', 'hybrid'], def: 'hybrid',
       help: 'fixed: every step is tau (symplectic); hybrid: tau near the hole, growing with r far out.' },
     { path: 'integrator.tolerance', type: 'number', min: 1e-14, max: 0.1, def: '1e-10',
@@ -355,6 +355,7 @@
       t = String(t).trim();
       if (info.type === 'number' && info.nullable && t === '') t = 'inf';
       if (t === '' && info.type !== 'string') continue;
+      if (path === 'integrator.tau' && tauFollows(v)) continue; /* the service's own 0.04 rg */
       if (!isDefault(info, t)) out.push([path, t]);
     }
     if (Number(v['view.yaw'] || 0) || Number(v['view.pitch'] || 0) || Number(v['view.roll'] || 0)) {
@@ -610,8 +611,24 @@
 
   /* ------------------------------------------------------- values <-> controls */
 
+  /* The service's default step is 0.04 rg when integrator.tau is not given
+   * (it follows rg); a tau the user typed is an absolute length. The field
+   * follows rg while it shows the rg-following value. */
+  function followingTau(rg) {
+    const t = params.get('integrator.tau'), r = params.get('rg');
+    const perRg = t && r && Number(r.def) > 0 ? Number(t.def) / Number(r.def) : NaN;
+    if (!Number.isFinite(perRg) || !(Number(rg) >= 0)) return NaN;
+    return Number(rg) > 0 ? Math.min(perRg * Number(rg), t.max ?? Infinity) : Number(t.def); /* as the service */
+  }
+  function tauFollows(v) {
+    const want = followingTau(v.rg), t = Number(v['integrator.tau']);
+    return Number.isFinite(want) && Math.abs(t - want) <= 1e-9 * want;
+  }
+
   function setValue(path, text, from) {
+    const followed = path === 'rg' && tauFollows(values);
     values[path] = text === undefined || text === null ? '' : String(text);
+    if (followed && Number.isFinite(followingTau(values.rg))) setValue('integrator.tau', fmt(followingTau(values.rg), 12), 'rg');
     const input = document.getElementById(idOf(path));
     if (input && from !== 'input' && from !== 'select') {
       if (input.tagName === 'SELECT' && ![...input.options].some(o => o.value === values[path]) && values[path] !== '')

@@ -618,7 +618,7 @@ static int print_methods_table(void)
     }
     sr_integration defaults;
     sr_integration_defaults(&defaults);
-    printf("\ndefault: %s, %s frame, %s step, tau %g\n", defaults.method ? defaults.method->name : "-",
+    printf("\ndefault: %s, %s frame, %s step, tau %g rg\n", defaults.method ? defaults.method->name : "-",
            sr_frame_name(defaults.frame), sr_step_policy_name(defaults.step), defaults.tau);
     return fflush(stdout) == 0 ? EXIT_SUCCESS : EXIT_RUNTIME;
 }

@@ -43,10 +43,17 @@ const char *sr_frame_name(sr_frame f) { return f == SR_FRAME_GLOBAL ? "global" :
 
 const char *sr_step_policy_name(sr_step_policy p) { return p == SR_STEP_HYBRID ? "hybrid" : "fixed"; }
 
-/* The default tau is chosen by bench/bench_methods (README, "Default
- * method"): the largest base step at which yoshida6-grouped with the hybrid
- * step meets the accuracy bar 1e-8 * max(1, 1e-5/delta) rad on the ray set. */
+/* The default tau, in units of rg, is chosen by bench/bench_methods (README,
+ * "Default method"): the largest base step at which yoshida6-grouped with the
+ * hybrid step meets the accuracy bar 1e-8 * max(1, 1e-5/delta) rad on the ray
+ * set and the test fans, with a margin. */
 #define SR_DEFAULT_TAU 0.04
+
+double sr_default_tau(double rg)
+{
+    double tau = SR_DEFAULT_TAU * (rg > 0 ? rg : 1.0);
+    return tau < 100 ? tau : 100; /* the largest valid tau (sr_integration_validate) */
+}
 
 void sr_integration_defaults(sr_integration *in)
 {

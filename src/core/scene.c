@@ -29,10 +29,18 @@ void sr_scene_defaults(sr_scene *s)
     s->sky.radius = INFINITY;
     s->sky.image[0] = '\0';
     sr_integration_defaults(&s->integrator);
+    s->tau_given = 0;
+    sr_scene_sync_tau(s);
     s->mode = SR_MODE_TABLE;
     s->output = SR_OUTPUT_IMAGE;
     /* a tenth of the accuracy bar (1e-8 rad), leaving the rest to the integrator */
     s->table_tolerance = 1e-9;
+}
+
+void sr_scene_sync_tau(sr_scene *s)
+{
+    if (!s->tau_given)
+        s->integrator.tau = sr_default_tau(s->rg);
 }
 
 /* Non-zero and finite: some component is non-zero and none is NaN or infinite.

@@ -115,8 +115,13 @@ typedef struct {
     long max_steps;             /* full steps per ray */
 } sr_integration;
 
-/* Fills the defaults: yoshida6-grouped, planar, hybrid, and the default tau. */
+/* Fills the defaults: yoshida6-grouped, planar, hybrid, and the default tau
+ * for rg = 1 (sr_default_tau). */
 void sr_integration_defaults(sr_integration *in);
+/* The default step for a hole of radius rg: 0.04 rg (capped to the valid
+ * range; 0.04 for rg = 0). Every length near the hole scales with rg, so a
+ * step in units of rg keeps the accuracy the same at any rg. */
+double sr_default_tau(double rg);
 /* Checks ranges and method/frame compatibility. */
 sr_status sr_integration_validate(const sr_integration *in, sr_error *err);
 
@@ -228,6 +233,9 @@ typedef struct {
         char image[64];  /* name of a stored sky (kind image) */
     } sky;
     sr_integration integrator;
+    /* 0: integrator.tau follows rg (sr_default_tau, kept by
+     * sr_scene_sync_tau); 1: the user gave it, an absolute length. */
+    int tau_given;
     sr_mode mode;
     sr_output output;
     double table_tolerance; /* rad: the table's interpolation error bar (see the table section) */
@@ -245,6 +253,9 @@ typedef struct {
 } sr_scene;
 
 void sr_scene_defaults(sr_scene *s);
+/* Sets integrator.tau to sr_default_tau(rg) unless tau_given: call after
+ * changing rg (the io layer does after every field it stores). */
+void sr_scene_sync_tau(sr_scene *s);
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
 

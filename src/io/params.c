@@ -34,6 +34,7 @@ typedef struct {
     size_t offset;     /* offsetof(sr_scene, member) */
     size_t size;       /* AT_CHARS: capacity */
     size_t set_offset; /* nullable AT_VEC3: offsetof the int flag */
+    int marks_given;   /* integrator.tau: storing a value sets tau_given */
 } row;
 
 #define AT(member) offsetof(sr_scene, member)
@@ -106,8 +107,9 @@ static const row rows[] = {
     {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 100,
            .min_exclusive = 1,
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
-                   "step, or an adaptive method's first step."},
-     .kind = AT_DOUBLE, .offset = AT(integrator.tau)},
+                   "step, or an adaptive method's first step. Not given, it is 0.04 rg and "
+                   "follows rg; given, it is an absolute length."},
+     .kind = AT_DOUBLE, .offset = AT(integrator.tau), .marks_given = 1},
     {.p = {.path = "integrator.step", .type = SR_PARAM_ENUM, .unit = "", .choices = step_policies,
            .help = "fixed: every step is tau (symplectic); hybrid: tau near the hole, "
                    "growing with r far out."},
@@ -410,8 +412,22 @@ static sr_status range_error(const sr_param *p, double x, sr_error *err)
                         p->nullable ? ", or null for infinity" : "", got);
 }
 
-/* Checks v against the row and writes it; s is untouched on error. */
+static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s, sr_error *err);
+
+/* Checks v against the row and writes it; s is untouched on error. Then
+ * keeps the fields that follow others in step (a tau not given follows rg). */
 static sr_status check_and_store(const row *r, const value *v, sr_scene *s, sr_error *err)
+{
+    sr_status st = check_and_store_value(r, v, s, err);
+    if (st == SR_OK) {
+        if (r->marks_given)
+            s->tau_given = 1;
+        sr_scene_sync_tau(s);
+    }
+    return st;
+}
+
+static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s, sr_error *err)
 {
     const sr_param *p = &r->p;
     double x = v->x[0];

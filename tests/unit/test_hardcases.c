@@ -564,7 +564,9 @@ TEST(no_hole_gives_straight_lines_through_the_camera_for_every_method_and_frame)
 }
 
 /* A nearly flat hole (rg = 1e-6 and 1e-3 against an eye at 20): rays are
- * nearly straight and every method should find them so at its defaults.
+ * nearly straight and every method should find them so at a scene's default
+ * step, which is in units of rg (sr_default_tau; a fixed absolute 0.04 made
+ * the step at the eye 200 units with rg = 1e-3, and 41 of 45 rays wrong).
  * And the same geometry in another unit (rg = 0.1, eye at 2 = 20 rg) should
  * be as accurate as at rg = 1 (eye at 20). */
 TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
@@ -575,37 +577,34 @@ TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
         sr_ray_setup rays[FAN];
         fan(rgs[k], 20, INFINITY, rays);
         for (int c = 0; c < n_configs; c++) {
+            sr_integration in = configs[c].in;
+            in.tau = sr_default_tau(rgs[k]);
             int bad = 0;
             for (int i = 0; i < FAN; i++) {
-                sr_ray_result ex = exact_of(&rays[i]), r = trace(&configs[c].in, &rays[i]);
+                sr_ray_result ex = exact_of(&rays[i]), r = trace(&in, &rays[i]);
                 CHECK(ex.status == SR_RAY_ESCAPED);
-                bad += !(r.status == SR_RAY_ESCAPED && angle_between(r.sky, ex.sky) <= 1e-8);
+                bad += !(r.status == SR_RAY_ESCAPED &&
+                         angle_between(r.sky, ex.sky) <= allowed_error(&configs[c], ex.delta));
             }
             if (bad && lost++ < 4)
-                printf("  %-24s rg %g: %d of %d rays lost or off by > 1e-8 rad\n", configs[c].name, rgs[k], bad, FAN);
+                printf("  %-24s rg %g: %d of %d rays lost or beyond the method's accuracy at rg = 1\n",
+                       configs[c].name, rgs[k], bad, FAN);
         }
     }
-    /* KNOWN ISSUE tau-absolute (src/core/tracer.c, policy_step): tau is an
-     * absolute length but the hybrid growth is r / (4 rg), so the step at
-     * the eye is tau r0 / (4 rg): with rg = 1e-3, r0 = 20 and the default
-     * tau 0.04 one step is 200 units, ten times the eye's distance, and
-     * most rays end failed/horizon at step 0 or with errors of radians
-     * (yoshida6-grouped: 41 of 45 rays of a fan wrong); only dopri5 and
-     * exact are right. Expected: the same accuracy as at rg = 1, i.e. tau
-     * (and the constant region inside 4 rg) in units of rg, as issue 2 asks
-     * ("step defaults are multiples of rg"). */
-    known_issue("tau-absolute", lost > 0, "small rg: the default step is far too large");
+    CHECK(lost == 0);
 
-    /* the rescaled scene: max error / accuracy bar, rg = 1 vs rg = 0.1 */
+    /* the rescaled scene, through the scene layer: max error / accuracy bar */
     double worst[2] = {0, 0};
     for (int k = 0; k < 2; k++) {
-        double rg = k ? 0.1 : 1;
-        sr_integration in;
-        sr_integration_defaults(&in);
+        sr_scene sc;
+        sr_scene_defaults(&sc);
+        sc.rg = k ? 0.1 : 1;
+        sr_scene_sync_tau(&sc);
+        CHECK(fabs(sc.integrator.tau - 0.04 * sc.rg) < 1e-15);
         sr_ray_setup rays[FAN];
-        fan(rg, 20 * rg, INFINITY, rays);
+        fan(sc.rg, 20 * sc.rg, INFINITY, rays);
         for (int i = 0; i < FAN; i++) {
-            sr_ray_result ex = exact_of(&rays[i]), r = trace(&in, &rays[i]);
+            sr_ray_result ex = exact_of(&rays[i]), r = trace(&sc.integrator, &rays[i]);
             if (ex.status != SR_RAY_ESCAPED || fabs(ex.delta) < 1e-6)
                 continue;
             double bar = 1e-8 * fmax(1.0, 1e-5 / fabs(ex.delta));
@@ -613,9 +612,9 @@ TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
             worst[k] = fmax(worst[k], e / bar);
         }
     }
-    printf("  default method, eye at 20 rg: worst error / bar %.3f at rg = 1, %.3f at rg = 0.1\n", worst[0], worst[1]);
+    printf("  default method, eye at 20 rg: worst error / bar %.2e at rg = 1, %.2e at rg = 0.1\n", worst[0], worst[1]);
     CHECK(worst[0] <= 1);
-    known_issue("tau-absolute", worst[1] > 1, "rg = 0.1: the default misses the accuracy bar of a scene at 20 rg");
+    CHECK(worst[1] <= 1);
 }
 
 /* Cameras on odd-sized images, so the centre pixel looks exactly along

@@ -299,6 +299,30 @@ TEST(null_sky_radius_is_infinity)
     CHECK(isinf(s.sky.radius) && s.sky.radius > 0);
 }
 
+/* Lengths near the hole scale with rg, so must the default step: a tau not
+ * given is 0.04 rg whatever order the fields come in; a given one stays. */
+TEST(tau_follows_rg_until_given_in_any_order)
+{
+    sr_scene s;
+    sr_error e;
+    CHECK(parse("{\"rg\": 0.5, \"observer\": {\"r\": 10}}", &s, &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.04 * 0.5 && !s.tau_given);
+    CHECK(sr_scene_set(&s, "rg", "0.001", &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.04 * 0.001);
+    CHECK(parse("{\"integrator\": {\"tau\": 0.01}, \"rg\": 0.5, \"observer\": {\"r\": 10}}", &s, &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.01 && s.tau_given);
+    CHECK(sr_scene_set(&s, "rg", "2", &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.01);
+    CHECK(parse("{\"rg\": 0}", &s, &e) == SR_OK); /* flat space: no steps, a valid tau */
+    CHECK(s.integrator.tau == 0.04);
+    CHECK(parse("{\"rg\": 1e6, \"observer\": {\"r\": 1e7}}", &s, &e) == SR_OK);
+    CHECK(s.integrator.tau == 100 && sr_scene_validate(&s, &e) == SR_OK); /* capped to its range */
+    char *text = sr_scene_to_json(&s); /* the canonical scene says the step it used */
+    sr_scene t;
+    CHECK(text && parse(text, &t, &e) == SR_OK && t.integrator.tau == 100 && t.tau_given);
+    free(text);
+}
+
 TEST(null_forward_looks_at_the_hole)
 {
     sr_scene s;
@@ -782,6 +806,7 @@ int main(void)
     RUN(flat_space_allows_any_positive_observer_radius);
     RUN(sky_must_be_outside_the_observer);
     RUN(null_sky_radius_is_infinity);
+    RUN(tau_follows_rg_until_given_in_any_order);
     RUN(null_forward_looks_at_the_hole);
     RUN(zero_vectors_are_rejected);
     RUN(up_parallel_to_forward_is_not_an_error);

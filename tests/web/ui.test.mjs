@@ -362,6 +362,23 @@ test('at phone width the page fits the screen and keeps every control', { skip }
   await page.setViewportSize({ width: 1366, height: 900 });
 });
 
+test('the step τ follows rg until the user types one, as the service does', { skip }, async () => {
+  await page.goto(base);
+  await nextImage('');
+  assert.equal(Number(await value('#f-integrator-tau')), 0.04);
+  const embedHas = text => page.waitForFunction(t => document.querySelector('#embed-url').value.includes(t), text,
+    { timeout: 20000 });
+  await page.fill('#f-rg', '0.5');
+  assert.equal(Number(await value('#f-integrator-tau')), 0.02);
+  await embedHas('rg=0.5');
+  assert.doesNotMatch(await value('#embed-url'), /integrator\.tau/); /* the service's own default */
+  await page.fill('#f-integrator-tau', '0.015');
+  await page.fill('#f-rg', '0.25');
+  assert.equal(Number(await value('#f-integrator-tau')), 0.015);
+  await embedHas('rg=0.25');
+  assert.match(await value('#embed-url'), /integrator\.tau=0\.015/);
+});
+
 test('the page logged no console errors', { skip }, () => {
   /* The deliberate 422s above are answers the page shows, not errors, but
    * chromium logs every failed resource load: only those may appear. */
