@@ -175,14 +175,45 @@ static sr_step_status exact_step(loop_ctx *c, const double y0[SR_DIM], double h,
     return c->ops->step(&c->sys, &c->par, y, &hh, NULL, &c->counts);
 }
 
-/* Lands on r = R: finds h* in (0, h] with r(step(y0, h*)) = R by Newton on
- * the step length (dr/ds from the end state), bracketed by [lo, hi]. The
- * step map is smooth in h, so this converges in a few steps to rounding. */
-static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], double r0, double h, double r_h, double R,
-                           double y[SR_DIM])
+/* A landing stops once the miss in r moves the sky point by less than this
+ * (rad): far below any accuracy a ray can have, so the step is "exact". */
+#define LAND_ANGLE_TOL 1e-15
+
+/* The root in (0, 1) of the cubic Hermite interpolant of r over a step of
+ * length h through (r0, v0) and (r1, v1), v = dr/ds; the linear guess if
+ * the cubic is not monotone enough to solve. O(h^4) where the linear guess
+ * is O(h^2): each Newton step on the step length costs a whole step of the
+ * method, so a good first guess saves most of them. */
+static double hermite_root(double r0, double v0, double r1, double v1, double h, double R)
 {
-    double lo = 0, hi = h, x = h * (R - r0) / (r_h - r0);
+    double t = (R - r0) / (r1 - r0), a = h * v0, b = h * v1;
+    for (int it = 0; it < 8; it++) {
+        double t2 = t * t, t3 = t2 * t;
+        double p = (2 * t3 - 3 * t2 + 1) * r0 + (t3 - 2 * t2 + t) * a + (-2 * t3 + 3 * t2) * r1 + (t3 - t2) * b;
+        double dp = (6 * t2 - 6 * t) * r0 + (3 * t2 - 4 * t + 1) * a + (-6 * t2 + 6 * t) * r1 + (3 * t2 - 2 * t) * b;
+        if (!(dp > 0))
+            break;
+        double tn = t - (p - R) / dp;
+        if (!(tn > 0 && tn < 1))
+            break;
+        if (fabs(tn - t) < 1e-15)
+            return tn;
+        t = tn;
+    }
+    double lin = (R - r0) / (r1 - r0);
+    return t > 0 && t < 1 ? t : lin;
+}
+
+/* Lands on r = R: finds h* in (0, h] with r(step(y0, h*)) = R by Newton on
+ * the step length (dr/ds from the end state), bracketed by [lo, hi], from
+ * the Hermite guess. The step map is smooth in h, so this converges in a
+ * step or two. ph0, ph1: the phase states at the step's start and end. */
+static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], const double ph0[SR_DIM], double h,
+                           const double ph1[SR_DIM], double R, double y[SR_DIM])
+{
     double rg = c->sys.rg;
+    double v0 = -(1.0 - rg / ph0[SR_R]) * ph0[SR_PR], v1 = -(1.0 - rg / ph1[SR_R]) * ph1[SR_PR];
+    double lo = 0, hi = h, x = h * hermite_root(ph0[SR_R], v0, ph1[SR_R], v1, h, R);
     sr_step_status st = SR_STEP_OK;
     for (int it = 0; it < 30; it++) {
         st = exact_step(c, y0, x, y);
@@ -191,13 +222,14 @@ static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], double r0, doub
         double ph[SR_DIM];
         phase_of(c, y, ph);
         double g = ph[SR_R] - R;
-        if (fabs(g) <= 4e-16 * R)
+        double drds = -(1.0 - rg / ph[SR_R]) * ph[SR_PR];
+        double rate = angular_momentum(c->sys.frame, ph) / (ph[SR_R] * ph[SR_R]); /* angle per unit s */
+        if (fabs(g) <= 4e-16 * R || (drds > 0 && rate * fabs(g) <= LAND_ANGLE_TOL * drds && fabs(g) <= 1e-9 * R))
             return SR_STEP_OK;
         if (g < 0)
             lo = x;
         else
             hi = x;
-        double drds = -(1.0 - rg / ph[SR_R]) * ph[SR_PR];
         double xn = drds > 0 ? x - g / drds : 0.5 * (lo + hi);
         if (!(xn > lo && xn < hi))
             xn = 0.5 * (lo + hi);
@@ -434,7 +466,7 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_r
         int landed = 0;
         if (ph_new[SR_PR] < 0 && ph_new[SR_R] >= R) {
             /* Crossed the sky sphere outward: redo this step to land on r = R. */
-            st = land(&c, yprev, r, h, ph_new[SR_R], R, y);
+            st = land(&c, yprev, ph, h, ph_new, R, y);
             if (st != SR_STEP_OK) {
                 status = SR_RAY_FAILED;
                 reason = reason_of_step(st);
