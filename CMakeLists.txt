@@ -107,9 +107,10 @@ target_link_libraries(bench_render PRIVATE symray_io)
 
 # The reports (issue 5): one function per bench in symray_bench, so the CLI
 # can offer them as `symray bench precision|paper`; standalone mains today.
-add_library(symray_bench STATIC bench/common.c bench/precision.c bench/paper.c)
+add_library(symray_bench STATIC bench/common.c bench/precision.c bench/paper.c bench/paper_figs.c)
 target_include_directories(symray_bench PUBLIC bench)
-target_link_libraries(symray_bench PUBLIC symray_core)
+# symray_io: the PNG writer for the paper's image figures.
+target_link_libraries(symray_bench PUBLIC symray_core symray_io)
 add_executable(bench_precision bench/bench_precision.c)
 target_link_libraries(bench_precision PRIVATE symray_bench)
 add_executable(bench_paper bench/bench_paper.c)

@@ -3,9 +3,10 @@
  * Owns: the two report commands (`symray bench precision`, `symray bench
  * paper`; today also the standalone bench_precision and bench_paper
  * executables), the issue's fixed ray set, thread CPU timing and the small
- * file and gnuplot helpers. Uses only the public libsymray API, except
- * bench_paper, which drives the steppers of the registry directly
- * (integrator.h) because the paper's figures step past escape and capture.
+ * file and gnuplot helpers. Uses only the public libsymray API (and
+ * symray_io.h's PNG writer for the paper's image figures), except the Fig.
+ * 2/3 half of bench_paper, which drives the steppers of the registry
+ * directly (integrator.h) because those figures step past escape and capture.
  */
 #ifndef SYMRAY_BENCH_H
 #define SYMRAY_BENCH_H
@@ -19,9 +20,18 @@
  * (docs/precision/). Returns a process exit code. */
 int symray_bench_precision_main(int argc, char **argv);
 
-/* `symray bench paper [--quick] [--out DIR]`: the paper's Fig. 2/3, the
- * Hamiltonian over 25,000 steps (docs/paper/). Returns a process exit code. */
+/* `symray bench paper [--quick] [--no-figures] [--out DIR]`: the paper's
+ * Fig. 2/3, the Hamiltonian over 25,000 steps (bench/paper.c), and its
+ * image figures 5/6, 8/9 and 10 (bench/paper_figs.c), into docs/paper/.
+ * Returns a process exit code. */
 int symray_bench_paper_main(int argc, char **argv);
+
+/* The image figures (bench/paper_figs.c): renders Fig. 5/6 (with per-method
+ * render times and a same-picture check against `exact`), Fig. 8/9 and the
+ * Fig. 10 ladder into dir as PNGs and appends their README sections to md.
+ * quick: half-size images, a sparser lattice, one timing pass. Returns 0, or -1
+ * with a message on stderr. */
+int bench_paper_figures(const char *dir, int quick, FILE *md);
 
 /* ------------------------------------------------------------ the ray set */
 
