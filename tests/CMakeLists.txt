@@ -19,6 +19,11 @@ set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 300)
 add_test(NAME cli_table COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_table_test.sh $<TARGET_FILE:symray>)
 set_tests_properties(cli_table PROPERTIES LABELS unit TIMEOUT 300)
 
+# The reports in their quick form (about a minute and a half): the files
+# they promise, no NaN. Not labelled unit: the sanitizer builds skip it.
+add_test(NAME reports COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/reports_test.sh $<TARGET_FILE:symray>)
+set_tests_properties(reports PROPERTIES LABELS reports TIMEOUT 600)
+
 # Fuzz targets (tests/fuzz): every build replays the committed corpus and the
 # past crashes through replay_main.c (LABELS fuzz-replay), so gcc and the
 # ASan build check them too; SYMRAY_FUZZ (clang) also builds the libFuzzer
