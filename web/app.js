@@ -840,7 +840,8 @@
     parts.push(server !== null && server !== undefined ? `rendered in ${fmtSeconds(server / 1000)}` : fmtSeconds(seconds));
     const mode = h.get('X-Symray-Mode');
     const table = /table;desc="?([a-z]+)/.exec(h.get('Server-Timing') || '');
-    if (mode) parts.push(mode === 'table' ? `deflection table${table ? ` (${table[1]})` : ''}` : 'every pixel traced');
+    const why = h.get('X-Symray-Mode-Reason');
+    if (mode) parts.push(mode === 'table' ? `deflection table${table ? ` (${table[1]})` : ''}` : `every pixel traced${why ? ` (${why})` : ''}`);
     const err = errorEstimate(h);
     if (err !== null) parts.push(`table error ≤ ${err.toExponential(1)} rad`);
     const nrays = Number(h.get('X-Symray-Rays')), nsteps = Number(h.get('X-Symray-Steps'));

@@ -85,13 +85,14 @@ static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv
 {
     const sr_render_stats *st = png_stats(png);
     char cache_control[48], timing[128], rays[24], steps[24], table_error[32] = "";
-    const char *mode = NULL;
+    const char *mode = NULL, *mode_reason = NULL; /* why the scene's mode was not kept */
     snprintf(cache_control, sizeof cache_control, "public, max-age=%ld", r->app->cfg.max_age);
     snprintf(timing, sizeof timing, "render;dur=%.1f, cache;desc=\"%s\"", png_render_ms(png), cache);
     snprintf(rays, sizeof rays, "%ld", st->rays);
     snprintf(steps, sizeof steps, "%ld", st->steps);
 #if SRV_HAVE_TABLES
     mode = sr_mode_name(st->mode);
+    mode_reason = st->mode_reason;
     if (isfinite(st->table_error))
         snprintf(table_error, sizeof table_error, "%.3g", st->table_error);
     if (st->mode == SR_MODE_TABLE) {
@@ -107,6 +108,7 @@ static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv
                             {"X-Symray-Rays", rays},
                             {"X-Symray-Steps", steps},
                             {"X-Symray-Mode", mode},
+                            {"X-Symray-Mode-Reason", mode_reason},
                             {"X-Table-Error", table_error[0] ? table_error : NULL},
                             {NULL, NULL}};
     return reply_png(r, 200, png, h);

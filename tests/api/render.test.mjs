@@ -4,7 +4,7 @@
 import assert from 'node:assert/strict';
 import { after, before, describe, test } from 'node:test';
 
-import { expectProblem, fastQuery, metric, postJson, pngSize, startDaemon } from './helpers.mjs';
+import { expectProblem, fastQuery, metric, postJson, pngSize, sceneHasMode, startDaemon } from './helpers.mjs';
 
 let d;
 before(async () => {
@@ -23,6 +23,26 @@ describe('GET /v1/render.png', () => {
     assert.deepEqual(pngSize(Buffer.from(await res.arrayBuffer())), { width: 64, height: 36 });
     assert.equal(res.headers.get('cache-control'), 'public, max-age=3600');
     assert.match(res.headers.get('server-timing'), /render;dur=[0-9.]+/);
+  });
+
+  test('the diagnostic outputs render direct, and the headers say so and why', async () => {
+    for (const output of ['steps', 'hamiltonian', 'error', 'status']) {
+      const res = await render(`camera.width=48&camera.height=27&output=${output}`);
+      assert.equal(res.status, 200, output);
+      assert.equal(res.headers.get('content-type'), 'image/png');
+      assert.deepEqual(pngSize(Buffer.from(await res.arrayBuffer())), { width: 48, height: 27 });
+      if (!(await sceneHasMode(d.url))) continue; /* a build without tables has no mode */
+      assert.equal(res.headers.get('x-symray-mode'), 'direct', output);
+      assert.match(res.headers.get('x-symray-mode-reason'), /per traced ray/, output);
+      assert.ok(Number(res.headers.get('x-symray-steps')) > 0, output);
+    }
+    if (!(await sceneHasMode(d.url))) return;
+    const table = await render('camera.width=48&camera.height=27');
+    assert.equal(table.headers.get('x-symray-mode'), 'table');
+    assert.equal(table.headers.get('x-symray-mode-reason'), null);
+    const global = await render('camera.width=48&camera.height=27&integrator.frame=global&integrator.method=rk4');
+    assert.equal(global.status, 200);
+    assert.match(global.headers.get('x-symray-mode-reason'), /orbit plane/);
   });
 
   test('the default scene renders with no parameters at all', async () => {

@@ -379,6 +379,15 @@ test('the step τ follows rg until the user types one, as the service does', { s
   assert.match(await value('#embed-url'), /integrator\.tau=0\.015/);
 });
 
+test('a diagnostic output is traced per pixel and the page says why', { skip }, async () => {
+  await page.goto(base + '#camera.width=160&camera.height=90');
+  const first = await nextImage('');
+  await page.selectOption('#f-output', 'steps');
+  await nextImage(first.src);
+  await page.waitForFunction(() => /every pixel traced \(.*per traced ray/.test(document.querySelector('#render-info').textContent),
+    null, { timeout: 20000 });
+});
+
 test('the page logged no console errors', { skip }, () => {
   /* The deliberate 422s above are answers the page shows, not errors, but
    * chromium logs every failed resource load: only those may appear. */
