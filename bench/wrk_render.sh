@@ -20,17 +20,10 @@ SIZE=${SIZE:-512}
 CONNS=${CONNS:-16}
 LUA=bench/wrk_render.lua
 
-data=$(mktemp -d)
-log="$data/daemon.log"
-# shellcheck disable=SC2086
-"${SERVE[@]}" --bind 127.0.0.1 --port 0 --data-dir "$data" --access-log 0 ${SERVE_ARGS:-} 2>"$log" &
-pid=$!
-trap 'kill -TERM $pid 2>/dev/null || true; wait $pid 2>/dev/null || true; rm -rf "$data"' EXIT
-for _ in $(seq 100); do grep -q "listening on" "$log" && break; sleep 0.1; done
-url=$(grep -o 'http://[^ ]*/' "$log" | head -1)
-url=${url%/}
-[ -n "$url" ] || { cat "$log" >&2; exit 1; }
-grep "render slots" "$log" | sed 's/^symray: /daemon: /'
+# shellcheck source=scripts/daemon.sh
+. scripts/daemon.sh
+start_daemon "$(mktemp -d)"
+grep "render slots" "$daemon_log" | sed 's/^symray: /daemon: /'
 
 path="/v1/render.png?camera.width=$SIZE&camera.height=$SIZE"
 curl -sf -o /dev/null "$url$path"  # builds and caches the observer's table

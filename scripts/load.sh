@@ -25,7 +25,6 @@ RSS_BOUND_MB=${RSS_BOUND_MB:-96}
 RSS_REPEAT_MB=${RSS_REPEAT_MB:-16}
 
 work=$(mktemp -d)
-log="$work/daemon.log"
 lua="$work/load.lua"
 cat >"$lua" <<'LUA'
 -- args: PATH [vary|trace]. Counts statuses per thread; done() prints one RESULT line.
@@ -67,14 +66,9 @@ function done(summary, latency, requests)
 end
 LUA
 
-# shellcheck disable=SC2086
-"${SERVE[@]}" --bind 127.0.0.1 --port 0 --data-dir "$work" --access-log 0 --cache-bytes 8388608 --renders-per-client 16 ${SERVE_ARGS:-} 2>"$log" &
-pid=$!
-trap 'kill -TERM $pid 2>/dev/null || true; wait $pid 2>/dev/null || true; rm -rf "$work"' EXIT
-for _ in $(seq 100); do grep -q "listening on" "$log" && break; sleep 0.1; done
-url=$(grep -o 'http://[^ ]*/' "$log" | head -1)
-url=${url%/}
-[ -n "$url" ] || { cat "$log" >&2; exit 1; }
+# shellcheck source=scripts/daemon.sh
+. scripts/daemon.sh
+start_daemon "$work" --cache-bytes 8388608 --renders-per-client 16
 
 rss() { awk '/^VmRSS:/ {printf "%.1f", $2 / 1024}' "/proc/$pid/status"; }
 render="/v1/render.png?camera.width=128&camera.height=72"
@@ -113,7 +107,7 @@ run "overload: uncached, 4x the connections" $((CONNS_RENDER * 4)) "$render" var
 rss_end=$(rss)
 health_ms=$(curl -sf -o /dev/null -w '%{time_total}' "$url/healthz" | awk '{printf "%.1f", $1 * 1000}')
 
-echo "daemon: $(grep -o '[0-9]* render slots.*' "$log" | head -1); --cache-bytes 8388608 --renders-per-client 16 ${SERVE_ARGS:-}"
+echo "daemon: $(grep -o '[0-9]* render slots.*' "$daemon_log" | head -1); --cache-bytes 8388608 --renders-per-client 16 ${SERVE_ARGS:-}"
 echo "host: $(nproc) CPUs, $(uname -sr); wrk $(wrk -v 2>&1 | head -1 | awk '{print $2}'); $DURATION per run, -t2, --timeout 10s"
 echo
 echo "| run | conns | requests | req/s | p50 ms | p99 ms | max ms | 2xx | 503 | 429 | other 4xx | 5xx (not 503) | socket errors c/r/w/t | RSS after, MB |"

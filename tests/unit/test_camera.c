@@ -6,13 +6,8 @@
 #include <string.h>
 
 #include "check.h"
+#include "rays.h"
 #include "symray.h"
-
-static double angle_between(const double a[3], const double b[3])
-{
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
-}
 
 TEST(the_image_centre_looks_at_the_hole)
 {

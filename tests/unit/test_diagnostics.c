@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "rays.h"
 #include "symray_io.h"
 
 static sr_scene scene_of(int width, int height, sr_output output)
@@ -82,12 +83,6 @@ static double band_coordinate(double v, const scale *sc)
 static int is_black(const uint8_t *p)
 {
     return p[0] == 0 && p[1] == 0 && p[2] == 0;
-}
-
-static double angle_between(const double a[3], const double b[3])
-{
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
 }
 
 static sr_ray_setup pixel_setup(const sr_scene *s, const sr_camera *cam, int i, int j)

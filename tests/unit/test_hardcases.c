@@ -29,6 +29,7 @@
 #include <time.h>
 
 #include "check.h"
+#include "rays.h"
 #include "symray.h"
 
 static const double PI = 3.14159265358979323846;
@@ -36,38 +37,11 @@ static const double DEG = 3.14159265358979323846 / 180;
 
 /* ----------------------------------------------------------------- helpers */
 
-static double angle_between(const double a[3], const double b[3])
-{
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
-}
-
-static sr_ray_result exact_of(const sr_ray_setup *s)
-{
-    sr_integration ex;
-    sr_integration_defaults(&ex);
-    ex.method = sr_method_find("exact");
-    sr_ray_result r;
-    CHECK(sr_trace_ray(&ex, s, &r, NULL, NULL, NULL) == SR_OK);
-    return r;
-}
-
 static sr_ray_result trace(const sr_integration *in, const sr_ray_setup *s)
 {
     sr_ray_result r;
     CHECK(sr_trace_ray(in, s, &r, NULL, NULL, NULL) == SR_OK);
     return r;
-}
-
-/* A ray from the eye at (r0, 0, 0) at angle alpha from the outward radial,
- * its orbit plane turned about the x axis by tilt. */
-static sr_ray_setup ray_at(double rg, double r0, double alpha, double tilt, double R)
-{
-    sr_ray_setup s = {.rg = rg, .position = {r0, 0, 0}, .sky_radius = R};
-    s.direction[0] = cos(alpha);
-    s.direction[1] = sin(alpha) * cos(tilt);
-    s.direction[2] = sin(alpha) * sin(tilt);
-    return s;
 }
 
 /* The ray with b = b_c rg (1 + delta) from r0, ingoing (outside the photon

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "rays.h"
 #include "symray_io.h"
 
 static const double PI = 3.14159265358979323846;
@@ -30,12 +31,6 @@ static double bar_unit(double delta)
 {
     double w = 1e-5 / fabs(delta);
     return w > 1 ? w : 1;
-}
-
-static double angle_between(const double a[3], const double b[3])
-{
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
 }
 
 static sr_scene scene_of(int width, int height)

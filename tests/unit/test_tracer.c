@@ -8,16 +8,11 @@
 #include <string.h>
 
 #include "check.h"
+#include "rays.h"
 #include "symray.h"
 
 static const double PI = 3.14159265358979323846;
 static const double DEG = 3.14159265358979323846 / 180;
-
-static double angle_between(const double a[3], const double b[3])
-{
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-    return atan2(sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]), a[0] * b[0] + a[1] * b[1] + a[2] * b[2]);
-}
 
 static sr_integration with_method(const char *name)
 {
@@ -25,26 +20,6 @@ static sr_integration with_method(const char *name)
     sr_integration_defaults(&in);
     in.method = sr_method_find(name);
     return in;
-}
-
-/* The exact fate and sky point of a setup, through the `exact` method. */
-static sr_ray_result exact_of(const sr_ray_setup *s)
-{
-    sr_integration ex = with_method("exact");
-    sr_ray_result r;
-    CHECK(sr_trace_ray(&ex, s, &r, NULL, NULL, NULL) == SR_OK);
-    return r;
-}
-
-/* A ray from an eye at radius r0 on the x axis, at angle alpha from the
- * outward radial direction, turned about x by tilt (orbit-plane inclination). */
-static sr_ray_setup ray_at(double rg, double r0, double alpha, double tilt, double R)
-{
-    sr_ray_setup s = {.rg = rg, .position = {r0, 0, 0}, .sky_radius = R};
-    s.direction[0] = cos(alpha);
-    s.direction[1] = sin(alpha) * cos(tilt);
-    s.direction[2] = sin(alpha) * sin(tilt);
-    return s;
 }
 
 TEST(no_hole_means_straight_lines_and_no_steps)
