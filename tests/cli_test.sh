@@ -60,7 +60,9 @@ if expect_exit bad_option 2 "$symray" render --no-such-option -o "$work/x.png" &
     expect_exit bad_command 2 "$symray" no-such-command &&
     expect_exit no_output 2 "$symray" render --width 32 --height 18 &&
     expect_exit bench_unknown 2 "$symray" bench no-such-report &&
-    expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q 'only --quick' "$work/err"; then
+    expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q 'only --quick' "$work/err" &&
+    expect_exit output_kind 2 "$symray" render --output x.png && grep -q '^symray: output: ' "$work/err" &&
+    expect_exit no_out 2 "$symray" render --width 8 --height 8 && grep -q '^symray: -o: ' "$work/err"; then
     pass "bad usage exits 2"
 else
     fail "bad usage exits 2"
@@ -134,6 +136,33 @@ if expect_exit render_threads 0 "$symray" render --width 32 --height 18 --quiet 
     pass "render gives the same bytes with any --threads"
 else
     fail "render gives the same bytes with any --threads"
+fi
+
+# the same scene in units a million times larger: every length, and the
+# default step (0.04 rg), scale with rg, so every pixel must come out the same
+same_pixels() {
+    python3 -c 'import struct, sys, zlib
+def pixels(path):
+    d, i, idat = open(path, "rb").read(), 8, b""
+    while i < len(d):
+        n, kind = struct.unpack(">I", d[i:i + 4])[0], d[i + 4:i + 8]
+        if kind == b"IDAT":
+            idat += d[i + 8:i + 8 + n]
+        i += 12 + n
+    return zlib.decompress(idat)
+sys.exit(0 if pixels(sys.argv[1]) == pixels(sys.argv[2]) else 1)' "$1" "$2"
+}
+steps_of() { sed -n 's/.* rays, \([0-9]*\) steps;.*/\1/p' "$1"; }
+if expect_exit render_rg1 0 "$symray" render --width 48 --height 27 -o "$work/rg1.png" &&
+    steps1=$(steps_of "$work/err") &&
+    expect_exit render_rg1e6 0 "$symray" render --width 48 --height 27 --set rg=1e6 --set observer.r=2e7 \
+        -o "$work/rg1e6.png" &&
+    steps6=$(steps_of "$work/err") &&
+    same_pixels "$work/rg1.png" "$work/rg1e6.png" &&
+    [ -n "$steps1" ] && [ $((steps6 * 100)) -le $((steps1 * 101)) ]; then
+    pass "a scene scaled by rg renders the same pixels in the same steps (the default step follows rg)"
+else
+    fail "a scene scaled by rg renders the same pixels in the same steps (the default step follows rg)"
 fi
 
 # --- trace -------------------------------------------------------------------

@@ -43,7 +43,7 @@
       def: 'yoshida6-grouped', help: 'Integrator from the registry.' },
     { path: 'integrator.frame', type: 'enum', choices: ['planar', 'global'], def: 'planar',
       help: "planar: integrate in each ray's own orbit plane; global: the full spherical chart (has poles)." },
-    { path: 'integrator.tau', type: 'number', unit: 'length', min: 0, max: 100, exclusiveMin: true, def: '0.04',
+    { path: 'integrator.tau', type: 'number', unit: 'length', min: 0, max: 1e5, exclusiveMin: true, def: '0.04',
       help: "Step in the affine parameter: the fixed step, the hybrid policy's base step, or an adaptive method's first step. Not given, it is 0.04 rg and follows rg; given, it is an absolute length." },
     { path: 'integrator.step', type: 'enum', choices: ['fixed', 'hybrid'], def: 'hybrid',
       help: 'fixed: every step is tau (symplectic); hybrid: tau near the hole, growing with r far out.' },

@@ -109,7 +109,7 @@ static const cli_option options[] = {
      .scene_path = "camera.height", .help = "= --set camera.height=H"},
     {.name = "--mode", .metavar = "MODE", .commands = FOR_SCENE, .action = OPT_ALIAS, .scene_path = "mode",
      .help = "= --set mode=MODE (table | direct)"},
-    {.name = "--output", .metavar = "KIND", .commands = FOR_SCENE, .action = OPT_ALIAS, .scene_path = "output",
+    {.name = "--output", .metavar = "KIND", .commands = FOR_RENDER, .action = OPT_ALIAS, .scene_path = "output",
      .help = "= --set output=KIND (image | order | steps | hamiltonian | error | status); the file is -o"},
     {.name = "--sky-dir", .metavar = "DIR", .commands = FOR_IMAGES, .action = OPT_SKY_DIR,
      .help = "where sky.kind image finds <sky.image>.png"},
@@ -391,7 +391,7 @@ static sr_status write_output(const char *path, const sr_bytes *bytes, sr_error 
 {
     int to_stdout = strcmp(path, "-") == 0;
     if (to_stdout && isatty(STDOUT_FILENO))
-        return sr_error_set(err, SR_EINVAL, "--output", "refusing to write a PNG to a terminal");
+        return sr_error_set(err, SR_EINVAL, "-o", "refusing to write a PNG to a terminal");
     FILE *out = to_stdout ? stdout : fopen(path, "wb");
     if (!out)
         return sr_error_set(err, SR_EIO, "", "cannot write %s: %s", path, strerror(errno));
@@ -432,10 +432,10 @@ static int run_render(const cli_command *cmd, int argc, char **argv)
         free_args(&a);
         return EXIT_SUCCESS;
     }
-    if (st == SR_OK && !a.output_path)
-        st = sr_error_set(&err, SR_EINVAL, "--output", "render needs -o OUT.png");
-    if (st == SR_OK)
+    if (st == SR_OK) /* first: a mistyped --output KIND is named as the scene field it sets */
         st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &scene, &err);
+    if (st == SR_OK && !a.output_path)
+        st = sr_error_set(&err, SR_EINVAL, "-o", "render needs -o OUT.png (--output sets the output kind)");
     if (st == SR_OK)
         st = sr_sky_from_scene(&scene, a.sky_dir, &sky, &err);
 
@@ -527,7 +527,7 @@ static int run_ladder(const cli_command *cmd, int argc, char **argv)
         return EXIT_SUCCESS;
     }
     if (st == SR_OK && (!a.output_path || strcmp(a.output_path, "-") == 0))
-        st = sr_error_set(&err, SR_EINVAL, "--out", "ladder needs -o DIR, a directory for the frames");
+        st = sr_error_set(&err, SR_EINVAL, "-o", "ladder needs -o DIR, a directory for the frames");
     if (st == SR_OK)
         st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &base, &err);
     if (st == SR_OK)
@@ -543,8 +543,11 @@ static int run_ladder(const cli_command *cmd, int argc, char **argv)
         sr_ladder_rung rung;
         st = sr_ladder_scene(&base, k, &rung_scene, &rung, &err);
         char image_path[PATH_MAX], order_path[PATH_MAX];
-        snprintf(image_path, sizeof image_path, "%s/rung-%d.png", a.output_path, k);
-        snprintf(order_path, sizeof order_path, "%s/rung-%d-order.png", a.output_path, k);
+        size_t dir_len = strlen(a.output_path); /* "ladder/" and "ladder" name the same directory */
+        while (dir_len > 1 && a.output_path[dir_len - 1] == '/')
+            dir_len--;
+        snprintf(image_path, sizeof image_path, "%.*s/rung-%d.png", (int)dir_len, a.output_path, k);
+        snprintf(order_path, sizeof order_path, "%.*s/rung-%d-order.png", (int)dir_len, a.output_path, k);
         sr_render_stats stats = {0}, order_stats = {0}; /* the image's tell whether the table was built */
         double started = seconds_now();
         rung_scene.output = SR_OUTPUT_IMAGE;
@@ -757,10 +760,11 @@ static const cli_command commands[] = {
      .summary = "write the zoom ladder toward the shadow's edge, image and order map per rung",
      .details = "Writes DIR/rung-K.png and DIR/rung-K-order.png for K = 0 .. N-1 (the paper's Fig. 10):\n"
                 "rung K aims just outside the shadow's edge, on the right of a camera looking at the\n"
-                "hole, e^(pi K) closer to the edge than rung 0, so it is centred on the light that\n"
-                "made K half-turns around the hole (the same stars return every second rung). The\n"
-                "scene's observer, sky, integrator, mode and image size are kept; its camera\n"
-                "direction and fov are the rung's. One deflection table serves every rung.\n"
+                "hole, e^(pi K) closer to the edge than rung 0, so it is centred on light of order\n"
+                "about K + 1/2: it swept (K + 1/2) pi about the hole (the same stars return every\n"
+                "second rung). The scene's observer, sky, integrator, mode and image size are\n"
+                "kept; its camera direction and fov are the rung's. One deflection table serves\n"
+                "every rung.\n"
                 "Exit codes: 0, 1 (I/O), 2 (bad scene or usage)."},
     {.name = "serve", .run = run_serve, .bit = 0, .usage = "symray serve [options]",
      .summary = "serve renders and traces over HTTP",

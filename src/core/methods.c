@@ -52,7 +52,7 @@ const char *sr_step_policy_name(sr_step_policy p) { return p == SR_STEP_HYBRID ?
 double sr_default_tau(double rg)
 {
     double tau = SR_DEFAULT_TAU * (rg > 0 ? rg : 1.0);
-    return tau < 100 ? tau : 100; /* the largest valid tau (sr_integration_validate) */
+    return tau < SR_MAX_TAU ? tau : SR_MAX_TAU;
 }
 
 void sr_integration_defaults(sr_integration *in)
@@ -76,8 +76,9 @@ sr_status sr_integration_validate(const sr_integration *in, sr_error *err)
                             "integrator.frame %s is not supported by method %s (it supports: %s)",
                             sr_frame_name(in->frame), in->method->name,
                             (in->method->frames & SR_FRAMES_GLOBAL) ? "planar, global" : "planar");
-    if (!(in->tau > 0 && in->tau <= 100))
-        return sr_error_set(err, SR_EINVAL, "integrator.tau", "integrator.tau must be in (0, 100] (got %g)", in->tau);
+    if (!(in->tau > 0 && in->tau <= SR_MAX_TAU))
+        return sr_error_set(err, SR_EINVAL, "integrator.tau", "integrator.tau must be in (0, %g] (got %g)", SR_MAX_TAU,
+                            in->tau);
     if (!(in->tolerance >= 1e-14 && in->tolerance <= 0.1))
         return sr_error_set(err, SR_EINVAL, "integrator.tolerance",
                             "integrator.tolerance must be in [1e-14, 0.1] (got %g)", in->tolerance);

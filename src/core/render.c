@@ -5,7 +5,8 @@
  * scale with its legend bar). OpenMP over rows; a
  * pixel depends only on the scene and the pixel, and the counters are integer
  * sums, so the bytes are the same for any thread count. Progress is reported
- * from one thread; a cancel flag is polled per row. The per-pixel pass never
+ * from one thread; a cancel flag is polled per row (per pixel where pixels
+ * are traced). The per-pixel pass never
  * allocates.
  */
 #include <math.h>
@@ -149,7 +150,12 @@ typedef struct {
     sr_mode mode;
     const sr_table *table; /* mode table; NULL when every pixel is in the shadow */
     int x0, y0, cw, ch;    /* the window drawn (sr_scene_window), in full-image pixels */
+    const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
 } render_ctx;
+
+/* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
+ * can take tens of ms, a row of them tens of seconds past a deadline. */
+static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
 
 /* What a sample shows for its fate: the sky (or its order's colour), black
  * for the hole (captured, and undecided rays hugging the photon sphere),
@@ -402,7 +408,7 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
 {
     const int W = c->cw, n = c->scene->camera.samples;
     sr_ray_setup su = c->setup;
-    for (int i = 0; i < W; i++) {
+    for (int i = 0; i < W && !cancel_raised(c); i++) {
         double acc[3] = {0, 0, 0};
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
@@ -454,7 +460,7 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
     const sr_output o = c->scene->output;
     const diag_scale sc = scale_of(o);
     sr_ray_setup su = c->setup;
-    for (int i = 0; i < W; i++) {
+    for (int i = 0; i < W && !cancel_raised(c); i++) {
         double vmax = -1;                     /* largest finite value over the counted samples */
         int counted = 0, bad = 0, grey = 0;   /* samples outside the shadow; non-finite values; error: no comparison */
         int worst = -1;
@@ -570,7 +576,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     sr_status st = sr_scene_validate(scene, err);
     if (st != SR_OK)
         return st;
-    render_ctx c = {.scene = scene, .sky = sky};
+    render_ctx c = {.scene = scene, .sky = sky, .cancel = ctl ? ctl->cancel : NULL};
     if ((st = sr_camera_from_scene(scene, &c.cam, err)) != SR_OK)
         return st;
     const int n = scene->camera.samples;

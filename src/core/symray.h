@@ -118,9 +118,12 @@ typedef struct {
 /* Fills the defaults: yoshida6-grouped, planar, hybrid, and the default tau
  * for rg = 1 (sr_default_tau). */
 void sr_integration_defaults(sr_integration *in);
-/* The default step for a hole of radius rg: 0.04 rg (capped to the valid
- * range; 0.04 for rg = 0). Every length near the hole scales with rg, so a
- * step in units of rg keeps the accuracy the same at any rg. */
+/* The largest valid integrator.tau: 0.1 of the largest rg (1e6), so the
+ * default step 0.04 rg is valid at every rg. */
+#define SR_MAX_TAU 1e5
+/* The default step for a hole of radius rg: 0.04 rg (0.04 for rg = 0).
+ * Every length near the hole scales with rg, so a step in units of rg keeps
+ * the accuracy the same at any rg. */
 double sr_default_tau(double rg);
 /* Checks ranges and method/frame compatibility. */
 sr_status sr_integration_validate(const sr_integration *in, sr_error *err);
@@ -315,7 +318,7 @@ struct sr_table_cache;
 typedef struct {
     int (*progress)(void *ctx, double fraction); /* nonzero return: cancel */
     void *ctx;
-    const volatile int *cancel; /* optional flag polled per row */
+    const volatile int *cancel; /* optional flag, polled per row and per traced pixel */
     int threads;                /* 0: OpenMP default */
     /* Mode table: where deflection tables are kept between renders (shared
      * by concurrent renders; see sr_table_cache_new). NULL: each render

@@ -104,7 +104,7 @@ static const row rows[] = {
            .help = "planar: integrate in each ray's own orbit plane; "
                    "global: the full spherical chart (has poles)."},
      .kind = AT_FRAME, .offset = AT(integrator.frame)},
-    {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 100,
+    {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = SR_MAX_TAU,
            .min_exclusive = 1,
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
                    "step, or an adaptive method's first step. Not given, it is 0.04 rg and "

@@ -316,10 +316,10 @@ TEST(tau_follows_rg_until_given_in_any_order)
     CHECK(parse("{\"rg\": 0}", &s, &e) == SR_OK); /* flat space: no steps, a valid tau */
     CHECK(s.integrator.tau == 0.04);
     CHECK(parse("{\"rg\": 1e6, \"observer\": {\"r\": 1e7}}", &s, &e) == SR_OK);
-    CHECK(s.integrator.tau == 100 && sr_scene_validate(&s, &e) == SR_OK); /* capped to its range */
+    CHECK(s.integrator.tau == 0.04 * 1e6 && sr_scene_validate(&s, &e) == SR_OK); /* valid at the largest rg */
     char *text = sr_scene_to_json(&s); /* the canonical scene says the step it used */
     sr_scene t;
-    CHECK(text && parse(text, &t, &e) == SR_OK && t.integrator.tau == 100 && t.tau_given);
+    CHECK(text && parse(text, &t, &e) == SR_OK && t.integrator.tau == 0.04 * 1e6 && t.tau_given);
     free(text);
 }
 
