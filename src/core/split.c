@@ -6,7 +6,10 @@
  *   paper, global frame: H1 H2 H3 H4 H5 H4 H3 H2 H1 in (t, r, th, ph, p*);
  *   paper, planar frame: the same with H4 = 0 and sin th = 1;
  *   grouped, planar:     V H2 H3 H2 V with V = H1 + H5, the one kick that
- *                        depends on r only (FINDINGS.md "flow order").
+ *                        depends on r only: applied at one r, its two
+ *                        parts cancel on the photon sphere as they should
+ *                        (docs/precision: the same triple jump reaches
+ *                        1e-4 rad with a 16x larger step grouped).
  * Adjacent half-steps of the outer flow merge between stages. Everything
  * here is symplectic at constant step; the ray loop owns the step policy. */
 #include <math.h>
@@ -14,8 +17,9 @@
 #include "integrator.h"
 
 /* Fast cube root for the H3 flow, whose argument k is near 1 on all but the
- * coarsest steps: a short series plus one Halley step (FINDINGS.md: matches
- * libm to 7e-16, saves ~35 ns a stage); libm's cbrt otherwise. */
+ * coarsest steps: a short series plus one Halley step (measured before this
+ * code was written: within 7e-16 of libm, ~35 ns a stage faster); libm's cbrt
+ * otherwise. */
 static inline double cbrt_near_one(double k)
 {
     double x = k - 1.0;

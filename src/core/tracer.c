@@ -31,7 +31,8 @@ static const double PI = 3.14159265358979323846;
 #define H_BREAKDOWN 1.0
 /* Rays decide between capture and escape inside this radius (r / rg). */
 #define DECISION_R 3.0
-/* Double-precision floor of the knife edge |b/b_c - 1| (FINDINGS.md). */
+/* Double-precision floor of the knife edge |b/b_c - 1|: b itself carries a few
+ * roundings (exact.c, EXACT_KNIFE_EDGE), and errors grow ~1/delta there. */
 #define KNIFE_FLOOR 1e-14
 /* The H error measured at step ends underestimates the error inside a coarse
  * step; 3x the (already 3x conservative) estimate keeps coarse steps honest
