@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "bench.h"
+#include "params_impl.h" /* the fields' default text, as /openapi.json shows it */
 #include "scene_input.h"
 #include "server.h"
 #include "symray_io.h"
@@ -333,9 +334,10 @@ static void print_scene_fields(FILE *out)
     }
     for (size_t k = 0; k < sr_param_count(); k++) {
         const sr_param *p = sr_param_at(k);
-        char rule[256];
+        char rule[256], def[128];
         param_rule(p, rule, sizeof rule);
-        fprintf(out, "  %-*s  %s\n", path_width, p->path, rule);
+        sr_param_default_text(p, def, sizeof def);
+        fprintf(out, "  %-*s  %s; default %s\n", path_width, p->path, rule, def[0] ? def : "\"\"");
         if (p->help && p->help[0])
             fprintf(out, "  %-*s    %s\n", path_width, "", p->help);
     }
