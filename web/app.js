@@ -573,7 +573,7 @@
     const f = file.files && file.files[0];
     if (!f) { status.textContent = 'Choose an image file first.'; return; }
     if (!skyNamePattern.test(name.value)) {
-      status.textContent = `The name must match ${skyNamePattern.source}: a letter or digit first, then letters, digits, “_” or “-”.`;
+      status.textContent = `The name must match ${skyNamePattern.source}: a letter or digit first, then letters, digits, “_”, “.” or “-” (no “..”).`;
       name.focus();
       return;
     }

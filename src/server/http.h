@@ -19,6 +19,13 @@ typedef enum { BODY_NONE, BODY_JSON, BODY_PNG } srv_body_kind;
 struct srv_request;
 typedef enum MHD_Result (*srv_handler)(struct srv_request *r);
 
+/* An answer a route gives besides its success and the default problem. */
+typedef struct {
+    unsigned status;         /* 0 ends a list */
+    const char *description; /* for /openapi.json */
+    int problem;             /* the body is a problem (else the route's content, none for 304) */
+} srv_response;
+
 /* One row of the route table (routes.c). */
 typedef struct srv_route {
     const char *method;   /* "GET" (answers HEAD too), "POST", "PUT", "DELETE" */
@@ -29,6 +36,7 @@ typedef struct srv_route {
     const char *summary;  /* one line, for /openapi.json */
     const char *produces; /* success content type */
     unsigned success;     /* success status */
+    srv_response more[3]; /* other answers worth documenting */
 } srv_route;
 
 #define SRV_PARAM_MAX 72

@@ -10,6 +10,7 @@
 
 #include "params_impl.h"
 #include "routes.h"
+#include "util.h"
 
 static json_t *number_json(double x)
 {
@@ -144,12 +145,21 @@ static json_t *trace_schema(const sr_scene *defaults)
     return s;
 }
 
+/* The types a client may want to tell apart. */
+#define PROBLEM_TYPES                                                                                        \
+    SRV_PROBLEM_TYPE_PREFIX                                                                                  \
+        "<slug>. Among them: limit-exceeded (422 and others: the request is over a server "                  \
+        "limit, named in limit), " SRV_DEADLINE_SLUG " (504: " SRV_DEADLINE_TITLE                            \
+        ", --deadline; named in limit), out-of-range, wrong-type, unknown-field, "                           \
+        "invalid-scene, unknown-sky, malformed-json, malformed-query, busy (503)"
+
 static json_t *problem_schema(void)
 {
-    return json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
+    return json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s, s:s}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
                      "s:{s:s}, s:{s:s}, s:{s:s}}}",
                      "type", "object", "required", "type", "title", "status", "detail", "properties", "type", "type",
-                     "string", "title", "type", "string", "status", "type", "integer", "detail", "type", "string",
+                     "string", "description", PROBLEM_TYPES, "title", "type", "string", "status", "type", "integer",
+                     "detail", "type", "string",
                      "field", "type", "string", "description", "dotted path of the offending field", "pointer",
                      "type", "string", "allowed", "type", "string", "allowed_values", "type", "array", "limit",
                      "type", "object");
@@ -187,7 +197,17 @@ static json_t *operation(const srv_route *rt, const sr_scene *defaults)
         json_object_set_new(ok, "content", json_pack("{s:{}}", rt->produces));
     json_t *problem = json_pack("{s:s, s:{s:{s:{s:s}}}}", "description", "an RFC 9457 problem", "content",
                                 "application/problem+json", "schema", "$ref", "#/components/schemas/Problem");
-    json_object_set_new(op, "responses", json_pack("{s:o, s:o}", code, ok, "default", problem));
+    json_t *responses = json_pack("{s:o, s:o}", code, ok, "default", problem);
+    for (const srv_response *m = rt->more; m < rt->more + sizeof rt->more / sizeof rt->more[0] && m->status; m++) {
+        json_t *one = json_pack("{s:s}", "description", m->description);
+        if (m->problem)
+            json_object_set(one, "content", json_object_get(problem, "content"));
+        else if (m->status != 304 && rt->produces)
+            json_object_set_new(one, "content", json_pack("{s:{}}", rt->produces));
+        snprintf(code, sizeof code, "%u", m->status);
+        json_object_set_new(responses, code, one);
+    }
+    json_object_set_new(op, "responses", responses);
     json_t *params = json_array();
     if (strstr(rt->pattern, "{id}"))
         json_array_append_new(params, json_pack("{s:s, s:s, s:b, s:{s:s}}", "name", "id", "in", "path", "required", 1,
@@ -195,7 +215,7 @@ static json_t *operation(const srv_route *rt, const sr_scene *defaults)
     if (strstr(rt->pattern, "{name}"))
         json_array_append_new(params, json_pack("{s:s, s:s, s:b, s:{s:s, s:s}}", "name", "name", "in", "path",
                                                 "required", 1, "schema", "type", "string", "pattern",
-                                                "^[A-Za-z0-9][A-Za-z0-9_-]{0,62}$"));
+                                                SRV_SKY_NAME_PATTERN));
     if (strcmp(rt->pattern, "/v1/render.png") == 0) {
         json_t *query = query_parameters(defaults);
         json_array_extend(params, query);

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "params_impl.h"
+#include "util.h"
 
 static void fill(srv_problem *p, int status, const char *slug, const char *title, const char *field)
 {
@@ -45,6 +46,30 @@ int problem_limit(srv_problem *p, int status, const char *field, const char *lim
     return -1;
 }
 
+/* The rule a scene error broke, when it is not the field's own range: the
+ * message up to " (got" or ";" ("camera.width x camera.height must be at
+ * most 16777216 pixels"). sky.image has one rule for its format, a missing
+ * and an unknown name. */
+static void rule_broken(srv_problem *p, const char *msg)
+{
+    const sr_param *prm = sr_param_find(p->field);
+    if (!prm)
+        return;
+    if (strcmp(p->field, "sky.image") == 0) {
+        snprintf(p->allowed, sizeof p->allowed, "%s", SRV_SKY_IMAGE_RULE);
+        return;
+    }
+    char range[512];
+    sr_param_range_text(prm, range, sizeof range);
+    if (strstr(msg, range))
+        return; /* the row's own range: problem_json gives it */
+    size_t n = strcspn(msg, ";");
+    const char *got = strstr(msg, " (got");
+    if (got && (size_t)(got - msg) < n)
+        n = (size_t)(got - msg);
+    snprintf(p->allowed, sizeof p->allowed, "%.*s", (int)n, msg);
+}
+
 int problem_from_sr(srv_problem *p, sr_status st, const sr_error *err)
 {
     const char *msg = err->message[0] ? err->message : sr_status_name(st);
@@ -65,13 +90,17 @@ int problem_from_sr(srv_problem *p, sr_status st, const sr_error *err)
         return problem_set(p, 422, "unknown-field", "Unknown field", err->field, "%s", msg);
     if (strstr(msg, " must be in ") || strstr(msg, " components must be in ") ||
         strstr(msg, " must be at most "))
-        return problem_set(p, 422, "out-of-range", "Value out of range", err->field, "%s", msg);
-    if (strstr(msg, " must be ") && strstr(msg, "(got "))
+        problem_set(p, 422, "out-of-range", "Value out of range", err->field, "%s", msg);
+    else if (strstr(msg, " must be ") && strstr(msg, "(got "))
         return problem_set(p, 422, "wrong-type", "Wrong type or value", err->field, "%s", msg);
-    return problem_set(p, 422, "invalid-scene", "Invalid scene", err->field, "%s", msg);
+    else
+        problem_set(p, 422, "invalid-scene", "Invalid scene", err->field, "%s", msg);
+    rule_broken(p, msg);
+    return -1;
 }
 
-/* "/camera/fov" for "camera.fov" (RFC 6901; our paths hold no '~' or '/'). */
+/* "/camera/fov" for "camera.fov", "/methods/1" for "methods[1]" (RFC 6901;
+ * our paths hold no '~' or '/'). */
 static void pointer_of(const char *dotted, char *out, size_t cap)
 {
     size_t o = 0;
@@ -80,7 +109,8 @@ static void pointer_of(const char *dotted, char *out, size_t cap)
     if (*dotted && o + 1 < cap)
         out[o++] = '/';
     for (const char *c = dotted; *c && o + 1 < cap; c++)
-        out[o++] = *c == '.' ? '/' : *c;
+        if (*c != ']')
+            out[o++] = *c == '.' || *c == '[' ? '/' : *c;
     out[o] = '\0';
 }
 
@@ -143,8 +173,10 @@ char *problem_json(const srv_problem *p, const char *instance)
         json_object_set_new(o, "field", text_json(p->field));
         pointer_of(p->field, pointer, sizeof pointer);
         json_object_set_new(o, "pointer", text_json(pointer));
-        const sr_param *prm = sr_param_find(p->field);
-        if (prm && !p->limit)
+        const sr_param *prm = sr_param_find(p->values_of ? p->values_of : p->field);
+        if (p->allowed[0])
+            json_object_set_new(o, "allowed", text_json(p->allowed));
+        else if (prm && !p->limit)
             add_allowed(o, prm);
     }
     if (p->limit) {

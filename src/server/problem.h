@@ -9,6 +9,10 @@
 
 /* Problem types are "urn:symray:problem:<slug>". */
 #define SRV_PROBLEM_TYPE_PREFIX "urn:symray:problem:"
+/* A render cancelled at --deadline (504): its own type, not limit-exceeded
+ * (a 422 refusal before any work). */
+#define SRV_DEADLINE_SLUG "deadline"
+#define SRV_DEADLINE_TITLE "The render took longer than the deadline"
 
 typedef struct {
     int status;          /* HTTP status */
@@ -20,6 +24,8 @@ typedef struct {
     double limit_value;
     int retry_after;     /* seconds for Retry-After; 0: none */
     const char *accept;  /* 415: the content type wanted */
+    char allowed[160];   /* the rule broken, when it is not the field's own range ("": the row's) */
+    const char *values_of; /* parameter row whose range applies to a member that is none ("methods[0]") */
 } srv_problem;
 
 /* Fills p and returns -1 (so `return problem_set(...)` reads as failure). */
@@ -31,13 +37,16 @@ int problem_limit(srv_problem *p, int status, const char *field, const char *lim
                   const char *fmt, ...) __attribute__((format(printf, 6, 7)));
 
 /* Classifies an io/core error: malformed JSON 400; unknown field, wrong
- * type, out of range, other scene rules 422; memory 503; I/O 500. Returns -1. */
+ * type, out of range, other scene rules 422; memory 503; I/O 500. A rule
+ * other than the field's own range (camera.width x camera.height, rg <
+ * observer.r) becomes `allowed`. Returns -1. */
 int problem_from_sr(srv_problem *p, sr_status st, const sr_error *err);
 
 /* The problem+json body (malloc'd, NULL on allocation failure): type,
  * title, status, detail, field, pointer, instance, and what is allowed when
  * the field is a parameter-table row (allowed, minimum, maximum,
- * exclusive_minimum, allowed_values) or a limit (limit {name, value}). */
+ * exclusive_minimum, allowed_values; only `allowed` when p->allowed names
+ * another rule) or a limit (limit {name, value}). */
 char *problem_json(const srv_problem *p, const char *instance);
 
 #endif

@@ -14,27 +14,72 @@
 #include "params_impl.h"
 #include "util.h"
 
-/* Expected steps per ray for step policies whose count the scene does not
- * fix (hybrid, adaptive): about twice the measured mean of the default scene. */
-#define STEPS_PER_RAY_ESTIMATE 1000.0
+/* The cost model behind --max-cost, calibrated on `symray trace --mode direct`
+ * and on the X-Symray-Steps of direct renders (64 x 36, 2026-12):
+ *
+ * hybrid: the step is tau inside 4 rg and grows with r outside, so a ray
+ * costs about (4 rg / tau) x (HYBRID_NEAR + ln(r_in / 4 rg) + ln(r_out / 4 rg)):
+ * in from the observer and out to the sky sphere (or to the weak-field tail,
+ * HYBRID_TAIL_R rg, when the sky is at infinity). Measured means: default
+ * scene 489 steps (estimate 722), tau 0.004: 4877 (7220), tau 0.0004: 49216
+ * (72200), rg 0.5: 496 (792), rg 0.5 with tau 0.01: 992 (1583), sky.radius
+ * 1e6: 1390 (1804), observer.r 1e5 at fov 0.02: 1299 (1574); one pixel at
+ * tau 1e-4: 229978 (288756). Mostly captured views cost less (fov 5: 225).
+ *
+ * adaptive (dopri5): the first step hardly matters; steps go as tol^(-1/5)
+ * above a floor, with a milder growth per e-fold of distance. Measured
+ * means: tolerance 1e-10: 141 (225), 1e-6: 27 (48), 1e-13: 552 (852), 1e-14:
+ * 873 (1342), 0.1: 8.6 (18); sky.radius 1e6: 208 (441). */
+#define HYBRID_NEAR 4.0
+#define HYBRID_TAIL_R 20.0
+#define ADAPTIVE_STEPS 150.0 /* at ADAPTIVE_TOLERANCE, before the distance factor */
+#define ADAPTIVE_TOLERANCE 1e-10
+#define ADAPTIVE_FLOOR 10.0
+#define ADAPTIVE_PER_LOG 0.125 /* distance factor 1 + ADAPTIVE_PER_LOG x (the logs) */
 /* Rays traced to build one deflection table (mode table): measured 275-600. */
 #define TABLE_RAYS_ESTIMATE 1000.0
 
-double srv_steps_per_ray(const sr_scene *s)
+static double log_over(double r, double r0) { return r > r0 ? log(r / r0) : 0.0; }
+
+double srv_ray_steps(const sr_scene *s)
 {
     const sr_integration *in = &s->integrator;
     if (s->rg == 0 || !in->method || (in->method->flags & SR_METHOD_CLOSED_FORM))
         return 1;
-#if SRV_HAVE_TABLES
-    if (sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE)
-        return 1; /* a lookup; the table's own rays are counted once (srv_render_cost) */
-#endif
-    double per = STEPS_PER_RAY_ESTIMATE;
-    if (in->step == SR_STEP_FIXED && !(in->method->flags & SR_METHOD_ADAPTIVE)) {
+    const double near = 4 * s->rg;
+    const double out = isfinite(s->sky.radius) ? s->sky.radius : HYBRID_TAIL_R * s->rg;
+    const double logs = log_over(s->observer.r, near) + log_over(out, near);
+    double per;
+    if (in->method->flags & SR_METHOD_ADAPTIVE) {
+        per = (ADAPTIVE_STEPS * pow(in->tolerance / ADAPTIVE_TOLERANCE, -0.2) + ADAPTIVE_FLOOR) *
+              (1 + ADAPTIVE_PER_LOG * logs);
+    } else if (in->step == SR_STEP_FIXED) { /* the whole path at tau */
         double reach = isfinite(s->sky.radius) ? s->sky.radius : 4 * s->observer.r;
-        per = ceil(2 * (reach + s->observer.r) / in->tau);
+        per = 2 * (reach + s->observer.r) / in->tau;
+    } else {
+        per = near / in->tau * (HYBRID_NEAR + logs);
     }
+    per = ceil(per);
     return per < (double)in->max_steps ? per : (double)in->max_steps;
+}
+
+double srv_steps_per_ray(const sr_scene *s)
+{
+#if SRV_HAVE_TABLES
+    if (s->rg != 0 && sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE)
+        return 1; /* a lookup; the table's own rays are srv_table_cost */
+#endif
+    return srv_ray_steps(s);
+}
+
+double srv_table_cost(const sr_scene *s)
+{
+#if SRV_HAVE_TABLES
+    if (s->rg != 0 && sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE)
+        return TABLE_RAYS_ESTIMATE * srv_ray_steps(s); /* a few hundred rays traced directly */
+#endif
+    (void)s;
+    return 0;
 }
 
 double srv_render_cost(const sr_scene *s)
@@ -42,15 +87,7 @@ double srv_render_cost(const sr_scene *s)
     int w, h; /* the pixels drawn: the crop's, or the whole image's */
     sr_scene_window(s, NULL, NULL, &w, &h);
     double rays = (double)w * h * s->camera.samples * s->camera.samples;
-    double cost = rays * srv_steps_per_ray(s);
-#if SRV_HAVE_TABLES
-    if (s->rg != 0 && sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE) {
-        sr_scene one = *s; /* building the table: a few hundred rays traced directly */
-        one.mode = SR_MODE_DIRECT;
-        cost += TABLE_RAYS_ESTIMATE * srv_steps_per_ray(&one);
-    }
-#endif
-    return cost;
+    return rays * srv_steps_per_ray(s) + srv_table_cost(s);
 }
 
 int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb)
@@ -197,6 +234,13 @@ int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_r
         if (!kv[i].value)
             return problem_set(pb, 400, "malformed-query", "Malformed query", kv[i].key,
                                "query parameter \"%.60s\" needs a value (%.60s=VALUE)", kv[i].key, kv[i].key);
+        for (size_t j = 0; j < i; j++) /* as a JSON body may not repeat a key */
+            if (strcmp(kv[j].key, kv[i].key) == 0) {
+                problem_set(pb, 400, "malformed-query", "Malformed query", kv[i].key,
+                            "query parameter \"%.60s\" is given more than once; give it once", kv[i].key);
+                snprintf(pb->allowed, sizeof pb->allowed, "each parameter at most once");
+                return -1;
+            }
         sr_status st = sr_scene_set(&rq->scene, kv[i].key, kv[i].value, &err);
         if (st != SR_OK)
             return problem_from_sr(pb, st, &err);
@@ -221,10 +265,13 @@ static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
     switch ((srv_cancel_reason)t->reason) {
     case CANCEL_DEADLINE:
         metrics_reject(app->metrics, REJECT_DEADLINE);
-        return problem_limit(pb, 504, "", "deadline", t->run_seconds,
-                             "the render ran past this server's deadline of %g s and was cancelled "
-                             "(--deadline; use fewer pixels, or POST /v1/jobs)",
-                             t->run_seconds);
+        problem_limit(pb, 504, "", "deadline", t->run_seconds,
+                      "the render ran past this server's deadline of %g s and was cancelled "
+                      "(--deadline; use fewer pixels, or POST /v1/jobs)",
+                      t->run_seconds);
+        pb->slug = SRV_DEADLINE_SLUG;
+        pb->title = SRV_DEADLINE_TITLE;
+        return -1;
     case CANCEL_CLIENT_GONE:
         metrics_reject(app->metrics, REJECT_CLIENT_GONE);
         return problem_set(pb, 0, "client-gone", "Client disconnected", "", "the client disconnected");

@@ -37,10 +37,14 @@ void render_req_free(srv_render_req *rq);
 
 /* 422 when the scene is over max-pixels, max-samples, max-steps or max_cost. */
 int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb);
-/* Estimated steps of one sample of the scene (at most integrator.max_steps;
- * 1 for a table lookup), and of a whole render (samples x steps, plus
- * building a deflection table in mode table). */
+/* Estimated steps to trace one sample of the scene directly (scaled by the
+ * step, or by the tolerance for adaptive methods; at most
+ * integrator.max_steps); of one sample in a render (1 for a table lookup);
+ * of building the deflection table the scene needs (0 for none); and of a
+ * whole render (samples x steps, plus the table). */
+double srv_ray_steps(const sr_scene *s);
 double srv_steps_per_ray(const sr_scene *s);
+double srv_table_cost(const sr_scene *s);
 double srv_render_cost(const sr_scene *s);
 
 /* Renders rq with the slot t holds; progress may be NULL. On success *out

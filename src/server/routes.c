@@ -18,6 +18,8 @@
 #include "util.h"
 
 #define JSON "application/json"
+#define NOT_MODIFIED {304, "Not Modified: If-None-Match matched the ETag (no body)", 0}
+#define DEADLINE {504, "the render ran past --deadline (type " SRV_PROBLEM_TYPE_PREFIX SRV_DEADLINE_SLUG ")", 1}
 
 /* clang-format off */
 static const srv_route routes[] = {
@@ -34,9 +36,11 @@ static const srv_route routes[] = {
     {.method = "GET", .pattern = "/v1/integrators", .handler = h_integrators, .produces = JSON, .success = 200,
      .summary = "The integrator registry: name, order, flags, frames"},
     {.method = "GET", .pattern = "/v1/render.png", .handler = h_render_get, .produces = "image/png",
-     .success = 200, .summary = "Render the scene given as query parameters (dotted paths; defaults for the rest)"},
+     .success = 200, .summary = "Render the scene given as query parameters (dotted paths; defaults for the rest)",
+     .more = {NOT_MODIFIED, DEADLINE}},
     {.method = "POST", .pattern = "/v1/render", .handler = h_render_post, .body = BODY_JSON,
-     .produces = "image/png", .success = 200, .summary = "Render the scene in the JSON body"},
+     .produces = "image/png", .success = 200, .summary = "Render the scene in the JSON body",
+     .more = {NOT_MODIFIED, DEADLINE}},
     {.method = "POST", .pattern = "/v1/trace", .handler = h_trace, .body = BODY_JSON, .produces = JSON,
      .success = 200, .summary = "Trace one ray (pixel or direction) with one or more methods"},
     {.method = "POST", .pattern = "/v1/jobs", .handler = h_job_post, .body = BODY_JSON, .produces = JSON,
@@ -46,14 +50,15 @@ static const srv_route routes[] = {
     {.method = "DELETE", .pattern = "/v1/jobs/{id}", .handler = h_job_delete, .success = 204,
      .summary = "Cancel a job (freeing its slot) and forget it"},
     {.method = "GET", .pattern = "/v1/jobs/{id}/image.png", .handler = h_job_image, .produces = "image/png",
-     .success = 200, .summary = "A finished job's image (409 until it is done)"},
+     .success = 200, .summary = "A finished job's image (409 until it is done)", .more = {NOT_MODIFIED}},
     {.method = "GET", .pattern = "/v1/skies", .handler = h_skies, .produces = JSON, .success = 200,
      .summary = "Built-in sky kinds and stored sky images"},
     {.method = "GET", .pattern = "/v1/skies/{name}", .handler = h_sky_get, .produces = "image/png",
-     .success = 200, .summary = "A stored sky image as uploaded"},
+     .success = 200, .summary = "A stored sky image as uploaded", .more = {NOT_MODIFIED}},
     {.method = "PUT", .pattern = "/v1/skies/{name}", .handler = h_sky_put, .body = BODY_PNG, .produces = JSON,
      .precheck = h_sky_put_check,
-     .success = 201, .summary = "Store an equirectangular PNG as sky NAME (201 new, 200 replaced)"},
+     .success = 201, .summary = "Store an equirectangular PNG as sky NAME (201 new, 200 replaced)",
+     .more = {{200, "an existing sky NAME was replaced", 0}}},
     {.method = "DELETE", .pattern = "/v1/skies/{name}", .handler = h_sky_delete, .success = 204,
      .summary = "Delete stored sky NAME"},
     {.method = "GET", .pattern = "/*", .handler = h_static, .produces = "text/html", .success = 200,

@@ -284,10 +284,13 @@ const char *skies_dir(const srv_skies *s) { return s->dir; }
 static int not_stored(srv_skies *s, const char *name, srv_problem *pb)
 {
     if (!skies_enabled(s))
-        return problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
-                           "sky.image names a stored sky, and this server stores none (no --data-dir)");
-    return problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
-                       "no stored sky named \"%.63s\" (see GET /v1/skies)", name);
+        problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
+                    "sky.image names a stored sky, and this server stores none (no --data-dir)");
+    else
+        problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
+                    "no stored sky named \"%.63s\" (see GET /v1/skies)", name);
+    snprintf(pb->allowed, sizeof pb->allowed, "%s", SRV_SKY_IMAGE_RULE);
+    return -1;
 }
 
 int skies_scene_hash(srv_skies *s, const sr_scene *scene, uint64_t *hash, srv_problem *pb)
@@ -399,8 +402,12 @@ static int storage_off(srv_problem *pb)
 
 static int bad_name(const char *name, srv_problem *pb)
 {
-    return problem_set(pb, 422, "invalid-sky-name", "Invalid sky name", "name",
-                       "a sky name must match ^[A-Za-z0-9][A-Za-z0-9_-]{0,62}$ (got \"%.63s\")", name);
+    problem_set(pb, 422, "invalid-sky-name", "Invalid sky name", "name",
+                "a sky name must match %s: a letter or digit, then letters, digits, '_', '.' or '-', "
+                "at most 63 in all, no \"..\" (got \"%.63s\")",
+                SRV_SKY_NAME_PATTERN, name);
+    snprintf(pb->allowed, sizeof pb->allowed, "%s", SRV_SKY_NAME_PATTERN);
+    return -1;
 }
 
 static int write_file(const char *path, const uint8_t *data, size_t len)

@@ -7,6 +7,7 @@
 #include "trace.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -87,15 +88,24 @@ static int take_methods(const json_t *v, const sr_scene *base, srv_trace_req *tr
                            TRACE_MAX_METHODS);
     for (size_t k = 0; k < json_array_size(v); k++) {
         const json_t *name = json_array_get(v, k);
+        char field[32]; /* "methods[k]" */
+        snprintf(field, sizeof field, "methods[%zu]", k);
         if (!json_is_string(name))
-            return member_error(pb, "methods", "methods must hold integrator names (got %s)", type_name(name));
+            return member_error(pb, field, "methods must hold integrator names (got %s)", type_name(name));
         sr_scene s = *base;
         sr_error err = {{0}, {0}};
         sr_status st = sr_scene_set(&s, "integrator.method", json_string_value(name), &err);
         if (st == SR_OK)
             st = sr_scene_validate(&s, &err);
-        if (st != SR_OK)
-            return problem_from_sr(pb, st, &err);
+        if (st != SR_OK) { /* about this member when the name is what was wrong */
+            problem_from_sr(pb, st, &err);
+            if (strcmp(pb->field, "integrator.method") == 0 && !sr_method_find(json_string_value(name))) {
+                snprintf(pb->field, sizeof pb->field, "%s", field);
+                snprintf(pb->detail, sizeof pb->detail, "%s: %s", field, err.message);
+                pb->values_of = "integrator.method";
+            }
+            return -1;
+        }
         tr->scene[tr->n++] = s;
     }
     return 0;
@@ -158,8 +168,10 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
                                tr->scene[k].integrator.max_steps, app->cfg.max_steps);
     if (rc == 0) {
         double cost = 0;
-        for (size_t k = 0; k < tr->n; k++)
-            cost += srv_steps_per_ray(&tr->scene[k]);
+        for (size_t k = 0; k < tr->n; k++) /* a pixel in mode table builds the table (unless states) */
+            cost += tr->has_pixel && tr->states == 0
+                        ? srv_steps_per_ray(&tr->scene[k]) + srv_table_cost(&tr->scene[k])
+                        : srv_ray_steps(&tr->scene[k]);
         if (cost > app->cfg.max_cost)
             rc = problem_limit(pb, 422, "methods", "max-cost", app->cfg.max_cost,
                                "the estimated cost is %.3g ray-steps; this server allows at most %.3g (--max-cost)",

@@ -4,6 +4,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "symray.h"
+
 uint64_t srv_fnv1a(uint64_t h, const void *data, size_t n)
 {
     const unsigned char *p = data;
@@ -46,18 +48,14 @@ int srv_url_encode(char *out, size_t cap, size_t *len, const char *text)
     return 0;
 }
 
-static int is_alnum(char c)
-{
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9');
-}
-
 int srv_sky_name_ok(const char *name)
 {
+    sr_scene s;
+    sr_scene_defaults(&s);
     size_t n = strlen(name);
-    if (n == 0 || n > 63 || !is_alnum(name[0]))
+    if (n == 0 || n >= sizeof s.sky.image)
         return 0;
-    for (size_t i = 1; i < n; i++)
-        if (!is_alnum(name[i]) && name[i] != '_' && name[i] != '-')
-            return 0;
-    return 1;
+    memcpy(s.sky.image, name, n + 1);
+    sr_error err = {{0}, {0}};
+    return sr_scene_validate(&s, &err) == SR_OK;
 }

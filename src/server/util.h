@@ -1,6 +1,6 @@
 /* util.h — small pure helpers the daemon's modules share: the FNV-1a hash
- * behind ETags and sky content hashes, a monotonic clock, and URL
- * percent-encoding. No state, no I/O.
+ * behind ETags and sky content hashes, a monotonic clock, URL
+ * percent-encoding and the sky-name rule. No state, no I/O.
  */
 #ifndef SR_SERVER_UTIL_H
 #define SR_SERVER_UTIL_H
@@ -20,7 +20,16 @@ double srv_now(void);
  * to out[cap] at *len; returns 0, or -1 if it did not fit. */
 int srv_url_encode(char *out, size_t cap, size_t *len, const char *text);
 
-/* 1 if name matches ^[A-Za-z0-9][A-Za-z0-9_-]{0,62}$ (a stored sky). */
+/* A stored sky's name: the scene rule for sky.image (src/core/scene.c),
+ * as an ECMA-262 pattern for /openapi.json. No '/' and no leading '.', so a
+ * name cannot leave the sky directory. */
+#define SRV_SKY_NAME_PATTERN "^(?!.*\\.\\.)[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$"
+/* What sky.image must be, for problem bodies. */
+#define SRV_SKY_IMAGE_RULE "the name of a stored sky (GET /v1/skies)"
+
+/* 1 if a scene may name this sky: decided by the core's scene validation,
+ * so the names PUT /v1/skies/{name} stores are exactly the names sky.image
+ * accepts. */
 int srv_sky_name_ok(const char *name);
 
 #endif

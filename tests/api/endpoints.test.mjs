@@ -185,6 +185,18 @@ describe('GET /openapi.json', () => {
       for (const m of methods) assert.ok(body.paths[p] && body.paths[p][m], `${m} ${p}`);
   });
 
+  test('every answer a client must handle is documented: 200 replace, 304, and the 504 deadline type', async () => {
+    const { body } = await getJson(d.url + '/openapi.json');
+    const put = body.paths['/v1/skies/{name}'].put.responses;
+    assert.ok(put['201'] && put['200'], Object.keys(put).join());
+    for (const route of ['/v1/render.png', '/v1/skies/{name}', '/v1/jobs/{id}/image.png'])
+      assert.ok(body.paths[route].get.responses['304'], route);
+    const late = body.paths['/v1/render.png'].get.responses['504'];
+    assert.match(late.description, /urn:symray:problem:deadline/);
+    assert.ok(body.paths['/v1/render'].post.responses['504']);
+    assert.match(body.components.schemas.Problem.properties.type.description, /deadline/);
+  });
+
   test('the query parameters of /v1/render.png are the parameter table, with ranges and defaults', async () => {
     const { body } = await getJson(d.url + '/openapi.json');
     const params = Object.fromEntries(body.paths['/v1/render.png'].get.parameters.map(p => [p.name, p]));

@@ -238,7 +238,7 @@ const rows = [
   { name: 'query: unknown parameter', bytes: get(Q + 'camera.zoom=2'), status: 422, field: 'camera.zoom' },
   { name: 'query: __proto__', bytes: get(Q + '__proto__.x=1'), status: 422, field: '__proto__.x' },
   { name: 'query: a parameter without a value', bytes: get(Q + 'camera.fov'), status: 400, field: 'camera.fov' },
-  { name: 'query: repeated, last one bad', bytes: get(Q + 'camera.width=64&camera.width=-1'), status: 422, field: 'camera.width' },
+  { name: 'query: a repeated parameter', bytes: get(Q + 'camera.width=64&camera.width=-1'), status: 400, field: 'camera.width' },
   { name: 'query: 300 parameters', bytes: get(Q + Array.from({ length: 300 }, () => 'camera.fov=60').join('&')), status: 400 },
   { name: 'json: unknown field', bytes: json('POST', '/v1/render', '{"camera":{"zoom":2}}'), status: 422, field: 'camera.zoom' },
   // content types

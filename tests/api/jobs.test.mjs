@@ -52,7 +52,7 @@ describe('jobs', () => {
   });
 
   test('a job over the GET cost budget is accepted (jobs have their own budget)', async () => {
-    const scene = slowScene(hasMode, 96, 54, { camera: { fov: 43 } }); // about 5e6 ray-steps
+    const scene = slowScene(hasMode, 128, 72, { camera: { fov: 43 } }); // about 6.7e6 ray-steps estimated
     assert.equal((await expectProblem(await postJson(d.url + '/v1/render', scene), 422)).limit.name, 'max-cost');
     const job = await submit(scene);
     await waitFor('the big job', async () => (await getJson(d.url + job.url)).body.state === 'done', 30000);

@@ -66,7 +66,8 @@ describe('admission', () => {
     await withDaemon(['--slots', '1', '--threads', '1', '--deadline', '0.2'], async (d, hasMode) => {
       const t0 = Date.now();
       const res = await fetch(`${d.url}/v1/render.png?${slowQuery(hasMode, 320, 180)}`);
-      const body = await expectProblem(res, 504, { type: 'limit-exceeded' });
+      const body = await expectProblem(res, 504, { type: 'deadline' });
+      assert.equal(body.title, 'The render took longer than the deadline');
       assert.equal(body.limit.name, 'deadline');
       assert.ok(Date.now() - t0 < 5000);
       assert.equal(await metric(d.url, 'symray_rejections_total{reason="deadline"}'), 1);

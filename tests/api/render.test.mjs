@@ -75,10 +75,11 @@ describe('GET /v1/render.png', () => {
     await res.arrayBuffer();
   });
 
-  test('parameters apply in order: the last of a repeated one wins', async () => {
-    const res = await render(fastQuery('&camera.fov=30&camera.fov=40'));
-    assert.match(res.headers.get('content-location'), /camera\.fov=40/);
-    await res.arrayBuffer();
+  test('a repeated parameter: 400 naming it, as a repeated JSON key is', async () => {
+    const body = await expectProblem(await render(fastQuery('&camera.width=640&camera.width=320')), 400,
+      { type: 'malformed-query', field: 'camera.width' });
+    assert.match(body.detail, /camera\.width.*more than once/);
+    await expectProblem(await render(fastQuery('&camera.fov=30&camera.fov=30')), 400, { field: 'camera.fov' });
   });
 });
 
@@ -174,6 +175,24 @@ describe('scene errors are problems naming the field and the rule', () => {
     await expectProblem(await render('observer.r=0.5'), 422, { field: 'observer.r' });
   });
 
+  test('allowed describes the rule broken: the pixel area, not the width\'s range', async () => {
+    const body = await expectProblem(await postJson(d.url + '/v1/render', { camera: { width: 16384, height: 16384 } }),
+      422, { field: 'camera.width' });
+    assert.match(body.allowed, /camera\.width x camera\.height .*16777216/);
+    assert.equal(body.maximum, undefined);
+    const crop = await expectProblem(await render('camera.width=640&camera.height=360&crop.x=600&crop.width=100&crop.height=10'),
+      422, { field: 'crop.width' });
+    assert.match(crop.allowed, /crop\.x \+ crop\.width .*640/);
+  });
+
+  test('allowed for sky.image: the name of a stored sky, whether missing, unknown or malformed', async () => {
+    for (const q of ['sky.kind=image', 'sky.kind=image&sky.image=nope', 'sky.kind=image&sky.image=a..b']) {
+      const body = await expectProblem(await render(fastQuery('&' + q)), 422, { field: 'sky.image' });
+      assert.match(body.allowed, /stored sky.*GET \/v1\/skies/, q);
+      assert.equal(body.max_length, undefined, q);
+    }
+  });
+
   test('NaN and infinite numbers in JSON: 400', async () => {
     for (const text of ['{"camera":{"fov":NaN}}', '{"camera":{"fov":Infinity}}', '{"camera":{"fov":1e999}}'])
       await expectProblem(await postJson(d.url + '/v1/render', text), 400, { type: 'malformed-json' });
@@ -246,5 +265,22 @@ describe('request errors and limits', () => {
       422, { type: 'limit-exceeded' });
     assert.equal(body.limit.name, 'max-cost');
     assert.match(body.detail, /max-cost/);
+  });
+
+  test('the cost follows the hybrid step: tau = 0.0001 rg is 400 times the default cost per ray', async () => {
+    const hasMode = await sceneHasMode(d.url);
+    const body = await expectProblem(
+      await render(`integrator.tau=0.0001&camera.width=200&camera.height=100${hasMode ? '&mode=direct' : ''}`), 422,
+      { type: 'limit-exceeded' });
+    assert.equal(body.limit.name, 'max-cost');
+    const steps = Number(/x (\d+) steps each/.exec(body.detail)[1]);
+    assert.ok(steps >= 229978 / 2 && steps <= 3 * 229978, `${steps} steps per ray`); /* symray trace: 229978 */
+  });
+
+  test('mode table: building the table at a tiny step is over --max-cost too', async () => {
+    if (!(await sceneHasMode(d.url))) return;
+    const body = await expectProblem(await render('integrator.tau=0.0001&camera.width=64&camera.height=36'), 422,
+      { type: 'limit-exceeded' });
+    assert.equal(body.limit.name, 'max-cost');
   });
 });

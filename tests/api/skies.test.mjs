@@ -54,6 +54,21 @@ describe('sky images', () => {
     assert.equal(c.status, 304);
   });
 
+  test('upload names follow the scene rule: a \'.\' is fine, the file stays in the sky directory', async () => {
+    const created = await put('m31.v2', sky(5, 6, 7));
+    assert.equal(created.status, 201, await created.clone().text());
+    assert.ok(existsSync(path.join(dataDir, 'skies', 'm31.v2.png')));
+    assert.equal((await renderWith('m31.v2')).status, 200);
+    assert.equal((await fetch(`${d.url}/v1/skies/m31.v2`, { method: 'DELETE' })).status, 204);
+    const bad = await expectProblem(await put('a..b', sky(0, 0, 0)), 422, { type: 'invalid-sky-name', field: 'name' });
+    const { body: api } = await getJson(d.url + '/openapi.json');
+    const pattern = api.paths['/v1/skies/{name}'].put.parameters.find(p => p.name === 'name').schema.pattern;
+    assert.equal(bad.allowed, pattern);
+    const re = new RegExp(pattern);
+    for (const ok of ['m31.v2', 'a', 'A_b-c.d', 'x'.repeat(63)]) assert.ok(re.test(ok), ok);
+    for (const no of ['a..b', '.a', '-a', 'a/b', 'x'.repeat(64), '']) assert.ok(!re.test(no), no);
+  });
+
   test('DELETE removes a sky (204); then it is unknown to scenes (422) and to GET (404)', async () => {
     assert.equal((await put('gone', sky(1, 2, 3))).status, 201);
     assert.equal((await fetch(`${d.url}/v1/skies/gone`, { method: 'DELETE' })).status, 204);
@@ -64,7 +79,7 @@ describe('sky images', () => {
   });
 
   test('bad uploads: name, content type, signature, size and dimensions are checked', async () => {
-    for (const name of ['-dash', 'a.b', 'x'.repeat(64), 'a%20b'])
+    for (const name of ['-dash', '.hidden', 'a..b', 'x'.repeat(64), 'a%20b'])
       await expectProblem(await put(name, sky(0, 0, 0)), 422, { type: 'invalid-sky-name' });
     const dots = await rawRequest(d.url, 'PUT /v1/skies/.. HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n' +
       'Content-Length: 3\r\nConnection: close\r\n\r\nabc');

@@ -72,7 +72,7 @@ describe('POST /v1/trace', () => {
     await expectProblem(await trace({ pixel: [700, 2] }), 422, { field: 'pixel' });
     await expectProblem(await trace({ direction: [0, 0, 0] }), 422, { field: 'direction' });
     await expectProblem(await trace({ direction: [1, 'x', 0] }), 422, { field: 'direction' });
-    await expectProblem(await trace({ pixel: [1, 1], methods: ['euler'] }), 422, { field: 'integrator.method' });
+    await expectProblem(await trace({ pixel: [1, 1], methods: ['euler'] }), 422, { field: 'methods[0]' });
     await expectProblem(await trace({ pixel: [1, 1], methods: [] }), 422, { field: 'methods' });
     const limit = await expectProblem(await trace({ pixel: [1, 1], states: 51 }), 422, { field: 'states' });
     assert.equal(limit.limit.name, 'max-trace-states');
@@ -82,5 +82,25 @@ describe('POST /v1/trace', () => {
     assert.match(bad.detail, /byte offset/);
     await expectProblem(await trace('{"pixel": [1, 1], "pixel": [2, 2]}'), 400, { type: 'malformed-json' });
     await expectProblem(await trace('[1, 2]'), 422);
+  });
+
+  test('an unknown name in methods: 422 naming that member and listing the valid names', async () => {
+    const reg = await (await fetch(d.url + '/v1/integrators')).json();
+    const names = reg.integrators.map(m => m.name);
+    const body = await expectProblem(await trace({ pixel: [1, 1], methods: ['rk4', 'foo'] }), 422,
+      { field: 'methods[1]' });
+    assert.equal(body.pointer, '/methods/1');
+    assert.deepEqual(body.allowed_values, names);
+    for (const n of names) assert.ok(body.detail.includes(n), `${n} in ${body.detail}`);
+    assert.match(body.detail, /methods\[1\]/);
+    assert.match(body.detail, /"foo"/);
+  });
+
+  test('a pixel looked up in the deflection table costs the table: a tiny step is over --max-cost', async () => {
+    const table = await fetch(d.url + '/openapi.json').then(r => r.json());
+    if (!table.components.schemas.Scene.properties.mode) return; /* no tables in this build */
+    const body = await expectProblem(await trace({ pixel: [1, 1], integrator: { tau: 0.00001 } }), 422,
+      { type: 'limit-exceeded' });
+    assert.equal(body.limit.name, 'max-cost');
   });
 });

@@ -1,0 +1,57 @@
+// cost.test.mjs — the cost estimate behind --max-cost against what renders
+// take: for each scene the estimated steps per ray (from the refusal of a
+// daemon whose budget is 1) must be at least the measured mean steps per ray
+// (X-Symray-Steps / X-Symray-Rays of a direct render) and at most 3 times it.
+import assert from 'node:assert/strict';
+import { after, before, describe, test } from 'node:test';
+
+import { expectProblem, sceneHasMode, startDaemon } from './helpers.mjs';
+
+let estimator, renderer, direct;
+before(async () => {
+  [estimator, renderer] = await Promise.all([startDaemon(['--max-cost', '1']), startDaemon(['--cache-bytes', '0'])]);
+  direct = (await sceneHasMode(renderer.url)) ? '&mode=direct' : '';
+});
+after(async () => {
+  assert.equal((await estimator.stop()).code, 0);
+  assert.equal((await renderer.stop()).code, 0);
+});
+
+const query = extra => `camera.width=16&camera.height=9${direct}${extra}`;
+
+async function estimated(extra) {
+  const body = await expectProblem(await fetch(`${estimator.url}/v1/render.png?${query(extra)}`), 422,
+    { type: 'limit-exceeded' });
+  assert.equal(body.limit.name, 'max-cost');
+  return Number(/x (\d+) steps each/.exec(body.detail)[1]);
+}
+
+async function measured(extra) {
+  const res = await fetch(`${renderer.url}/v1/render.png?${query(extra)}`);
+  assert.equal(res.status, 200, await res.clone().text());
+  await res.arrayBuffer();
+  return Number(res.headers.get('x-symray-steps')) / Number(res.headers.get('x-symray-rays'));
+}
+
+describe('the cost estimate brackets the measured steps per ray', () => {
+  const scenes = {
+    'the default scene (hybrid, tau 0.04 rg)': '',
+    'a hybrid step ten times smaller': '&integrator.tau=0.004',
+    'rg = 0.5 (the default step follows rg)': '&rg=0.5',
+    'rg = 0.5 with the paper\'s tau = 0.01': '&rg=0.5&integrator.tau=0.01',
+    'a sky sphere at 1e6': '&sky.radius=1e6',
+    'dopri5 at its default tolerance': '&integrator.method=dopri5',
+    'dopri5 at tolerance 1e-6': '&integrator.method=dopri5&integrator.tolerance=1e-6',
+    'dopri5 at tolerance 1e-13': '&integrator.method=dopri5&integrator.tolerance=1e-13',
+    'dopri5: the first step hardly matters': '&integrator.method=dopri5&integrator.tau=0.0004',
+  };
+  for (const [name, extra] of Object.entries(scenes))
+    test(name, async () => {
+      const [est, mean] = await Promise.all([estimated(extra), measured(extra)]);
+      assert.ok(est >= mean && est <= 3 * mean, `estimated ${est} steps per ray, measured ${mean.toFixed(1)}`);
+    });
+
+  test('the estimate never exceeds integrator.max_steps', async () => {
+    assert.equal(await estimated('&integrator.tau=0.0001&integrator.max_steps=5000'), 5000);
+  });
+});
