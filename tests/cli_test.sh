@@ -61,7 +61,7 @@ if expect_exit bad_option 2 "$symray" render --no-such-option -o "$work/x.png" &
     expect_exit no_output 2 "$symray" render --width 32 --height 18 &&
     expect_exit bench_unknown 2 "$symray" bench no-such-report &&
     expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q 'only --quick' "$work/err" &&
-    expect_exit output_kind 2 "$symray" render --output x.png && grep -q '^symray: output: ' "$work/err" &&
+    expect_exit output_kind 2 "$symray" render --output x.png && grep -q '^symray: output must be one of' "$work/err" &&
     expect_exit no_out 2 "$symray" render --width 8 --height 8 && grep -q '^symray: -o: ' "$work/err"; then
     pass "bad usage exits 2"
 else

@@ -32,7 +32,10 @@ static int exit_code_for(sr_status st)
 static int report(sr_status st, const sr_error *err)
 {
     const char *message = err->message[0] ? err->message : sr_status_name(st);
-    if (err->field[0])
+    size_t n = strlen(err->field);
+    if (n && strncmp(message, err->field, n) == 0 && message[n] == ' ')
+        fprintf(stderr, "symray: %s\n", message); /* the message names its field already */
+    else if (n)
         fprintf(stderr, "symray: %s: %s\n", err->field, message);
     else
         fprintf(stderr, "symray: %s\n", message);
