@@ -187,7 +187,8 @@ static sr_step_status exact_step(loop_ctx *c, const double y0[SR_DIM], double h,
  * method, so a good first guess saves most of them. */
 static double hermite_root(double r0, double v0, double r1, double v1, double h, double R)
 {
-    double t = (R - r0) / (r1 - r0), a = h * v0, b = h * v1;
+    const double linear = (R - r0) / (r1 - r0), a = h * v0, b = h * v1;
+    double t = linear;
     for (int it = 0; it < 8; it++) {
         double t2 = t * t, t3 = t2 * t;
         double p = (2 * t3 - 3 * t2 + 1) * r0 + (t3 - 2 * t2 + t) * a + (-2 * t3 + 3 * t2) * r1 + (t3 - t2) * b;
@@ -201,9 +202,11 @@ static double hermite_root(double r0, double v0, double r1, double v1, double h,
             return tn;
         t = tn;
     }
-    double lin = (R - r0) / (r1 - r0);
-    return t > 0 && t < 1 ? t : lin;
+    return t > 0 && t < 1 ? t : linear;
 }
+
+/* dr/ds of a phase state: -f pr (NOTES.md). */
+static double radial_speed(double rg, const double ph[SR_DIM]) { return -(1.0 - rg / ph[SR_R]) * ph[SR_PR]; }
 
 /* Lands on r = R: finds h* in (0, h] with r(step(y0, h*)) = R by Newton on
  * the step length (dr/ds from the end state), bracketed by [lo, hi], from
@@ -213,8 +216,8 @@ static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], const double ph
                            const double ph1[SR_DIM], double R, double y[SR_DIM])
 {
     double rg = c->sys.rg;
-    double v0 = -(1.0 - rg / ph0[SR_R]) * ph0[SR_PR], v1 = -(1.0 - rg / ph1[SR_R]) * ph1[SR_PR];
-    double lo = 0, hi = h, x = h * hermite_root(ph0[SR_R], v0, ph1[SR_R], v1, h, R);
+    double lo = 0, hi = h;
+    double x = h * hermite_root(ph0[SR_R], radial_speed(rg, ph0), ph1[SR_R], radial_speed(rg, ph1), h, R);
     sr_step_status st = SR_STEP_OK;
     for (int it = 0; it < 30; it++) {
         st = exact_step(c, y0, x, y);
@@ -223,7 +226,7 @@ static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], const double ph
         double ph[SR_DIM];
         phase_of(c, y, ph);
         double g = ph[SR_R] - R;
-        double drds = -(1.0 - rg / ph[SR_R]) * ph[SR_PR];
+        double drds = radial_speed(rg, ph);
         double rate = angular_momentum(c->sys.frame, ph) / (ph[SR_R] * ph[SR_R]); /* angle per unit s */
         if (fabs(g) <= 4e-16 * R || (drds > 0 && rate * fabs(g) <= LAND_ANGLE_TOL * drds && fabs(g) <= 1e-9 * R))
             return SR_STEP_OK;
