@@ -705,17 +705,14 @@ static int run_all_reports(int argc, char **argv)
             return 2;
         }
     }
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
+    double started = seconds_now();
     char precision[] = "precision", paper[] = "paper", quick_flag[] = "--quick";
     char *pr_argv[] = {precision, quick ? quick_flag : NULL, NULL};
     char *pa_argv[] = {paper, quick ? quick_flag : NULL, NULL};
     int code = symray_bench_precision_main(1 + quick, pr_argv);
     if (code == 0)
         code = symray_bench_paper_main(1 + quick, pa_argv);
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    fprintf(stderr, "symray: bench all: %s in %.0f s\n", code == 0 ? "done" : "failed",
-            (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec));
+    fprintf(stderr, "symray: bench all: %s in %.0f s\n", code == 0 ? "done" : "failed", seconds_now() - started);
     return code;
 }
 

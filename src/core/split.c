@@ -204,8 +204,11 @@ static const double w_kahanli8[] = {
     -0.39590389413323757734, 0.15884190655515560090,  -0.38947496264484728641, 0.56116298177510838456,
     0.13020248308889008088};
 
-static const composition c_s2 = {1, w_s2}, c_y4 = {3, w_yoshida4}, c_suzuki5 = {5, w_suzuki5},
-                         c_y6 = {7, w_yoshida6}, c_kl6 = {9, w_kahanli6}, c_kl8 = {17, w_kahanli8};
+/* The stage count is the weights' own length. */
+#define COMPOSITION(w) {(int)(sizeof w / sizeof w[0]), w}
+static const composition c_s2 = COMPOSITION(w_s2), c_y4 = COMPOSITION(w_yoshida4),
+                         c_suzuki5 = COMPOSITION(w_suzuki5), c_y6 = COMPOSITION(w_yoshida6),
+                         c_kl6 = COMPOSITION(w_kahanli6), c_kl8 = COMPOSITION(w_kahanli8);
 
 /* ---- the registry rows ---- */
 
