@@ -77,7 +77,8 @@ const char *bench_kind_name(bench_kind k);
 
 /* ---------------------------------------------------------------- helpers */
 
-double bench_cpu_seconds(void); /* CLOCK_THREAD_CPUTIME_ID */
+double bench_cpu_seconds(void);  /* CLOCK_THREAD_CPUTIME_ID */
+double bench_wall_seconds(void); /* CLOCK_MONOTONIC */
 double bench_angle_between(const double a[3], const double b[3]);
 /* Median of n values (sorts v in place). */
 double bench_median(double *v, size_t n);

@@ -91,6 +91,13 @@ int bench_ray_set_build(bench_ray_set *set, unsigned kinds)
     return 0;
 }
 
+double bench_wall_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 double bench_cpu_seconds(void)
 {
     struct timespec ts;

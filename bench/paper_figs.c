@@ -790,16 +790,10 @@ static void write_ladder(FILE *md, const fig_ladder *L)
 
 /* ---------------------------------------------------------------- entry */
 
-static double wall_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 int bench_paper_figures(const char *out, int quick, FILE *md)
 {
-    const double started = wall_seconds();
+    const double started = bench_wall_seconds();
     char machine[320];
     bench_machine(machine, sizeof machine);
     sr_sky *stars = sr_sky_new_stars();
@@ -824,7 +818,7 @@ int bench_paper_figures(const char *out, int quick, FILE *md)
         write_four(md, &four);
         write_ladder(md, &ladder);
         fprintf(md, "\nMaking these image figures took %.0f s of wall time in this run (Fig. 2/3 above: the "
-                    "rest of the run).\n", wall_seconds() - started);
+                    "rest of the run).\n", bench_wall_seconds() - started);
     }
     free(sf);
     sr_sky_free(stars);

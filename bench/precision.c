@@ -644,12 +644,6 @@ static void usage(FILE *f)
                "               repeatable; for experiments (write them elsewhere with --out).\n");
 }
 
-static double wall_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return ts.tv_sec + 1e-9 * ts.tv_nsec;
-}
 
 int symray_bench_precision_main(int argc, char **argv)
 {
@@ -676,7 +670,7 @@ int symray_bench_precision_main(int argc, char **argv)
         perror(out);
         return 1;
     }
-    double t0 = wall_seconds(), c0 = bench_cpu_seconds();
+    double t0 = bench_wall_seconds(), c0 = bench_cpu_seconds();
     run_info ri;
     bench_load(ri.load_start, sizeof ri.load_start);
     bench_ray_set *set = malloc(sizeof *set);
@@ -699,7 +693,7 @@ int symray_bench_precision_main(int argc, char **argv)
     for (int i = 0; i < n; i++) {
         sweep(&fams[i], set, &st);
         fprintf(stderr, "bench_precision: %-32s %2d points  [%.0f s]\n", fams[i].name, fams[i].n_points,
-                wall_seconds() - t0);
+                bench_wall_seconds() - t0);
     }
     /* refine the contenders for each target: the three cheapest families, and
      * the cheapest explicit symplectic, fixed-step symplectic and other */
@@ -727,7 +721,7 @@ int symray_bench_precision_main(int argc, char **argv)
         for (int c = 0; c < nc; c++)
             refine(&fams[cand[c]], target, set, &st);
     }
-    fprintf(stderr, "bench_precision: refined the targets  [%.0f s]\n", wall_seconds() - t0);
+    fprintf(stderr, "bench_precision: refined the targets  [%.0f s]\n", bench_wall_seconds() - t0);
 
     if (write_csv(out, fams, n) != 0 || write_plot_data(out, fams, n) != 0)
         goto done;
@@ -744,13 +738,13 @@ int symray_bench_precision_main(int argc, char **argv)
     if (!f)
         goto done;
     bench_load(ri.load_end, sizeof ri.load_end);
-    ri.wall_s = wall_seconds() - t0;
+    ri.wall_s = bench_wall_seconds() - t0;
     ri.cpu_s = bench_cpu_seconds() - c0;
     write_readme(f, fams, n, &st, &ri, n_planar, n_global, plotted);
     fclose(f);
     printf("bench_precision: wrote %s/README.md, precision.csv%s (%.0f s)\n", out,
            plotted ? ", precision_all.png, precision_ordinary.png" : " (no plots: gnuplot failed)",
-           wall_seconds() - t0);
+           bench_wall_seconds() - t0);
     code = 0;
 done:
     free(set);
