@@ -77,6 +77,8 @@ static int is_sky_name(const char *name, size_t cap)
     return strstr(name, "..") == NULL;
 }
 
+int sr_sky_name_valid(const char *name) { return is_sky_name(name, strlen(name) + 1); }
+
 /* A copy fit to quote in a message: printable ASCII, '?' for anything else. */
 static void quotable(char *out, size_t cap, const char *in, size_t in_cap)
 {

@@ -261,6 +261,10 @@ void sr_scene_defaults(sr_scene *s);
 void sr_scene_sync_tau(sr_scene *s);
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
+/* 1 if name may be sky.image, the name of a stored sky:
+ * ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ with no "..", so it names a file in one
+ * directory and nothing outside it. */
+int sr_sky_name_valid(const char *name);
 
 /* The window a render draws, in full-image pixels: the crop, or the whole
  * image when there is none. Any pointer may be NULL. */

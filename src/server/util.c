@@ -48,14 +48,4 @@ int srv_url_encode(char *out, size_t cap, size_t *len, const char *text)
     return 0;
 }
 
-int srv_sky_name_ok(const char *name)
-{
-    sr_scene s;
-    sr_scene_defaults(&s);
-    size_t n = strlen(name);
-    if (n == 0 || n >= sizeof s.sky.image)
-        return 0;
-    memcpy(s.sky.image, name, n + 1);
-    sr_error err = {{0}, {0}};
-    return sr_scene_validate(&s, &err) == SR_OK;
-}
+int srv_sky_name_ok(const char *name) { return sr_sky_name_valid(name); }

@@ -27,8 +27,8 @@ int srv_url_encode(char *out, size_t cap, size_t *len, const char *text);
 /* What sky.image must be, for problem bodies. */
 #define SRV_SKY_IMAGE_RULE "the name of a stored sky (GET /v1/skies)"
 
-/* 1 if a scene may name this sky: decided by the core's scene validation,
- * so the names PUT /v1/skies/{name} stores are exactly the names sky.image
+/* 1 if a scene may name this sky: the core's rule (sr_sky_name_valid), so
+ * the names PUT /v1/skies/{name} stores are exactly the names sky.image
  * accepts. */
 int srv_sky_name_ok(const char *name);
 
