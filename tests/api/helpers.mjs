@@ -181,3 +181,37 @@ export function slowScene(hasMode, width, height, extra = {}) {
 export function slowQuery(hasMode, width, height, extra = '') {
   return `camera.width=${width}&camera.height=${height}${hasMode ? '&mode=direct' : ''}${extra}`;
 }
+
+// Decodes an 8-bit RGB (colour type 2), non-interlaced PNG — what symray
+// writes — into { width, height, rgb: Buffer of width * height * 3 }.
+export function decodePngRgb(buf) {
+  const { width, height } = pngSize(buf);
+  assert.equal(buf[24], 8, 'bit depth 8');
+  assert.equal(buf[25], 2, 'colour type RGB');
+  assert.equal(buf[28], 0, 'not interlaced');
+  const idat = [];
+  for (let at = 8; at < buf.length;) {
+    const len = buf.readUInt32BE(at), type = buf.toString('latin1', at + 4, at + 8);
+    if (type === 'IDAT') idat.push(buf.subarray(at + 8, at + 8 + len));
+    at += 12 + len;
+  }
+  const raw = zlib.inflateSync(Buffer.concat(idat));
+  const stride = width * 3, rgb = Buffer.alloc(stride * height);
+  for (let y = 0; y < height; y++) {
+    const f = raw[y * (stride + 1)], line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    for (let x = 0; x < stride; x++) {
+      const a = x >= 3 ? rgb[y * stride + x - 3] : 0, b = y > 0 ? rgb[(y - 1) * stride + x] : 0;
+      const c = x >= 3 && y > 0 ? rgb[(y - 1) * stride + x - 3] : 0;
+      let p = 0;
+      if (f === 1) p = a;
+      else if (f === 2) p = b;
+      else if (f === 3) p = (a + b) >> 1;
+      else if (f === 4) {
+        const pa = Math.abs(b - c), pb = Math.abs(a - c), pc = Math.abs(a + b - 2 * c);
+        p = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      rgb[y * stride + x] = (line[x] + p) & 0xff;
+    }
+  }
+  return { width, height, rgb };
+}
