@@ -55,7 +55,8 @@ add_library(symray_core STATIC
   src/core/camera.c
   src/core/sky.c
   src/core/table.c
-  src/core/render.c)
+  src/core/render.c
+  src/core/estimate.c)
 target_include_directories(symray_core PUBLIC src/core)
 target_link_libraries(symray_core PUBLIC OpenMP::OpenMP_C Threads::Threads m)
 
@@ -66,6 +67,7 @@ add_library(symray_io STATIC
   src/io/png_io.c
   src/io/bsc.c
   src/io/trace_json.c
+  src/io/integrators_json.c
   src/io/request.c)
 target_include_directories(symray_io PUBLIC src/io)
 target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG)

@@ -85,7 +85,7 @@ fi
 
 # --- the integrator registry -------------------------------------------------
 if expect_exit integrators_json 0 "$symray" integrators --json &&
-    python3 -c 'import json, sys; print("\n".join(m["name"] for m in json.load(sys.stdin)))' \
+    python3 -c 'import json, sys; print("\n".join(m["name"] for m in json.load(sys.stdin)["integrators"]))' \
         <"$work/out" >"$work/names" &&
     expect_exit integrators 0 "$symray" integrators; then
     missing=""

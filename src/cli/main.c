@@ -631,34 +631,9 @@ static int print_methods_table(void)
     return fflush(stdout) == 0 ? EXIT_SUCCESS : EXIT_RUNTIME;
 }
 
-static json_t *method_json(const sr_method *m, const sr_method *default_method)
-{
-    json_t *frames = json_array();
-    if (!frames)
-        return NULL;
-    const sr_frame all_frames[] = {SR_FRAME_PLANAR, SR_FRAME_GLOBAL};
-    for (size_t k = 0; k < sizeof all_frames / sizeof all_frames[0]; k++)
-        if (m->frames & (1u << all_frames[k]))
-            json_array_append_new(frames, json_string(sr_frame_name(all_frames[k])));
-    return json_pack("{s:s, s:s?, s:i, s:b, s:b, s:b, s:b, s:b, s:o, s:b}", "name", m->name,
-                     "summary", m->summary, "order", m->order, "explicit",
-                     (m->flags & SR_METHOD_EXPLICIT) != 0, "implicit", (m->flags & SR_METHOD_IMPLICIT) != 0,
-                     "symplectic", (m->flags & SR_METHOD_SYMPLECTIC) != 0, "adaptive",
-                     (m->flags & SR_METHOD_ADAPTIVE) != 0, "closed_form",
-                     (m->flags & SR_METHOD_CLOSED_FORM) != 0, "frames", frames, "default",
-                     m == default_method);
-}
-
 static int print_methods_json(void)
 {
-    sr_integration defaults;
-    sr_integration_defaults(&defaults);
-    json_t *list = json_array();
-    int ok = list != NULL;
-    for (size_t k = 0; ok && k < sr_method_count(); k++)
-        ok = json_array_append_new(list, method_json(sr_method_at(k), defaults.method)) == 0;
-    char *text = ok ? json_dumps(list, JSON_COMPACT) : NULL;
-    json_decref(list);
+    char *text = sr_integrators_to_json(); /* the bytes GET /v1/integrators answers */
     if (!text) {
         fprintf(stderr, "symray: out of memory\n");
         return EXIT_RUNTIME;

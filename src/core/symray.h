@@ -263,8 +263,10 @@ void sr_scene_sync_tau(sr_scene *s);
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
 /* 1 if name may be sky.image, the name of a stored sky:
  * ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ with no "..", so it names a file in one
- * directory and nothing outside it. */
+ * directory and nothing outside it. SR_SKY_NAME_PATTERN is the same rule as
+ * an ECMA-262 pattern, published in /openapi.json for clients to check with. */
 int sr_sky_name_valid(const char *name);
+#define SR_SKY_NAME_PATTERN "^(?!.*\\.\\.)[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$"
 
 /* The window a render draws, in full-image pixels: the crop, or the whole
  * image when there is none. Any pointer may be NULL. */
@@ -276,6 +278,26 @@ void sr_scene_window(const sr_scene *s, int *x, int *y, int *width, int *height)
  * global renders direct, and *reason (if not NULL) says why; otherwise
  * *reason is NULL and the scene's own mode is returned. */
 sr_mode sr_scene_effective_mode(const sr_scene *s, const char **reason);
+
+/* -------------------------------------------------------------- the cost
+ * What a render will cost before it runs, in ray-steps (src/core/estimate.c
+ * says how the model was calibrated): the one cost model that admission,
+ * the service's estimate endpoint and the page read. */
+
+typedef struct {
+    sr_mode mode;         /* the mode that will answer (sr_scene_effective_mode) */
+    double rays;          /* samples drawn: window pixels x samples^2 */
+    double ray_steps;     /* expected steps to trace one sample directly */
+    double steps_per_ray; /* per sample of this render: 1 for a table lookup, else ray_steps */
+    double table_steps;   /* building the deflection table the render needs (0: none) */
+    double cost;          /* rays x steps_per_ray + table_steps */
+} sr_estimate;
+
+/* Expected steps to trace one ray of the scene (by its step rule, tau or
+ * tolerance and distances; at most integrator.max_steps; 1 when nothing is
+ * integrated). */
+double sr_estimate_ray_steps(const sr_scene *s);
+void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
 
 /* ---------------------------------------------------------------- camera */
 

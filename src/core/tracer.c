@@ -10,13 +10,10 @@
 #include <string.h>
 
 #include "integrator.h"
+#include "policy.h"
 
 static const double PI = 3.14159265358979323846;
 
-/* Sky at infinity: integrate until the ray is outgoing beyond
- * max(TAIL_K * b, TAIL_MIN_R * rg), then add the weak-field tail. */
-#define TAIL_K 10.0
-#define TAIL_MIN_R 20.0
 /* Global frame: more than this much phi in one step means the step cannot
  * resolve a pole passage (the H5 flow divides by sin^2 th). */
 #define POLE_MAX_DPHI 1.0
@@ -57,7 +54,7 @@ static void any_perpendicular(const double e[3], double out[3])
 
 /* Remaining swept angle from radius r to infinity of an outgoing ray with
  * impact parameter b: phi = int_0^w0 dw / sqrt(1 - w^2 + eps w^3), w0 = b/r,
- * eps = rg/b, expanded to second order in eps (w0 <= 1/TAIL_K):
+ * eps = rg/b, expanded to second order in eps (w0 <= 1/SR_TAIL_K):
  *   asin w0 - (eps/2)(1/c + c - 2) + (3/8) eps^2 (w0^7/7 + 5 w0^9/18 + 35 w0^11/88),
  * c = sqrt(1 - w0^2). The dropped third-order term is below 1e-12 rad. */
 static double weak_field_tail(double rg, double r, double b)
@@ -80,7 +77,7 @@ static double policy_step(const sr_integration *in, double rg, double r)
 {
     if (in->step == SR_STEP_FIXED)
         return in->tau;
-    double g = r > 4.0 * rg ? r / (4.0 * rg) : 1.0;
+    double g = r > SR_HYBRID_NEAR * rg ? r / (SR_HYBRID_NEAR * rg) : 1.0;
     double f3 = 3.0 * (1.0 - rg / r); /* 1 on the photon sphere */
     return in->tau * g * (f3 < 1.0 ? f3 * f3 : 1.0);
 }
@@ -414,7 +411,7 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_r
             break;
         }
         double b_now = angular_momentum(frame, ph) / ph[SR_PT];
-        if (!inward && isinf(R) && r >= fmax(TAIL_K * b_now, TAIL_MIN_R * rg)) {
+        if (!inward && isinf(R) && r >= fmax(SR_TAIL_K * b_now, SR_TAIL_MIN_R * rg)) {
             double tangent[3], b = b_now;
             unit_tangent(frame, ph, e1, e2, tangent);
             unit_position(frame, ph, e1, e2, pos);

@@ -94,6 +94,7 @@ static const row rows[] = {
                    "than observer.r; null (text: inf) puts the sky at infinity."},
      .kind = AT_DOUBLE, .offset = AT(sky.radius)},
     {.p = {.path = "sky.image", .type = SR_PARAM_STRING, .unit = "", .min = 0, .max = 63,
+           .pattern = SR_SKY_NAME_PATTERN,
            .help = "Name of a stored equirectangular sky for kind image: a letter or digit, "
                    "then letters, digits, '_', '.' or '-'."},
      .kind = AT_CHARS, .offset = AT(sky.image), .size = SIZE_OF(sky.image)},

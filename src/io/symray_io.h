@@ -32,6 +32,7 @@ typedef struct {
     const char *const *choices; /* ENUM: NULL-terminated names */
     const char *help;
     int nullable;         /* JSON null allowed (sky.radius: infinity; camera.forward: toward the hole) */
+    const char *pattern;  /* STRING: the ECMA-262 pattern a non-empty value matches (the core checks it), or NULL */
 } sr_param;
 
 size_t sr_param_count(void);
@@ -115,6 +116,15 @@ typedef struct {
  * sr_trace_to_json writes what this writes with mode NULL. */
 char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
                             const sr_ray_state *states, size_t n_states, const sr_trace_mode *mode);
+
+/* ------------------------------------------------------ the registry */
+
+/* The integrator registry as one JSON object: {"integrators": [{name,
+ * summary, order, explicit, implicit, symplectic, adaptive, closed_form,
+ * frames, default}], "default": {method, frame, step, tau}} (tau for rg = 1),
+ * compact. `symray integrators --json` and GET /v1/integrators both write
+ * these bytes. malloc'd; NULL on allocation failure. */
+char *sr_integrators_to_json(void);
 
 /* ------------------------------------------------- the shared request path
  * The CLI and the server both go through these, so `symray render` and

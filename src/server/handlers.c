@@ -211,6 +211,39 @@ enum MHD_Result h_trace(srv_request *r)
     return out ? reply_json_exact(r, 200, out, NULL) : problem(r, &pb);
 }
 
+/* ------------------------------------------------------------ estimate */
+
+static enum MHD_Result reply_estimate(srv_request *r, const sr_scene *scene)
+{
+    srv_problem pb;
+    json_t *o = render_estimate_json(r->app, scene, &pb);
+    return o ? reply_json(r, 200, o, NULL) : problem(r, &pb);
+}
+
+enum MHD_Result h_estimate_get(srv_request *r)
+{
+    kv_list *q = calloc(1, sizeof *q);
+    sr_scene scene;
+    srv_problem pb;
+    if (!q)
+        return MHD_NO;
+    MHD_get_connection_values(r->conn, MHD_GET_ARGUMENT_KIND, collect_kv, q);
+    int rc = q->overflow ? problem_set(&pb, 400, "malformed-query", "Malformed query", "",
+                                       "at most %zu query parameters", sizeof q->kv / sizeof q->kv[0])
+                         : srv_scene_from_query(q->kv, q->n, &scene, &pb);
+    free(q);
+    return rc == 0 ? reply_estimate(r, &scene) : problem(r, &pb);
+}
+
+enum MHD_Result h_estimate_post(srv_request *r)
+{
+    sr_scene scene;
+    srv_problem pb;
+    if (srv_scene_from_json(r->body ? r->body : "", r->body_len, &scene, &pb) != 0)
+        return problem(r, &pb);
+    return reply_estimate(r, &scene);
+}
+
 /* ---------------------------------------------------------------- jobs */
 
 enum MHD_Result h_job_post(srv_request *r)
@@ -370,28 +403,7 @@ enum MHD_Result h_version(srv_request *r)
 
 enum MHD_Result h_integrators(srv_request *r)
 {
-    sr_integration defaults;
-    sr_integration_defaults(&defaults);
-    json_t *list = json_array();
-    for (size_t k = 0; list && k < sr_method_count(); k++) {
-        const sr_method *m = sr_method_at(k);
-        json_t *frames = json_array();
-        if (m->frames & SR_FRAMES_PLANAR)
-            json_array_append_new(frames, json_string(sr_frame_name(SR_FRAME_PLANAR)));
-        if (m->frames & SR_FRAMES_GLOBAL)
-            json_array_append_new(frames, json_string(sr_frame_name(SR_FRAME_GLOBAL)));
-        json_array_append_new(
-            list, json_pack("{s:s, s:s?, s:i, s:b, s:b, s:b, s:b, s:b, s:o, s:b}", "name", m->name, "summary",
-                            m->summary, "order", m->order, "explicit", (m->flags & SR_METHOD_EXPLICIT) != 0,
-                            "implicit", (m->flags & SR_METHOD_IMPLICIT) != 0, "symplectic",
-                            (m->flags & SR_METHOD_SYMPLECTIC) != 0, "adaptive", (m->flags & SR_METHOD_ADAPTIVE) != 0,
-                            "closed_form", (m->flags & SR_METHOD_CLOSED_FORM) != 0, "frames", frames, "default",
-                            m == defaults.method));
-    }
-    json_t *o = json_pack("{s:o, s:{s:s?, s:s, s:s, s:f}}", "integrators", list, "default", "method",
-                          defaults.method ? defaults.method->name : NULL, "frame", sr_frame_name(defaults.frame),
-                          "step", sr_step_policy_name(defaults.step), "tau", defaults.tau);
-    return reply_json(r, 200, o, NULL);
+    return reply_json_text(r, 200, sr_integrators_to_json(), NULL);
 }
 
 enum MHD_Result h_static(srv_request *r)

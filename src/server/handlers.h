@@ -20,6 +20,8 @@ enum MHD_Result h_sky_delete(srv_request *r);
 enum MHD_Result h_render_get(srv_request *r);
 enum MHD_Result h_render_post(srv_request *r);
 enum MHD_Result h_trace(srv_request *r);
+enum MHD_Result h_estimate_get(srv_request *r);
+enum MHD_Result h_estimate_post(srv_request *r);
 enum MHD_Result h_job_post(srv_request *r);
 enum MHD_Result h_job_get(srv_request *r);
 enum MHD_Result h_job_delete(srv_request *r);

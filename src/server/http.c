@@ -75,11 +75,8 @@ enum MHD_Result reply_text(srv_request *r, unsigned status, const char *type, ch
     return resp ? send_response(r, status, resp, len, headers) : MHD_NO;
 }
 
-static enum MHD_Result json_reply(srv_request *r, unsigned status, json_t *body, const srv_header *headers,
-                                  int precision)
+enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, const srv_header *headers)
 {
-    char *text = body ? json_dumps(body, JSON_COMPACT | JSON_ENSURE_ASCII | JSON_REAL_PRECISION(precision)) : NULL;
-    json_decref(body);
     if (!text) {
         srv_problem pb;
         problem_set(&pb, 503, "out-of-memory", "Server out of memory", "", "out of memory writing JSON");
@@ -96,8 +93,15 @@ static enum MHD_Result json_reply(srv_request *r, unsigned status, json_t *body,
     if (!has_cache_control && status < 400)
         merged[n++] = (srv_header){MHD_HTTP_HEADER_CACHE_CONTROL, "no-store"};
     merged[n] = (srv_header){NULL, NULL};
-    headers = merged;
-    return reply_text(r, status, "application/json", text, headers);
+    return reply_text(r, status, "application/json", text, merged);
+}
+
+static enum MHD_Result json_reply(srv_request *r, unsigned status, json_t *body, const srv_header *headers,
+                                  int precision)
+{
+    char *text = body ? json_dumps(body, JSON_COMPACT | JSON_ENSURE_ASCII | JSON_REAL_PRECISION(precision)) : NULL;
+    json_decref(body);
+    return reply_json_text(r, status, text, headers);
 }
 
 enum MHD_Result reply_json(srv_request *r, unsigned status, json_t *body, const srv_header *headers)

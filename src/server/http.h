@@ -32,6 +32,8 @@ typedef struct srv_route {
     const char *pattern;  /* "/v1/jobs/{id}": one {segment}; "/ *" (no space): any path outside /v1/ */
     srv_handler handler;
     srv_body_kind body;
+    const char *body_schema; /* BODY_JSON: its schema in /openapi.json ("Scene", "TraceRequest") */
+    int scene_query;         /* 1: the query parameters are a scene's dotted paths (/openapi.json lists them) */
     int (*precheck)(const struct srv_request *r, srv_problem *pb); /* before the body is read; may be NULL */
     const char *summary;  /* one line, for /openapi.json */
     const char *produces; /* success content type */
@@ -69,6 +71,8 @@ typedef struct {
 enum MHD_Result reply_json(srv_request *r, unsigned status, json_t *body, const srv_header *headers);
 /* The same with every double to 17 digits (round-trips; for trace results). */
 enum MHD_Result reply_json_exact(srv_request *r, unsigned status, json_t *body, const srv_header *headers);
+/* JSON already written (takes text, malloc'd; NULL: a 503 for memory). */
+enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, const srv_header *headers);
 enum MHD_Result reply_text(srv_request *r, unsigned status, const char *type, char *text,
                            const srv_header *headers); /* takes text (malloc'd) */
 enum MHD_Result reply_problem(srv_request *r, const srv_problem *pb, const srv_header *headers);

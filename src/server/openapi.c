@@ -12,13 +12,6 @@
 #include "routes.h"
 #include "util.h"
 
-static json_t *number_json(double x)
-{
-    if (x == floor(x) && fabs(x) < 9007199254740992.0)
-        return json_integer((json_int_t)x);
-    return json_real(x);
-}
-
 static json_t *type_of(const char *type, int nullable)
 {
     return nullable ? json_pack("[s, s]", type, "null") : json_string(type);
@@ -35,13 +28,13 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
     case SR_PARAM_NUMBER:
     case SR_PARAM_INT:
         json_object_set_new(s, "type", type_of(p->type == SR_PARAM_INT ? "integer" : "number", p->nullable));
-        json_object_set_new(s, p->min_exclusive ? "exclusiveMinimum" : "minimum", number_json(p->min));
-        json_object_set_new(s, "maximum", number_json(p->max));
+        json_object_set_new(s, p->min_exclusive ? "exclusiveMinimum" : "minimum", srv_json_number(p->min));
+        json_object_set_new(s, "maximum", srv_json_number(p->max));
         break;
     case SR_PARAM_VEC3:
         json_object_set_new(s, "type", type_of("array", p->nullable));
         json_object_set_new(s, "items", json_pack("{s:s, s:o, s:o}", "type", "number", "minimum",
-                                                  number_json(p->min), "maximum", number_json(p->max)));
+                                                  srv_json_number(p->min), "maximum", srv_json_number(p->max)));
         json_object_set_new(s, "minItems", json_integer(3));
         json_object_set_new(s, "maxItems", json_integer(3));
         break;
@@ -55,7 +48,12 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
     }
     case SR_PARAM_STRING:
         json_object_set_new(s, "type", json_string("string"));
-        json_object_set_new(s, "maxLength", number_json(p->max));
+        json_object_set_new(s, "maxLength", srv_json_number(p->max));
+        if (p->pattern) { /* empty, or a value matching the row's pattern */
+            char either[256];
+            snprintf(either, sizeof either, "^$|%s", p->pattern);
+            json_object_set_new(s, "pattern", json_string(either));
+        }
         break;
     }
     if (in_query) {
@@ -173,10 +171,10 @@ static json_t *limits(const srv_app *app)
         const char *type = s->type == SET_INT ? "integer" : s->type == SET_TEXT ? "string" : "number";
         json_t *o = json_pack("{s:s, s:s, s:s}", "name", s->name, "type", type, "help", s->help);
         if (s->type != SET_TEXT) {
-            json_object_set_new(o, "minimum", number_json(s->min));
-            json_object_set_new(o, "maximum", number_json(s->max));
-            json_object_set_new(o, "default", number_json(s->def));
-            json_object_set_new(o, "value", number_json(srv_setting_number(s, &app->cfg)));
+            json_object_set_new(o, "minimum", srv_json_number(s->min));
+            json_object_set_new(o, "maximum", srv_json_number(s->max));
+            json_object_set_new(o, "default", srv_json_number(s->def));
+            json_object_set_new(o, "value", srv_json_number(srv_setting_number(s, &app->cfg)));
             if (s->type == SET_SECONDS)
                 json_object_set_new(o, "unit", json_string("s"));
         } else {
@@ -215,8 +213,8 @@ static json_t *operation(const srv_route *rt, const sr_scene *defaults)
     if (strstr(rt->pattern, "{name}"))
         json_array_append_new(params, json_pack("{s:s, s:s, s:b, s:{s:s, s:s}}", "name", "name", "in", "path",
                                                 "required", 1, "schema", "type", "string", "pattern",
-                                                SRV_SKY_NAME_PATTERN));
-    if (strcmp(rt->pattern, "/v1/render.png") == 0) {
+                                                SR_SKY_NAME_PATTERN));
+    if (rt->scene_query) {
         json_t *query = query_parameters(defaults);
         json_array_extend(params, query);
         json_decref(query);
@@ -225,12 +223,12 @@ static json_t *operation(const srv_route *rt, const sr_scene *defaults)
         json_object_set_new(op, "parameters", params);
     else
         json_decref(params);
-    if (rt->body == BODY_JSON)
-        json_object_set_new(op, "requestBody",
-                            json_pack("{s:b, s:{s:{s:{s:s}}}}", "required", 1, "content", "application/json", "schema",
-                                      "$ref",
-                                      strcmp(rt->pattern, "/v1/trace") == 0 ? "#/components/schemas/TraceRequest"
-                                                                            : "#/components/schemas/Scene"));
+    if (rt->body == BODY_JSON) {
+        char ref[96];
+        snprintf(ref, sizeof ref, "#/components/schemas/%s", rt->body_schema ? rt->body_schema : "Scene");
+        json_object_set_new(op, "requestBody", json_pack("{s:b, s:{s:{s:{s:s}}}}", "required", 1, "content",
+                                                         "application/json", "schema", "$ref", ref));
+    }
     if (rt->body == BODY_PNG)
         json_object_set_new(op, "requestBody", json_pack("{s:b, s:{s:{s:{s:s, s:s}}}}", "required", 1, "content",
                                                          "image/png", "schema", "type", "string", "format", "binary"));

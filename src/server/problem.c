@@ -114,22 +114,14 @@ static void pointer_of(const char *dotted, char *out, size_t cap)
     out[o] = '\0';
 }
 
-/* Integers as JSON integers (4194304, not 4194304.0). */
-static json_t *number_json(double x)
-{
-    if (x == floor(x) && fabs(x) < 9007199254740992.0)
-        return json_integer((json_int_t)x);
-    return json_real(x);
-}
-
 static void add_allowed(json_t *o, const sr_param *prm)
 {
     char range[512];
     sr_param_range_text(prm, range, sizeof range);
     json_object_set_new(o, "allowed", json_string(range));
     if (prm->type == SR_PARAM_NUMBER || prm->type == SR_PARAM_INT || prm->type == SR_PARAM_VEC3) {
-        json_object_set_new(o, "minimum", number_json(prm->min));
-        json_object_set_new(o, "maximum", number_json(prm->max));
+        json_object_set_new(o, "minimum", srv_json_number(prm->min));
+        json_object_set_new(o, "maximum", srv_json_number(prm->max));
         if (prm->min_exclusive)
             json_object_set_new(o, "exclusive_minimum", json_true());
     } else if (prm->type == SR_PARAM_ENUM) {
@@ -181,8 +173,8 @@ char *problem_json(const srv_problem *p, const char *instance)
     }
     if (p->limit) {
         json_object_set_new(o, "limit", json_pack("{s:s, s:o}", "name", p->limit, "value",
-                                                  number_json(p->limit_value)));
-        json_object_set_new(o, "maximum", number_json(p->limit_value));
+                                                  srv_json_number(p->limit_value)));
+        json_object_set_new(o, "maximum", srv_json_number(p->limit_value));
     }
     if (p->accept)
         json_object_set_new(o, "accept", json_string(p->accept));

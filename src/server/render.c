@@ -14,82 +14,6 @@
 #include "params_impl.h"
 #include "util.h"
 
-/* The cost model behind --max-cost, calibrated on `symray trace --mode direct`
- * and on the X-Symray-Steps of direct renders (64 x 36, 2026-12):
- *
- * hybrid: the step is tau inside 4 rg and grows with r outside, so a ray
- * costs about (4 rg / tau) x (HYBRID_NEAR + ln(r_in / 4 rg) + ln(r_out / 4 rg)):
- * in from the observer and out to the sky sphere (or to the weak-field tail,
- * HYBRID_TAIL_R rg, when the sky is at infinity). Measured means: default
- * scene 489 steps (estimate 722), tau 0.004: 4877 (7220), tau 0.0004: 49216
- * (72200), rg 0.5: 496 (792), rg 0.5 with tau 0.01: 992 (1583), sky.radius
- * 1e6: 1390 (1804), observer.r 1e5 at fov 0.02: 1299 (1574); one pixel at
- * tau 1e-4: 229978 (288756). Mostly captured views cost less (fov 5: 225).
- *
- * adaptive (dopri5): the first step hardly matters; steps go as tol^(-1/5)
- * above a floor, with a milder growth per e-fold of distance. Measured
- * means: tolerance 1e-10: 141 (225), 1e-6: 27 (48), 1e-13: 552 (852), 1e-14:
- * 873 (1342), 0.1: 8.6 (18); sky.radius 1e6: 208 (441). */
-#define HYBRID_NEAR 4.0
-#define HYBRID_TAIL_R 20.0
-#define ADAPTIVE_STEPS 150.0 /* at ADAPTIVE_TOLERANCE, before the distance factor */
-#define ADAPTIVE_TOLERANCE 1e-10
-#define ADAPTIVE_FLOOR 10.0
-#define ADAPTIVE_PER_LOG 0.125 /* distance factor 1 + ADAPTIVE_PER_LOG x (the logs) */
-/* Rays traced to build one deflection table (mode table): measured 275-600. */
-#define TABLE_RAYS_ESTIMATE 1000.0
-
-static double log_over(double r, double r0) { return r > r0 ? log(r / r0) : 0.0; }
-
-double srv_ray_steps(const sr_scene *s)
-{
-    const sr_integration *in = &s->integrator;
-    if (s->rg == 0 || !in->method || (in->method->flags & SR_METHOD_CLOSED_FORM))
-        return 1;
-    const double near = 4 * s->rg;
-    const double out = isfinite(s->sky.radius) ? s->sky.radius : HYBRID_TAIL_R * s->rg;
-    const double logs = log_over(s->observer.r, near) + log_over(out, near);
-    double per;
-    if (in->method->flags & SR_METHOD_ADAPTIVE) {
-        per = (ADAPTIVE_STEPS * pow(in->tolerance / ADAPTIVE_TOLERANCE, -0.2) + ADAPTIVE_FLOOR) *
-              (1 + ADAPTIVE_PER_LOG * logs);
-    } else if (in->step == SR_STEP_FIXED) { /* the whole path at tau */
-        double reach = isfinite(s->sky.radius) ? s->sky.radius : 4 * s->observer.r;
-        per = 2 * (reach + s->observer.r) / in->tau;
-    } else {
-        per = near / in->tau * (HYBRID_NEAR + logs);
-    }
-    per = ceil(per);
-    return per < (double)in->max_steps ? per : (double)in->max_steps;
-}
-
-double srv_steps_per_ray(const sr_scene *s)
-{
-#if SRV_HAVE_TABLES
-    if (s->rg != 0 && sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE)
-        return 1; /* a lookup; the table's own rays are srv_table_cost */
-#endif
-    return srv_ray_steps(s);
-}
-
-double srv_table_cost(const sr_scene *s)
-{
-#if SRV_HAVE_TABLES
-    if (s->rg != 0 && sr_scene_effective_mode(s, NULL) == SR_MODE_TABLE)
-        return TABLE_RAYS_ESTIMATE * srv_ray_steps(s); /* a few hundred rays traced directly */
-#endif
-    (void)s;
-    return 0;
-}
-
-double srv_render_cost(const sr_scene *s)
-{
-    int w, h; /* the pixels drawn: the crop's, or the whole image's */
-    sr_scene_window(s, NULL, NULL, &w, &h);
-    double rays = (double)w * h * s->camera.samples * s->camera.samples;
-    return rays * srv_steps_per_ray(s) + srv_table_cost(s);
-}
-
 int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb)
 {
     const srv_config *c = &app->cfg;
@@ -110,14 +34,14 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv
         return problem_limit(pb, 422, "integrator.max_steps", "max-steps", (double)c->max_steps,
                              "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
                              s->integrator.max_steps, c->max_steps);
-    double rays = (double)pixels * s->camera.samples * s->camera.samples;
-    double cost = srv_render_cost(s);
-    if (cost > max_cost)
+    sr_estimate e;
+    sr_estimate_scene(s, &e);
+    if (e.cost > max_cost)
         return problem_limit(pb, 422, "", max_cost == c->max_cost ? "max-cost" : "job-max-cost", max_cost,
                              "the estimated cost is %.3g ray-steps (%.0f samples x %.0f steps each, plus any "
                              "table); this server allows at most %.3g (--%s); use fewer pixels or samples, or "
                              "POST /v1/jobs",
-                             cost, rays, srv_steps_per_ray(s), max_cost,
+                             e.cost, e.rays, e.steps_per_ray, max_cost,
                              max_cost == c->max_cost ? "max-cost" : "job-max-cost");
     return 0;
 }
@@ -213,22 +137,17 @@ int render_req_finish(srv_app *app, srv_render_req *rq, double max_cost, srv_pro
     return 0;
 }
 
-int render_req_from_json(srv_app *app, const char *body, size_t len, double max_cost, srv_render_req *rq,
-                         srv_problem *pb)
+int srv_scene_from_json(const char *body, size_t len, sr_scene *scene, srv_problem *pb)
 {
-    memset(rq, 0, sizeof *rq);
-    sr_scene_defaults(&rq->scene);
+    sr_scene_defaults(scene);
     sr_error err = {{0}, {0}};
-    sr_status st = sr_scene_from_json(body, len, &rq->scene, &err);
-    if (st != SR_OK)
-        return problem_from_sr(pb, st, &err);
-    return render_req_finish(app, rq, max_cost, pb);
+    sr_status st = sr_scene_from_json(body, len, scene, &err);
+    return st == SR_OK ? 0 : problem_from_sr(pb, st, &err);
 }
 
-int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb)
+int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_problem *pb)
 {
-    memset(rq, 0, sizeof *rq);
-    sr_scene_defaults(&rq->scene);
+    sr_scene_defaults(scene);
     sr_error err = {{0}, {0}};
     for (size_t i = 0; i < n; i++) {
         if (!kv[i].value)
@@ -241,14 +160,59 @@ int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_r
                 snprintf(pb->allowed, sizeof pb->allowed, "each parameter at most once");
                 return -1;
             }
-        sr_status st = sr_scene_set(&rq->scene, kv[i].key, kv[i].value, &err);
+        sr_status st = sr_scene_set(scene, kv[i].key, kv[i].value, &err);
         if (st != SR_OK)
             return problem_from_sr(pb, st, &err);
     }
-    sr_status st = sr_scene_validate(&rq->scene, &err);
-    if (st != SR_OK)
-        return problem_from_sr(pb, st, &err);
+    sr_status st = sr_scene_validate(scene, &err);
+    return st == SR_OK ? 0 : problem_from_sr(pb, st, &err);
+}
+
+int render_req_from_json(srv_app *app, const char *body, size_t len, double max_cost, srv_render_req *rq,
+                         srv_problem *pb)
+{
+    memset(rq, 0, sizeof *rq);
+    if (srv_scene_from_json(body, len, &rq->scene, pb) != 0)
+        return -1;
+    return render_req_finish(app, rq, max_cost, pb);
+}
+
+int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb)
+{
+    memset(rq, 0, sizeof *rq);
+    if (srv_scene_from_query(kv, n, &rq->scene, pb) != 0)
+        return -1;
     return render_req_finish(app, rq, app->cfg.max_cost, pb);
+}
+
+/* Whether a request of this cost budget would be admitted: {"admitted", "limit"}. */
+static json_t *admission_json(const srv_app *app, const sr_scene *s, double max_cost)
+{
+    srv_problem pb;
+    if (srv_check_limits(app, s, max_cost, &pb) == 0)
+        return json_pack("{s:b, s:n}", "admitted", 1, "limit");
+    return json_pack("{s:b, s:{s:s, s:o}}", "admitted", 0, "limit", "name", pb.limit ? pb.limit : "", "value",
+                     srv_json_number(pb.limit_value));
+}
+
+json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb)
+{
+    uint64_t sky_hash;
+    if (skies_scene_hash(app->skies, s, &sky_hash, pb) != 0) /* a render would refuse it as well */
+        return NULL;
+    sr_estimate e;
+    sr_estimate_scene(s, &e);
+    json_t *render = admission_json(app, s, app->cfg.max_cost);
+    json_t *job = admission_json(app, s, app->cfg.job_max_cost);
+    json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:O, s:O, s:o}", "mode", sr_mode_name(e.mode), "rays",
+                          srv_json_number(e.rays), "steps_per_ray", srv_json_number(e.steps_per_ray), "ray_steps",
+                          srv_json_number(e.ray_steps), "table_steps", srv_json_number(e.table_steps), "cost",
+                          srv_json_number(e.cost), "admitted", json_object_get(render, "admitted"), "limit",
+                          json_object_get(render, "limit"), "job", job);
+    json_decref(render);
+    if (!o)
+        out_of_memory(pb);
+    return o;
 }
 
 void render_req_free(srv_render_req *rq)

@@ -26,26 +26,28 @@ typedef struct {
     char *canonical_url; /* /v1/render.png?<sorted non-default params> (malloc'd) */
 } srv_render_req;
 
-/* Defaults + JSON body -> validated scene; then render_req_finish. */
+/* Defaults + JSON body (or query parameters, each in order through
+ * sr_scene_set, none repeated) -> validated scene; nothing else. */
+int srv_scene_from_json(const char *body, size_t len, sr_scene *scene, srv_problem *pb);
+int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_problem *pb);
+
+/* The same into rq, then render_req_finish. */
 int render_req_from_json(srv_app *app, const char *body, size_t len, double max_cost, srv_render_req *rq,
                          srv_problem *pb);
-/* Defaults + each parameter in order (sr_scene_set) -> validated scene; then render_req_finish. */
 int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb);
 /* Checks the daemon's limits, looks up the sky hash, computes key, ETag and canonical URL. */
 int render_req_finish(srv_app *app, srv_render_req *rq, double max_cost, srv_problem *pb);
 void render_req_free(srv_render_req *rq);
 
-/* 422 when the scene is over max-pixels, max-samples, max-steps or max_cost. */
+/* 422 when the scene is over max-pixels, max-samples, max-steps or max_cost
+ * (the core's estimate, sr_estimate_scene). */
 int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb);
-/* Estimated steps to trace one sample of the scene directly (scaled by the
- * step, or by the tolerance for adaptive methods; at most
- * integrator.max_steps); of one sample in a render (1 for a table lookup);
- * of building the deflection table the scene needs (0 for none); and of a
- * whole render (samples x steps, plus the table). */
-double srv_ray_steps(const sr_scene *s);
-double srv_steps_per_ray(const sr_scene *s);
-double srv_table_cost(const sr_scene *s);
-double srv_render_cost(const sr_scene *s);
+/* What rendering s would cost (sr_estimate_scene) and whether a render or a
+ * job of it would be admitted: {"mode", "rays", "steps_per_ray", "ray_steps",
+ * "table_steps", "cost", "admitted", "limit": {"name", "value"} or null,
+ * "job": {"admitted", "limit"}}. NULL with a problem when the scene's stored
+ * sky does not exist (a render would refuse it too) or memory runs out. */
+json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);
 
 /* Renders rq with the slot t holds; progress may be NULL. On success *out
  * is a referenced PNG, also put in the cache. On cancellation the problem

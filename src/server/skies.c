@@ -405,8 +405,8 @@ static int bad_name(const char *name, srv_problem *pb)
     problem_set(pb, 422, "invalid-sky-name", "Invalid sky name", "name",
                 "a sky name must match %s: a letter or digit, then letters, digits, '_', '.' or '-', "
                 "at most 63 in all, no \"..\" (got \"%.63s\")",
-                SRV_SKY_NAME_PATTERN, name);
-    snprintf(pb->allowed, sizeof pb->allowed, "%s", SRV_SKY_NAME_PATTERN);
+                SR_SKY_NAME_PATTERN, name);
+    snprintf(pb->allowed, sizeof pb->allowed, "%s", SR_SKY_NAME_PATTERN);
     return -1;
 }
 

@@ -168,10 +168,11 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
                                tr->scene[k].integrator.max_steps, app->cfg.max_steps);
     if (rc == 0) {
         double cost = 0;
-        for (size_t k = 0; k < tr->n; k++) /* a pixel in mode table builds the table (unless states) */
-            cost += tr->has_pixel && tr->states == 0
-                        ? srv_steps_per_ray(&tr->scene[k]) + srv_table_cost(&tr->scene[k])
-                        : srv_ray_steps(&tr->scene[k]);
+        for (size_t k = 0; k < tr->n; k++) { /* a pixel in mode table builds the table (unless states) */
+            sr_estimate e;
+            sr_estimate_scene(&tr->scene[k], &e);
+            cost += tr->has_pixel && tr->states == 0 ? e.steps_per_ray + e.table_steps : e.ray_steps;
+        }
         if (cost > app->cfg.max_cost)
             rc = problem_limit(pb, 422, "methods", "max-cost", app->cfg.max_cost,
                                "the estimated cost is %.3g ray-steps; this server allows at most %.3g (--max-cost)",

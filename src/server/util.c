@@ -1,6 +1,7 @@
 /* util.c — the helpers of util.h. Pure functions only. */
 #include "util.h"
 
+#include <math.h>
 #include <string.h>
 #include <time.h>
 
@@ -49,3 +50,10 @@ int srv_url_encode(char *out, size_t cap, size_t *len, const char *text)
 }
 
 int srv_sky_name_ok(const char *name) { return sr_sky_name_valid(name); }
+
+json_t *srv_json_number(double x)
+{
+    if (x == floor(x) && fabs(x) < 9007199254740992.0)
+        return json_integer((json_int_t)x);
+    return json_real(x);
+}

@@ -1,12 +1,14 @@
 /* util.h — small pure helpers the daemon's modules share: the FNV-1a hash
  * behind ETags and sky content hashes, a monotonic clock, URL
- * percent-encoding and the sky-name rule. No state, no I/O.
+ * percent-encoding, JSON numbers and the sky-name rule. No state, no I/O.
  */
 #ifndef SR_SERVER_UTIL_H
 #define SR_SERVER_UTIL_H
 
 #include <stddef.h>
 #include <stdint.h>
+
+#include <jansson.h>
 
 #define SRV_FNV_SEED 0xcbf29ce484222325ULL
 
@@ -20,10 +22,9 @@ double srv_now(void);
  * to out[cap] at *len; returns 0, or -1 if it did not fit. */
 int srv_url_encode(char *out, size_t cap, size_t *len, const char *text);
 
-/* A stored sky's name: the scene rule for sky.image (src/core/scene.c),
- * as an ECMA-262 pattern for /openapi.json. No '/' and no leading '.', so a
- * name cannot leave the sky directory. */
-#define SRV_SKY_NAME_PATTERN "^(?!.*\\.\\.)[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$"
+/* x as a JSON number: an integer when it is one (4194304, not 4194304.0). */
+json_t *srv_json_number(double x);
+
 /* What sky.image must be, for problem bodies. */
 #define SRV_SKY_IMAGE_RULE "the name of a stored sky (GET /v1/skies)"
 

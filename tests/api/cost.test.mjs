@@ -1,7 +1,8 @@
 // cost.test.mjs — the cost estimate behind --max-cost against what renders
-// take: for each scene the estimated steps per ray (from the refusal of a
-// daemon whose budget is 1) must be at least the measured mean steps per ray
-// (X-Symray-Steps / X-Symray-Rays of a direct render) and at most 3 times it.
+// take: for each scene the estimated steps per ray (GET /v1/estimate's
+// ray_steps, which the refusal of a daemon whose budget is 1 quotes too) must
+// be at least the measured mean steps per ray (X-Symray-Steps /
+// X-Symray-Rays of a direct render) and at most 3 times it.
 import assert from 'node:assert/strict';
 import { after, before, describe, test } from 'node:test';
 
@@ -23,7 +24,11 @@ async function estimated(extra) {
   const body = await expectProblem(await fetch(`${estimator.url}/v1/render.png?${query(extra)}`), 422,
     { type: 'limit-exceeded' });
   assert.equal(body.limit.name, 'max-cost');
-  return Number(/x (\d+) steps each/.exec(body.detail)[1]);
+  const est = await (await fetch(`${estimator.url}/v1/estimate?${query(extra)}`)).json();
+  assert.equal(est.admitted, false);
+  assert.deepEqual(est.limit, { name: 'max-cost', value: 1 });
+  assert.equal(Number(/x (\d+) steps each/.exec(body.detail)[1]), est.steps_per_ray, 'the refusal quotes the estimate');
+  return est.ray_steps;
 }
 
 async function measured(extra) {

@@ -1,0 +1,74 @@
+/* estimate.c — what a render or a trace will cost before it runs: rays and
+ * expected steps per ray from the scene's mode, step rule and distances.
+ * The one cost model: the server's admission (--max-cost), its estimate
+ * endpoint and the page all read it through sr_estimate_scene. Must not:
+ * trace anything (it is called on every request).
+ *
+ * Calibrated on `symray trace --mode direct` and on the X-Symray-Steps of
+ * direct renders (64 x 36, 2026-12); tests/api/cost.test.mjs keeps it within
+ * 1-3x of the measured cost on 15 scenes.
+ *
+ * hybrid: the step is tau inside SR_HYBRID_NEAR rg and grows with r outside,
+ * so a ray costs about (4 rg / tau) x (HYBRID_NEAR_STEPS + ln(r_in / 4 rg) +
+ * ln(r_out / 4 rg)): in from the observer and out to the sky sphere (or to
+ * the weak-field tail, SR_TAIL_MIN_R rg, when the sky is at infinity).
+ * Measured means: default scene 489 steps (estimate 722), tau 0.004: 4877
+ * (7220), tau 0.0004: 49216 (72200), rg 0.5: 496 (792), rg 0.5 with tau 0.01:
+ * 992 (1583), sky.radius 1e6: 1390 (1804), observer.r 1e5 at fov 0.02: 1299
+ * (1574); one pixel at tau 1e-4: 229978 (288756). Mostly captured views cost
+ * less (fov 5: 225).
+ *
+ * adaptive (dopri5): the first step hardly matters; steps go as tol^(-1/5)
+ * above a floor, with a milder growth per e-fold of distance. Measured
+ * means: tolerance 1e-10: 141 (225), 1e-6: 27 (48), 1e-13: 552 (852), 1e-14:
+ * 873 (1342), 0.1: 8.6 (18); sky.radius 1e6: 208 (441).
+ */
+#include <math.h>
+
+#include "policy.h"
+#include "symray.h"
+
+#define HYBRID_NEAR_STEPS 4.0 /* the zone inside SR_HYBRID_NEAR rg, in units of its e-folds */
+#define ADAPTIVE_STEPS 150.0  /* at ADAPTIVE_TOLERANCE, before the distance factor */
+#define ADAPTIVE_TOLERANCE 1e-10
+#define ADAPTIVE_FLOOR 10.0
+#define ADAPTIVE_PER_LOG 0.125 /* distance factor 1 + ADAPTIVE_PER_LOG x (the logs) */
+/* Rays traced to build one deflection table (mode table): measured 275-600. */
+#define TABLE_RAYS_ESTIMATE 1000.0
+
+static double log_over(double r, double r0) { return r > r0 ? log(r / r0) : 0.0; }
+
+double sr_estimate_ray_steps(const sr_scene *s)
+{
+    const sr_integration *in = &s->integrator;
+    if (s->rg == 0 || !in->method || (in->method->flags & SR_METHOD_CLOSED_FORM))
+        return 1;
+    const double near = SR_HYBRID_NEAR * s->rg;
+    const double out = isfinite(s->sky.radius) ? s->sky.radius : SR_TAIL_MIN_R * s->rg;
+    const double logs = log_over(s->observer.r, near) + log_over(out, near);
+    double per;
+    if (in->method->flags & SR_METHOD_ADAPTIVE) {
+        per = (ADAPTIVE_STEPS * pow(in->tolerance / ADAPTIVE_TOLERANCE, -0.2) + ADAPTIVE_FLOOR) *
+              (1 + ADAPTIVE_PER_LOG * logs);
+    } else if (in->step == SR_STEP_FIXED) { /* the whole path at tau */
+        double reach = isfinite(s->sky.radius) ? s->sky.radius : 4 * s->observer.r;
+        per = 2 * (reach + s->observer.r) / in->tau;
+    } else {
+        per = near / in->tau * (HYBRID_NEAR_STEPS + logs);
+    }
+    per = ceil(per);
+    return per < (double)in->max_steps ? per : (double)in->max_steps;
+}
+
+void sr_estimate_scene(const sr_scene *s, sr_estimate *out)
+{
+    int w, h; /* the pixels drawn: the crop's, or the whole image's */
+    sr_scene_window(s, NULL, NULL, &w, &h);
+    out->mode = sr_scene_effective_mode(s, NULL);
+    out->rays = (double)w * h * s->camera.samples * s->camera.samples;
+    out->ray_steps = sr_estimate_ray_steps(s);
+    const int table = s->rg != 0 && out->mode == SR_MODE_TABLE;
+    out->steps_per_ray = table ? 1 : out->ray_steps; /* a lookup; the table's own rays are table_steps */
+    out->table_steps = table ? TABLE_RAYS_ESTIMATE * out->ray_steps : 0;
+    out->cost = out->rays * out->steps_per_ray + out->table_steps;
+}

@@ -1,0 +1,16 @@
+/* policy.h — private to src/core: the constants of the hybrid step rule and
+ * of the weak-field tail, shared by the ray loop (tracer.c), which applies
+ * them, and the cost estimate (estimate.c), which predicts from them. One
+ * owner: change a zone here and both follow. docs/physics.md, "The ray loop".
+ */
+#ifndef SR_POLICY_H
+#define SR_POLICY_H
+
+/* hybrid: the step is tau inside SR_HYBRID_NEAR rg and grows like r beyond. */
+#define SR_HYBRID_NEAR 4.0
+/* Sky at infinity: integrate until the ray is outgoing beyond
+ * max(SR_TAIL_K * b, SR_TAIL_MIN_R * rg), then add the weak-field tail. */
+#define SR_TAIL_K 10.0
+#define SR_TAIL_MIN_R 20.0
+
+#endif
