@@ -111,7 +111,7 @@ int main(int argc, char **argv)
     sr_scene_defaults(&scene);
     scene.camera.width = WIDTH;
     scene.camera.height = HEIGHT;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_sky *sky = sr_sky_new_stars();
     uint8_t *rgb = malloc((size_t)WIDTH * HEIGHT * 3);
     if (!sky || !rgb || !times || !cpu)

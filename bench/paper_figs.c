@@ -105,7 +105,7 @@ static void lattice_free(fig_lattice *lat)
 static int lattice_build(const sr_scene *scene, int stride, fig_lattice *lat)
 {
     sr_camera cam;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     memset(lat, 0, sizeof *lat);
     if (sr_camera_from_scene(scene, &cam, &err) != SR_OK) {
         fprintf(stderr, "bench_paper: %s: %s\n", err.field, err.message);
@@ -206,7 +206,7 @@ static void compare_with_exact(const fig_lattice *lat, const sr_sky *sky, fig_ti
 static int time_direct(const sr_integration *in, fig_lattice *lat, const sr_sky *sky, int passes_wanted,
                        fig_timing *t)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     double passes[SHORT_REPEATS];
     int n_passes = 0;
     memset(t, 0, sizeof *t);
@@ -235,7 +235,7 @@ static int check_table(const sr_scene *scene, fig_lattice *lat, const sr_sky *sk
 {
     sr_table_spec spec;
     sr_table *table = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_table_spec_from_scene(scene, &spec);
     if (sr_table_build(&spec, 1, &table, &err) != SR_OK) {
         fprintf(stderr, "bench_paper: table: %s: %s\n", err.field, err.message);
@@ -256,7 +256,7 @@ static int check_table(const sr_scene *scene, fig_lattice *lat, const sr_sky *sk
 static int render_figure(const char *dir, const char *name, const sr_scene *scene, const sr_sky *sky,
                          sr_table_cache *tables, uint8_t **rgb, sr_render_stats *stats, double *cpu)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     const int w = scene->camera.width, h = scene->camera.height;
     sr_render_control ctl = {.threads = 1, .tables = tables};
     sr_bytes png = {0};
@@ -273,7 +273,7 @@ static int render_figure(const char *dir, const char *name, const sr_scene *scen
     if (cpu)
         *cpu = bench_cpu_seconds() - t0;
     if (st == SR_OK && !(json = sr_scene_to_json(scene)))
-        st = sr_error_set(&err, SR_ENOMEM, "", "out of memory writing the canonical scene");
+        st = sr_fail(&err, SR_ERR_MEMORY, "", "out of memory writing the canonical scene");
     if (st == SR_OK)
         st = sr_png_encode_rgb8(*rgb, w, h, json, &png, &err);
     if (st == SR_OK && (f = bench_open_out(dir, name)) != NULL) {
@@ -301,7 +301,7 @@ static int render_figure(const char *dir, const char *name, const sr_scene *scen
 static int figure_scene(sr_scene *s, double rg, sr_sky_kind kind, const char *tau, int quick)
 {
     char rg_text[32];
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     snprintf(rg_text, sizeof rg_text, "%.17g", rg);
     sr_scene_defaults(s);
     sr_status st = sr_scene_set(s, "rg", rg_text, &err);
@@ -655,7 +655,7 @@ typedef struct {
 static int centre_row(const sr_scene *scene, double (*sky)[3])
 {
     sr_camera cam;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_integration ex;
     sr_integration_defaults(&ex);
     ex.method = sr_method_find("exact");
@@ -712,7 +712,7 @@ static int ladder_figures(const char *dir, int quick, const sr_sky *sky, fig_lad
         fprintf(stderr, "bench_paper: out of memory for the ladder\n");
     for (int k = 0; k < L->n && code == 0; k++) {
         sr_scene rung;
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         if (sr_ladder_scene(&base, k, &rung, &L->rung[k], &err) != SR_OK) {
             fprintf(stderr, "bench_paper: ladder rung %d: %s: %s\n", k, err.field, err.message);
             code = -1;

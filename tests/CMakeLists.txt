@@ -11,6 +11,12 @@ foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky
   symray_unit(${t})
 endforeach()
 
+# The daemon's own pieces (problems, routes, settings) without a socket.
+add_executable(test_server unit/test_server.c)
+target_link_libraries(test_server PRIVATE symray_server)
+add_test(NAME test_server COMMAND test_server)
+set_tests_properties(test_server PROPERTIES LABELS unit TIMEOUT 60)
+
 # The command-line tool as a user runs it: exit codes, outputs, stdin.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:symray>)
 set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 300)

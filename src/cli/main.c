@@ -158,7 +158,7 @@ static sr_status parse_int(const cli_option *opt, const char *text, int min, int
     char *end;
     long v = strtol(text, &end, 10);
     if (end == text || *end != '\0' || v < min || v > max)
-        return sr_error_set(err, SR_EINVAL, opt->name, "expected an integer in [%d, %d] (got \"%.40s\")",
+        return sr_fail(err, SR_ERR_RANGE, opt->name, "expected an integer in [%d, %d] (got \"%.40s\")",
                             min, max, text);
     *out = (int)v;
     return SR_OK;
@@ -174,10 +174,10 @@ static sr_status parse_pixel(const cli_option *opt, const char *text, cli_args *
         ok = end_j != end_i + 1 && *end_j == '\0';
     }
     if (!ok)
-        return sr_error_set(err, SR_EINVAL, opt->name, "expected I,J, e.g. %s 320,180 (got \"%.40s\")",
+        return sr_fail(err, SR_ERR_TYPE, opt->name, "expected I,J, e.g. %s 320,180 (got \"%.40s\")",
                             opt->name, text);
     if (i < INT_MIN || i > INT_MAX || j < INT_MIN || j > INT_MAX)
-        return sr_error_set(err, SR_EINVAL, opt->name, "pixel coordinates out of range (got \"%.40s\")",
+        return sr_fail(err, SR_ERR_RANGE, opt->name, "pixel coordinates out of range (got \"%.40s\")",
                             text);
     a->pixel_given = 1;
     a->pixel_i = (int)i;
@@ -220,7 +220,7 @@ static sr_status apply_option(cli_args *a, const cli_option *opt, const char *va
         return SR_OK;
     }
     }
-    return sr_error_set(err, SR_EINVAL, opt->name, "unhandled option");
+    return sr_fail(err, SR_ERR_INTERNAL, opt->name, "unhandled option");
 }
 
 /* Parses the arguments after the command name. Options and the one
@@ -232,7 +232,7 @@ static sr_status parse_args(const char *command, unsigned command_bit, int argc,
     a->rungs = LADDER_DEFAULT_RUNGS;
     a->assignments = calloc((size_t)argc + 1, sizeof *a->assignments);
     if (!a->assignments)
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory");
     int options_done = 0;
     for (int k = 0; k < argc; k++) {
         const char *arg = argv[k];
@@ -243,10 +243,10 @@ static sr_status parse_args(const char *command, unsigned command_bit, int argc,
         }
         if (!is_option) {
             if (!(command_bit & FOR_SCENE))
-                return sr_error_set(err, SR_EINVAL, "", "%s takes no SCENE argument (got \"%.80s\")",
+                return sr_fail(err, SR_ERR_RULE, "", "%s takes no SCENE argument (got \"%.80s\")",
                                     command, arg);
             if (a->scene_path)
-                return sr_error_set(err, SR_EINVAL, "", "only one SCENE may be given (got \"%.80s\" and \"%.80s\")",
+                return sr_fail(err, SR_ERR_RULE, "", "only one SCENE may be given (got \"%.80s\" and \"%.80s\")",
                                     a->scene_path, arg);
             a->scene_path = arg;
             continue;
@@ -254,15 +254,15 @@ static sr_status parse_args(const char *command, unsigned command_bit, int argc,
         const char *value;
         const cli_option *opt = find_option(arg, &value);
         if (!opt || !(opt->commands & command_bit))
-            return sr_error_set(err, SR_EINVAL, "", "%s does not take %.80s (see symray %s --help)",
+            return sr_fail(err, SR_ERR_UNKNOWN_FIELD, "", "%s does not take %.80s (see symray %s --help)",
                                 command, arg, command);
         if (opt->metavar && !value) {
             if (k + 1 >= argc)
-                return sr_error_set(err, SR_EINVAL, opt->name, "needs a value (%s %s)", opt->name,
+                return sr_fail(err, SR_ERR_TYPE, opt->name, "needs a value (%s %s)", opt->name,
                                     opt->metavar);
             value = argv[++k];
         } else if (!opt->metavar && value) {
-            return sr_error_set(err, SR_EINVAL, opt->name, "takes no value");
+            return sr_fail(err, SR_ERR_TYPE, opt->name, "takes no value");
         }
         sr_status st = apply_option(a, opt, value, err);
         if (st != SR_OK)
@@ -396,17 +396,17 @@ static sr_status write_output(const char *path, const sr_bytes *bytes, sr_error 
 {
     int to_stdout = strcmp(path, "-") == 0;
     if (to_stdout && isatty(STDOUT_FILENO))
-        return sr_error_set(err, SR_EINVAL, "-o", "refusing to write a PNG to a terminal");
+        return sr_fail(err, SR_ERR_RULE, "-o", "refusing to write a PNG to a terminal");
     FILE *out = to_stdout ? stdout : fopen(path, "wb");
     if (!out)
-        return sr_error_set(err, SR_EIO, "", "cannot write %s: %s", path, strerror(errno));
+        return sr_fail(err, SR_ERR_IO, "", "cannot write %s: %s", path, strerror(errno));
     int ok = fwrite(bytes->data, 1, bytes->len, out) == bytes->len;
     ok = (to_stdout ? fflush(out) : fclose(out)) == 0 && ok;
     if (!ok) {
         int saved = errno;
         if (!to_stdout)
             remove(path);
-        return sr_error_set(err, SR_EIO, "", "cannot write %s: %s", path, strerror(saved));
+        return sr_fail(err, SR_ERR_IO, "", "cannot write %s: %s", path, strerror(saved));
     }
     return SR_OK;
 }
@@ -426,7 +426,7 @@ static void describe_mode(const sr_render_stats *stats, char *out, size_t cap)
 
 static int run_render(const cli_command *cmd, int argc, char **argv)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     cli_args a;
     sr_scene scene;
     sr_sky *sky = NULL;
@@ -440,7 +440,7 @@ static int run_render(const cli_command *cmd, int argc, char **argv)
     if (st == SR_OK) /* first: a mistyped --output KIND is named as the scene field it sets */
         st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &scene, &err);
     if (st == SR_OK && !a.output_path)
-        st = sr_error_set(&err, SR_EINVAL, "-o", "render needs -o OUT.png (--output sets the output kind)");
+        st = sr_fail(&err, SR_ERR_RULE, "-o", "render needs -o OUT.png (--output sets the output kind)");
     if (st == SR_OK)
         st = sr_sky_from_scene(&scene, a.sky_dir, &sky, &err);
 
@@ -481,7 +481,7 @@ static int run_render(const cli_command *cmd, int argc, char **argv)
 
 static int run_trace(const cli_command *cmd, int argc, char **argv)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     cli_args a;
     sr_scene scene;
     char *json = NULL;
@@ -492,13 +492,13 @@ static int run_trace(const cli_command *cmd, int argc, char **argv)
         return EXIT_SUCCESS;
     }
     if (st == SR_OK && !a.pixel_given)
-        st = sr_error_set(&err, SR_EINVAL, "--pixel", "trace needs --pixel I,J");
+        st = sr_fail(&err, SR_ERR_RULE, "--pixel", "trace needs --pixel I,J");
     if (st == SR_OK)
         st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &scene, &err);
     if (st == SR_OK)
         st = sr_trace_pixel_json(&scene, a.pixel_i, a.pixel_j, a.max_states, &json, &err);
     if (st == SR_OK && (printf("%s\n", json) < 0 || fflush(stdout) != 0))
-        st = sr_error_set(&err, SR_EIO, "", "cannot write to standard output");
+        st = sr_fail(&err, SR_ERR_IO, "", "cannot write to standard output");
     free(json);
     free_args(&a);
     return st == SR_OK ? EXIT_SUCCESS : report(st, &err);
@@ -520,7 +520,7 @@ static sr_status write_rung(const sr_scene *scene, const sr_sky *sky, const sr_r
 
 static int run_ladder(const cli_command *cmd, int argc, char **argv)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     cli_args a;
     sr_scene base;
     sr_sky *sky = NULL;
@@ -532,15 +532,15 @@ static int run_ladder(const cli_command *cmd, int argc, char **argv)
         return EXIT_SUCCESS;
     }
     if (st == SR_OK && (!a.output_path || strcmp(a.output_path, "-") == 0))
-        st = sr_error_set(&err, SR_EINVAL, "-o", "ladder needs -o DIR, a directory for the frames");
+        st = sr_fail(&err, SR_ERR_RULE, "-o", "ladder needs -o DIR, a directory for the frames");
     if (st == SR_OK)
         st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &base, &err);
     if (st == SR_OK)
         st = sr_sky_from_scene(&base, a.sky_dir, &sky, &err);
     if (st == SR_OK && !(tables = sr_table_cache_new(LADDER_TABLE_BYTES)))
-        st = sr_error_set(&err, SR_ENOMEM, "", "out of memory");
+        st = sr_fail(&err, SR_ERR_MEMORY, "", "out of memory");
     if (st == SR_OK && mkdir(a.output_path, 0777) != 0 && errno != EEXIST)
-        st = sr_error_set(&err, SR_EIO, "", "cannot create %s: %s", a.output_path, strerror(errno));
+        st = sr_fail(&err, SR_ERR_IO, "", "cannot create %s: %s", a.output_path, strerror(errno));
 
     sr_render_control ctl = {.threads = a.threads, .tables = tables};
     for (int k = 0; st == SR_OK && k < a.rungs; k++) {
@@ -645,7 +645,7 @@ static int print_methods_json(void)
 
 static int run_integrators(const cli_command *cmd, int argc, char **argv)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     cli_args a;
     sr_status st = parse_args(cmd->name, cmd->bit, argc, argv, &a, &err);
     int json = a.json, help = a.help;

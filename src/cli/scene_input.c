@@ -14,13 +14,13 @@ sr_status cli_assignment_parse(const char *text, cli_assignment *out, sr_error *
 {
     const char *equals = strchr(text, '=');
     if (!equals)
-        return sr_error_set(err, SR_EINVAL, "--set", "expected PATH=VALUE, e.g. camera.fov=30 (got \"%.80s\")",
+        return sr_fail(err, SR_ERR_TYPE, "--set", "expected PATH=VALUE, e.g. camera.fov=30 (got \"%.80s\")",
                             text);
     size_t path_len = (size_t)(equals - text);
     if (path_len == 0)
-        return sr_error_set(err, SR_EINVAL, "--set", "the field path before '=' is empty");
+        return sr_fail(err, SR_ERR_TYPE, "--set", "the field path before '=' is empty");
     if (path_len >= sizeof out->path)
-        return sr_error_set(err, SR_EINVAL, "--set", "the field path \"%.40s...\" is too long", text);
+        return sr_fail(err, SR_ERR_LIMIT, "--set", "the field path \"%.40s...\" is too long", text);
     memcpy(out->path, text, path_len);
     out->path[path_len] = '\0';
     out->value = equals + 1;
@@ -36,22 +36,22 @@ sr_status cli_read_scene_text(const char *path, size_t max_bytes, char **text, s
     const char *shown = from_stdin ? "standard input" : path;
     FILE *in = from_stdin ? stdin : fopen(path, "rb");
     if (!in)
-        return sr_error_set(err, SR_EIO, "", "cannot open scene %s: %s", shown, strerror(errno));
+        return sr_fail(err, SR_ERR_IO, "", "cannot open scene %s: %s", shown, strerror(errno));
 
     /* One byte past the cap tells "exactly max_bytes" from "too long". */
     size_t cap = max_bytes + 2, used = 0;
     char *buf = malloc(cap);
     sr_status st = SR_OK;
     if (!buf) {
-        st = sr_error_set(err, SR_ENOMEM, "", "out of memory reading the scene");
+        st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory reading the scene");
     } else {
         size_t got;
         while (used <= max_bytes && (got = fread(buf + used, 1, cap - 1 - used, in)) > 0)
             used += got;
         if (ferror(in))
-            st = sr_error_set(err, SR_EIO, "", "cannot read scene %s: %s", shown, strerror(errno));
+            st = sr_fail(err, SR_ERR_IO, "", "cannot read scene %s: %s", shown, strerror(errno));
         else if (used > max_bytes)
-            st = sr_error_set(err, SR_EINVAL, "", "the scene in %s is larger than the limit of %zu bytes",
+            st = sr_fail(err, SR_ERR_LIMIT, "", "the scene in %s is larger than the limit of %zu bytes",
                               shown, max_bytes);
     }
     if (!from_stdin)

@@ -29,7 +29,7 @@ sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err)
         f[i] = s->camera.forward_set ? s->camera.forward[i] : -cam->position[i];
     double fn = norm3(f);
     if (!(fn > 0 && isfinite(fn)))
-        return sr_error_set(err, SR_EINVAL, "camera.forward", "camera.forward must be a non-zero finite vector");
+        return sr_fail_rule(err, SR_ERR_RULE, "camera.forward", "camera.forward must be a non-zero finite vector", "%s", "");
     for (int i = 0; i < 3; i++)
         cam->forward[i] = f[i] / fn;
     double right[3];
@@ -49,7 +49,7 @@ sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err)
         cam->right[i] = right[i] / rn;
     cross(cam->right, cam->forward, cam->up);
     if (!(s->camera.fov > 0 && s->camera.fov < 180))
-        return sr_error_set(err, SR_EINVAL, "camera.fov", "camera.fov must be in (0, 180) (got %g)", s->camera.fov);
+        return sr_fail_range(err, "camera.fov", 0, 180, 1, "camera.fov must be in (0, 180) (got %g)", s->camera.fov);
     cam->tan_half_fov = tan(0.5 * s->camera.fov * DEG);
     cam->width = s->camera.width;
     cam->height = s->camera.height;

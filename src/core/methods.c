@@ -2,6 +2,7 @@
  * One table, walked by the CLI, the API, the tests and the benchmarks:
  * adding a method adds a row here and the tests pick it up. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "integrator.h"
@@ -70,27 +71,31 @@ void sr_integration_defaults(sr_integration *in)
 sr_status sr_integration_validate(const sr_integration *in, sr_error *err)
 {
     if (!in->method)
-        return sr_error_set(err, SR_EINVAL, "integrator.method", "integrator.method is not set");
-    if (!(in->method->frames & (1u << in->frame)))
-        return sr_error_set(err, SR_EINVAL, "integrator.frame",
-                            "integrator.frame %s is not supported by method %s (it supports: %s)",
-                            sr_frame_name(in->frame), in->method->name,
-                            (in->method->frames & SR_FRAMES_GLOBAL) ? "planar, global" : "planar");
+        return sr_fail_rule(err, SR_ERR_RULE, "integrator.method", "integrator.method is not set", "%s", "");
+    if (!(in->method->frames & (1u << in->frame))) {
+        char rule[160];
+        snprintf(rule, sizeof rule, "integrator.frame %s is not supported by method %s (it supports: %s)",
+                 sr_frame_name(in->frame), in->method->name,
+                 (in->method->frames & SR_FRAMES_GLOBAL) ? "planar, global" : "planar");
+        return sr_fail_rule(err, SR_ERR_RULE, "integrator.frame", rule, "%s", "");
+    }
     if (!(in->tau > 0 && in->tau <= SR_MAX_TAU))
-        return sr_error_set(err, SR_EINVAL, "integrator.tau", "integrator.tau must be in (0, %g] (got %g)", SR_MAX_TAU,
-                            in->tau);
-    if (!(in->tolerance >= 1e-14 && in->tolerance <= 0.1))
-        return sr_error_set(err, SR_EINVAL, "integrator.tolerance",
-                            "integrator.tolerance must be in [1e-14, 0.1] (got %g)", in->tolerance);
-    if (!(in->iteration_tolerance >= 1e-16 && in->iteration_tolerance <= 1e-3))
-        return sr_error_set(err, SR_EINVAL, "integrator.iteration_tolerance",
-                            "integrator.iteration_tolerance must be in [1e-16, 1e-3] (got %g)",
-                            in->iteration_tolerance);
-    if (in->max_iterations < 1 || in->max_iterations > 1000)
-        return sr_error_set(err, SR_EINVAL, "integrator.max_iterations",
-                            "integrator.max_iterations must be in [1, 1000] (got %d)", in->max_iterations);
-    if (in->max_steps < 1 || in->max_steps > 100000000L)
-        return sr_error_set(err, SR_EINVAL, "integrator.max_steps",
-                            "integrator.max_steps must be in [1, 100000000] (got %ld)", in->max_steps);
+        return sr_fail_range(err, "integrator.tau", 0, SR_MAX_TAU, 1, "integrator.tau must be in (0, %g] (got %g)",
+                             SR_MAX_TAU, in->tau);
+    if (!(in->tolerance >= SR_TOLERANCE_MIN && in->tolerance <= SR_TOLERANCE_MAX))
+        return sr_fail_range(err, "integrator.tolerance", SR_TOLERANCE_MIN, SR_TOLERANCE_MAX, 0,
+                             "integrator.tolerance must be in [%g, %g] (got %g)", SR_TOLERANCE_MIN, SR_TOLERANCE_MAX,
+                             in->tolerance);
+    if (!(in->iteration_tolerance >= SR_ITERATION_TOLERANCE_MIN && in->iteration_tolerance <= SR_ITERATION_TOLERANCE_MAX))
+        return sr_fail_range(err, "integrator.iteration_tolerance", SR_ITERATION_TOLERANCE_MIN,
+                             SR_ITERATION_TOLERANCE_MAX, 0, "integrator.iteration_tolerance must be in [%g, %g] (got %g)",
+                             SR_ITERATION_TOLERANCE_MIN, SR_ITERATION_TOLERANCE_MAX, in->iteration_tolerance);
+    if (in->max_iterations < 1 || in->max_iterations > SR_MAX_ITERATIONS)
+        return sr_fail_range(err, "integrator.max_iterations", 1, SR_MAX_ITERATIONS, 0,
+                             "integrator.max_iterations must be in [1, %d] (got %d)", SR_MAX_ITERATIONS,
+                             in->max_iterations);
+    if (in->max_steps < 1 || in->max_steps > SR_MAX_STEPS)
+        return sr_fail_range(err, "integrator.max_steps", 1, (double)SR_MAX_STEPS, 0,
+                             "integrator.max_steps must be in [1, %ld] (got %ld)", SR_MAX_STEPS, in->max_steps);
     return SR_OK;
 }

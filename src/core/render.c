@@ -674,7 +674,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))
-        return sr_error_set(err, SR_ECANCELLED, "", "the render was cancelled");
+        return sr_fail(err, SR_ERR_CANCELLED, "", "the render was cancelled");
     if (ctl && ctl->progress)
         ctl->progress(ctl->ctx, 1.0);
     return SR_OK;

@@ -5,6 +5,7 @@
  * the core cannot see it and does not repeat it, apart from the integrator's
  * own checks in sr_integration_validate. */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "symray.h"
@@ -91,83 +92,90 @@ static void quotable(char *out, size_t cap, const char *in, size_t in_cap)
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
 {
     if (!(s->rg >= 0.0 && isfinite(s->rg)))
-        return sr_error_set(err, SR_EINVAL, "rg", "rg must be a finite number >= 0 (got %.15g)", s->rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be a finite number >= 0 (got %.15g)", s->rg);
     if (!(s->observer.r > s->rg))
-        return sr_error_set(err, SR_EINVAL, "observer.r",
-                            "observer.r must be greater than rg (got observer.r = %.15g, rg = %.15g)",
-                            s->observer.r, s->rg);
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be greater than rg",
+                            " (got observer.r = %.15g, rg = %.15g)", s->observer.r, s->rg);
     if (!isfinite(s->observer.r))
-        return sr_error_set(err, SR_EINVAL, "observer.r", "observer.r must be finite");
+        return sr_fail_range(err, "observer.r", s->rg, INFINITY, 1, "observer.r must be finite");
     if (!(s->sky.radius > s->observer.r))
-        return sr_error_set(err, SR_EINVAL, "sky.radius",
-                            "sky.radius must be greater than observer.r, or infinite "
-                            "(got sky.radius = %.15g, observer.r = %.15g)",
-                            s->sky.radius, s->observer.r);
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must be greater than observer.r, or infinite",
+                            " (got sky.radius = %.15g, observer.r = %.15g)", s->sky.radius, s->observer.r);
     if (s->camera.forward_set && !is_direction(s->camera.forward))
-        return sr_error_set(err, SR_EINVAL, "camera.forward",
-                            "camera.forward must be a finite non-zero vector, or null to look at the hole");
+        return sr_fail_rule(err, SR_ERR_RULE, "camera.forward",
+                            "camera.forward must be a finite non-zero vector, or null to look at the hole", "%s", "");
     if (!is_direction(s->camera.up))
-        return sr_error_set(err, SR_EINVAL, "camera.up", "camera.up must be a finite non-zero vector");
+        return sr_fail_rule(err, SR_ERR_RULE, "camera.up", "camera.up must be a finite non-zero vector", "%s", "");
     if (s->camera.width < 1 || s->camera.height < 1)
-        return sr_error_set(err, SR_EINVAL, s->camera.width < 1 ? "camera.width" : "camera.height",
-                            "camera.width and camera.height must be at least 1 (got %d x %d)",
-                            s->camera.width, s->camera.height);
+        return sr_fail_range(err, s->camera.width < 1 ? "camera.width" : "camera.height", 1, INFINITY, 0,
+                             "camera.width and camera.height must be at least 1 (got %d x %d)", s->camera.width,
+                             s->camera.height);
     if (s->camera.samples < 1 || s->camera.samples > SR_MAX_SAMPLES) /* the render loop's bound */
-        return sr_error_set(err, SR_EINVAL, "camera.samples", "camera.samples must be in [1, %d] (got %d)",
-                            SR_MAX_SAMPLES, s->camera.samples);
+        return sr_fail_range(err, "camera.samples", 1, SR_MAX_SAMPLES, 0, "camera.samples must be in [1, %d] (got %d)",
+                             SR_MAX_SAMPLES, s->camera.samples);
     if (s->crop.width != 0 || s->crop.height != 0) {
         const int W = s->camera.width, H = s->camera.height;
         if (s->crop.width < 1 || s->crop.height < 1)
-            return sr_error_set(err, SR_EINVAL, s->crop.width < 1 ? "crop.width" : "crop.height",
-                                "crop.width and crop.height must both be at least 1, or both 0 for no crop "
-                                "(got %d x %d)",
-                                s->crop.width, s->crop.height);
-        if (s->crop.x < 0 || s->crop.x > W - 1)
-            return sr_error_set(err, SR_EINVAL, "crop.x", "crop.x must be in [0, camera.width - 1 = %d] (got %d)",
-                                W - 1, s->crop.x);
-        if (s->crop.y < 0 || s->crop.y > H - 1)
-            return sr_error_set(err, SR_EINVAL, "crop.y", "crop.y must be in [0, camera.height - 1 = %d] (got %d)",
-                                H - 1, s->crop.y);
-        if (s->crop.width > W - s->crop.x)
-            return sr_error_set(err, SR_EINVAL, "crop.width",
-                                "crop.x + crop.width must be at most camera.width = %d (got %d + %d)", W,
-                                s->crop.x, s->crop.width);
-        if (s->crop.height > H - s->crop.y)
-            return sr_error_set(err, SR_EINVAL, "crop.height",
-                                "crop.y + crop.height must be at most camera.height = %d (got %d + %d)", H,
-                                s->crop.y, s->crop.height);
-        if ((long long)s->crop.width * s->crop.height > SR_MAX_PIXELS)
-            return sr_error_set(err, SR_EINVAL, "crop.width",
-                                "crop.width x crop.height must be at most %ld pixels (got %d x %d)",
-                                SR_MAX_PIXELS, s->crop.width, s->crop.height);
+            return sr_fail_rule(err, SR_ERR_RULE, s->crop.width < 1 ? "crop.width" : "crop.height",
+                                "crop.width and crop.height must both be at least 1, or both 0 for no crop",
+                                " (got %d x %d)", s->crop.width, s->crop.height);
+        char rule[96];
+        if (s->crop.x < 0 || s->crop.x > W - 1) {
+            snprintf(rule, sizeof rule, "crop.x must be in [0, camera.width - 1 = %d]", W - 1);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.x", rule, " (got %d)", s->crop.x);
+            sr_error_bounds(err, 0, W - 1, 0);
+            return SR_EINVAL;
+        }
+        if (s->crop.y < 0 || s->crop.y > H - 1) {
+            snprintf(rule, sizeof rule, "crop.y must be in [0, camera.height - 1 = %d]", H - 1);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.y", rule, " (got %d)", s->crop.y);
+            sr_error_bounds(err, 0, H - 1, 0);
+            return SR_EINVAL;
+        }
+        if (s->crop.width > W - s->crop.x) {
+            snprintf(rule, sizeof rule, "crop.x + crop.width must be at most camera.width = %d", W);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, " (got %d + %d)", s->crop.x, s->crop.width);
+            sr_error_bounds(err, 1, W - s->crop.x, 0);
+            return SR_EINVAL;
+        }
+        if (s->crop.height > H - s->crop.y) {
+            snprintf(rule, sizeof rule, "crop.y + crop.height must be at most camera.height = %d", H);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.height", rule, " (got %d + %d)", s->crop.y, s->crop.height);
+            sr_error_bounds(err, 1, H - s->crop.y, 0);
+            return SR_EINVAL;
+        }
+        if ((long long)s->crop.width * s->crop.height > SR_MAX_PIXELS) {
+            snprintf(rule, sizeof rule, "crop.width x crop.height must be at most %ld pixels", SR_MAX_PIXELS);
+            return sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, " (got %d x %d)", s->crop.width,
+                                s->crop.height);
+        }
     } else if (s->crop.x != 0 || s->crop.y != 0) {
-        return sr_error_set(err, SR_EINVAL, s->crop.x != 0 ? "crop.x" : "crop.y",
-                            "crop.x and crop.y must be 0 without a crop (crop.width = crop.height = 0)");
+        return sr_fail_rule(err, SR_ERR_RULE, s->crop.x != 0 ? "crop.x" : "crop.y",
+                            "crop.x and crop.y must be 0 without a crop (crop.width = crop.height = 0)", "%s", "");
     } else if ((long long)s->camera.width * s->camera.height > SR_MAX_PIXELS) {
-        return sr_error_set(err, SR_EINVAL, "camera.width",
-                            "camera.width x camera.height must be at most %ld pixels (got %d x %d); "
-                            "render a larger image in tiles with crop",
-                            SR_MAX_PIXELS, s->camera.width, s->camera.height);
+        char rule[96];
+        snprintf(rule, sizeof rule, "camera.width x camera.height must be at most %ld pixels", SR_MAX_PIXELS);
+        return sr_fail_rule(err, SR_ERR_RANGE, "camera.width", rule,
+                            " (got %d x %d); render a larger image in tiles with crop", s->camera.width,
+                            s->camera.height);
     }
     if (s->sky.kind == SR_SKY_IMAGE && s->sky.image[0] == '\0')
-        return sr_error_set(err, SR_EINVAL, "sky.image",
-                            "sky.image must name a stored sky when sky.kind is image");
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.image", "sky.image must name a stored sky when sky.kind is image",
+                            "%s", "");
     if (s->sky.image[0] != '\0' && !is_sky_name(s->sky.image, sizeof s->sky.image)) {
         char shown[sizeof s->sky.image];
         quotable(shown, sizeof shown, s->sky.image, sizeof s->sky.image);
-        return sr_error_set(err, SR_EINVAL, "sky.image",
-                            "sky.image must match ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ and contain no \"..\" "
-                            "(got \"%s\")",
-                            shown);
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.image",
+                            "sky.image must match ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ and contain no \"..\"",
+                            " (got \"%s\")", shown);
     }
     if (s->mode != SR_MODE_TABLE && s->mode != SR_MODE_DIRECT)
-        return sr_error_set(err, SR_EINVAL, "mode", "mode must be table or direct");
+        return sr_fail(err, SR_ERR_TYPE, "mode", "mode must be table or direct");
     if (!(s->output >= SR_OUTPUT_IMAGE && s->output <= SR_OUTPUT_STATUS))
-        return sr_error_set(err, SR_EINVAL, "output",
-                            "output must be image, order, steps, hamiltonian, error or status");
+        return sr_fail(err, SR_ERR_TYPE, "output", "output must be image, order, steps, hamiltonian, error or status");
     if (!(s->table_tolerance > 0 && isfinite(s->table_tolerance)))
-        return sr_error_set(err, SR_EINVAL, "table_tolerance",
-                            "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
+        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1,
+                             "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
     return sr_integration_validate(&s->integrator, err);
 }
 
@@ -246,10 +254,13 @@ sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_
     if (st != SR_OK)
         return st;
     if (!(base->rg > 0))
-        return sr_error_set(err, SR_EINVAL, "rg", "the ladder zooms toward the shadow's edge: rg must be > 0");
+        return sr_fail_rule(err, SR_ERR_RULE, "rg", "the ladder zooms toward the shadow's edge: rg must be > 0", "%s",
+                            "");
     if (k < 0 || k > SR_LADDER_MAX_RUNG)
-        return sr_error_set(err, SR_EINVAL, "rungs", "a ladder rung must be in [0, %d] (got %d): deeper "
-                            "images are thinner than double precision resolves", SR_LADDER_MAX_RUNG, k);
+        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
+                             "a ladder rung must be in [0, %d] (got %d): deeper "
+                             "images are thinner than double precision resolves",
+                             SR_LADDER_MAX_RUNG, k);
     const double DEG = LADDER_PI / 180.0;
     ladder_eye e = {base->rg, base->observer.r, base->sky.radius, sr_critical_angle(base->rg, base->observer.r)};
     const double room = LADDER_PI - e.beta_c; /* beta runs from beta_c to pi */
@@ -260,8 +271,8 @@ sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_
     while (isnan(ladder_swept(&e, exp(lo))) && lo < hi) /* from the first ray `exact` decides */
         lo += 0.5;
     if (!(ladder_swept(&e, exp(lo)) > target))
-        return sr_error_set(err, SR_EINVAL, "observer.r", "no ray from observer.r = %g winds %d half-turns",
-                            e.r0, LADDER_ANCHOR);
+        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %d half-turns", e.r0,
+                       LADDER_ANCHOR);
     for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
         double mid = 0.5 * (lo + hi), sw = ladder_swept(&e, exp(mid));
         if (sw > target)

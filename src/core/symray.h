@@ -27,15 +27,56 @@ typedef enum {
     SR_EIO         /* a file could not be read */
 } sr_status;
 
+/* What went wrong, as data: a caller acts on the kind (the service maps
+ * each kind to its HTTP answer in one table), shows the message, and names
+ * the field, the rule and the bounds without reading the message's text. */
+typedef enum {
+    SR_ERR_NONE = 0,
+    SR_ERR_SYNTAX,        /* the text is not well-formed (JSON that does not parse) */
+    SR_ERR_UNKNOWN_FIELD, /* a member no parameter declares */
+    SR_ERR_TYPE,          /* a value of the wrong type, or not one of the choices */
+    SR_ERR_RANGE,         /* a value outside its bounds (min, max below) */
+    SR_ERR_RULE,          /* a rule between fields or on a value's form (rule below) */
+    SR_ERR_NOT_FOUND,     /* names something that does not exist (a stored sky) */
+    SR_ERR_LIMIT,         /* larger than the library handles (pixels, states, a file) */
+    SR_ERR_FORMAT,        /* data not in the format it claims (a PNG, the star catalogue) */
+    SR_ERR_MEMORY,        /* an allocation failed */
+    SR_ERR_IO,            /* a file could not be opened or read */
+    SR_ERR_CANCELLED,     /* the caller's cancel flag was raised */
+    SR_ERR_INTERNAL       /* a caller broke the API's contract (a NULL output, say) */
+} sr_error_kind;
+
 typedef struct {
-    char field[64];    /* dotted scene path ("camera.fov"), or "" */
-    char message[256]; /* one sentence that names the rule or limit */
+    sr_error_kind kind;
+    char field[64];    /* dotted scene path ("camera.fov") or member, or "" */
+    char rule[192];    /* the rule broken, without the value that broke it
+                          ("observer.r must be greater than rg"); "" when the
+                          field's own declared range or choices are the rule */
+    int has_bounds;    /* kind RANGE: the bounds the value had to be within */
+    int min_exclusive; /* the value had to be > min (else >= min) */
+    double min, max;
+    char message[256]; /* one sentence for a person: the rule and what was got */
 } sr_error;
 
-/* Fills err (if not NULL) and returns code. printf-style message. */
-sr_status sr_error_set(sr_error *err, sr_status code, const char *field,
-                       const char *fmt, ...)
+/* Each fills err (if not NULL) and returns the status its kind implies:
+ * SR_ENOMEM for memory, SR_EIO for I/O, SR_ECANCELLED for cancelled, else
+ * SR_EINVAL. printf-style messages. */
+sr_status sr_fail(sr_error *err, sr_error_kind kind, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
+/* A value outside [min, max] (or (min, max]): kind RANGE with the bounds. */
+sr_status sr_fail_range(sr_error *err, const char *field, double min, double max, int min_exclusive,
+                        const char *fmt, ...) __attribute__((format(printf, 6, 7)));
+/* A broken rule, stated in words: the message is rule followed by the
+ * formatted rest (" (got 10 x 0)"), and rule is kept as data. kind is
+ * usually SR_ERR_RULE; SR_ERR_RANGE for a bound that depends on other fields
+ * ("crop.x must be in [0, camera.width - 1 = 63]": sr_error_bounds adds it). */
+sr_status sr_fail_rule(sr_error *err, sr_error_kind kind, const char *field, const char *rule, const char *fmt,
+                       ...) __attribute__((format(printf, 5, 6)));
+/* Adds bounds to an error already filled. */
+void sr_error_bounds(sr_error *err, double min, double max, int min_exclusive);
+/* The status a kind implies (as sr_fail returns). */
+sr_status sr_error_status(sr_error_kind kind);
+const char *sr_error_kind_name(sr_error_kind kind);
 const char *sr_status_name(sr_status s);
 
 /* --------------------------------------------------------------- constants */
@@ -118,9 +159,17 @@ typedef struct {
 /* Fills the defaults: yoshida6-grouped, planar, hybrid, and the default tau
  * for rg = 1 (sr_default_tau). */
 void sr_integration_defaults(sr_integration *in);
-/* The largest valid integrator.tau: 0.1 of the largest rg (1e6), so the
+/* The bounds of the integration settings, declared once: the core checks
+ * them (sr_integration_validate) and the io layer's parameter table reads
+ * the same constants. The largest tau is 0.1 of the largest rg (1e6), so the
  * default step 0.04 rg is valid at every rg. */
-#define SR_MAX_TAU 1e5
+#define SR_MAX_TAU 1e5                  /* integrator.tau in (0, SR_MAX_TAU] */
+#define SR_TOLERANCE_MIN 1e-14          /* integrator.tolerance in [MIN, MAX] */
+#define SR_TOLERANCE_MAX 0.1
+#define SR_ITERATION_TOLERANCE_MIN 1e-16 /* integrator.iteration_tolerance in [MIN, MAX] */
+#define SR_ITERATION_TOLERANCE_MAX 1e-3
+#define SR_MAX_ITERATIONS 1000          /* integrator.max_iterations in [1, SR_MAX_ITERATIONS] */
+#define SR_MAX_STEPS 100000000L         /* integrator.max_steps in [1, SR_MAX_STEPS] */
 /* The default step for a hole of radius rg: 0.04 rg (0.04 for rg = 0).
  * Every length near the hole scales with rg, so a step in units of rg keeps
  * the accuracy the same at any rg. */

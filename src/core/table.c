@@ -523,21 +523,21 @@ static double first_epsilon(double beta_c)
 static sr_status check_spec(const sr_table_spec *spec, sr_error *err)
 {
     if (!(spec->rg >= 0 && isfinite(spec->rg)))
-        return sr_error_set(err, SR_EINVAL, "rg", "rg must be a finite number >= 0 (got %g)", spec->rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be a finite number >= 0 (got %g)", spec->rg);
     if (!(spec->observer_r > spec->rg && isfinite(spec->observer_r)))
-        return sr_error_set(err, SR_EINVAL, "observer.r", "observer.r must be finite and greater than rg");
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be finite and greater than rg", "%s", "");
     if (!(spec->sky_radius > spec->observer_r))
-        return sr_error_set(err, SR_EINVAL, "sky.radius", "sky.radius must be greater than observer.r");
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must be greater than observer.r", "%s", "");
     if (!(spec->tolerance > 0 && isfinite(spec->tolerance)))
-        return sr_error_set(err, SR_EINVAL, "table_tolerance",
-                            "table_tolerance must be a positive number (got %g)", spec->tolerance);
+        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1, "table_tolerance must be a positive number (got %g)",
+                             spec->tolerance);
     sr_status st = sr_integration_validate(&spec->integrator, err);
     if (st != SR_OK)
         return st;
     if (spec->integrator.frame != SR_FRAME_PLANAR)
-        return sr_error_set(err, SR_EINVAL, "integrator.frame",
+        return sr_fail_rule(err, SR_ERR_RULE, "integrator.frame",
                             "a deflection table is traced in one orbit plane: integrator.frame must be "
-                            "planar (mode direct traces frame global per pixel)");
+                            "planar (mode direct traces frame global per pixel)", "%s", "");
     return SR_OK;
 }
 
@@ -782,7 +782,7 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
         return st;
     sr_table *t = calloc(1, sizeof *t);
     if (!t)
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory for a deflection table");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory for a deflection table");
     t->spec = *spec;
     t->r0 = spec->observer_r;
     t->info.tolerance = spec->tolerance;
@@ -809,7 +809,7 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
     st = refine(&b, u_lo, u_hi, spec->tolerance, threads, t);
     if (st != SR_OK) {
         sr_table_free(t);
-        return sr_error_set(err, st, "", "out of memory building a deflection table");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory building a deflection table");
     }
     *out = t;
     return SR_OK;
@@ -977,7 +977,7 @@ sr_status sr_table_acquire(sr_table_cache *c, const sr_table_spec *spec, int thr
     pending *p = malloc(sizeof *p);
     if (!p) {
         pthread_mutex_unlock(&c->lock);
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory in the table cache");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory in the table cache");
     }
     p->spec = *spec;
     p->next = c->building;

@@ -284,23 +284,24 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_r
     const double *P = setup->position;
     double r0 = sqrt(dot3(P, P));
     if (!in->method)
-        return sr_error_set(err, SR_EINVAL, "integrator.method", "integrator.method is not set");
+        return sr_fail_rule(err, SR_ERR_RULE, "integrator.method", "integrator.method is not set", "%s", "");
     if (!(rg >= 0 && isfinite(rg)))
-        return sr_error_set(err, SR_EINVAL, "rg", "rg must be finite and >= 0 (got %g)", rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be finite and >= 0 (got %g)", rg);
     if (!(r0 > rg && isfinite(r0)))
-        return sr_error_set(err, SR_EINVAL, "observer.r", "observer.r must be greater than rg (%g <= %g)", r0, rg);
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be greater than rg", " (%g <= %g)", r0,
+                            rg);
     if (!(R > r0))
-        return sr_error_set(err, SR_EINVAL, "sky.radius", "sky.radius must exceed observer.r (%g <= %g)", R, r0);
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must exceed observer.r", " (%g <= %g)", R, r0);
     if (!(in->method->frames & (1u << in->frame)))
-        return sr_error_set(err, SR_EINVAL, "integrator.frame", "method %s does not support frame %s",
-                            in->method->name, sr_frame_name(in->frame));
+        return sr_fail(err, SR_ERR_RULE, "integrator.frame", "method %s does not support frame %s", in->method->name,
+                       sr_frame_name(in->frame)); /* sr_integration_validate states the rule */
 
     /* The orbit plane: e1 along the eye's position, e2 along the direction's
      * part perpendicular to it; the ray moves from e1 toward e2. */
     double d[3], e1[3], e2[3];
     double dn = sqrt(dot3(setup->direction, setup->direction));
     if (!(dn > 0 && isfinite(dn)))
-        return sr_error_set(err, SR_EINVAL, "direction", "the ray direction must be a non-zero finite vector");
+        return sr_fail_rule(err, SR_ERR_RULE, "direction", "the ray direction must be a non-zero finite vector", "%s", "");
     for (int i = 0; i < 3; i++) {
         d[i] = setup->direction[i] / dn;
         e1[i] = P[i] / r0;

@@ -46,14 +46,14 @@ static int parse_line(const char *s, sr_star *out) {
 }
 
 sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *err) {
-    if (!stars || !n) return sr_error_set(err, SR_EINVAL, "", "no output for the star catalogue");
+    if (!stars || !n) return sr_fail(err, SR_ERR_INTERNAL, "sky.kind", "no output for the star catalogue");
     *stars = NULL;
     *n = 0;
     if (!path) path = SR_BSC_DEFAULT_PATH;
     FILE *f = fopen(path, "r");
     if (!f) {
         int e = errno;
-        return sr_error_set(err, SR_EIO, "", "cannot open star catalogue %s: %s (install Debian package xplanet)",
+        return sr_fail(err, SR_ERR_IO, "sky.kind", "cannot open star catalogue %s: %s (install Debian package xplanet)",
                             path, strerror(e));
     }
     sr_star *list = NULL;
@@ -63,13 +63,13 @@ sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *er
     sr_status st = SR_OK;
     while (fgets(line, sizeof line, f)) {
         if (++line_no > BSC_MAX_LINES) {
-            st = sr_error_set(err, SR_EIO, "", "%s has more than %d lines; it is not the star catalogue",
+            st = sr_fail(err, SR_ERR_IO, "sky.kind", "%s has more than %d lines; it is not the star catalogue",
                               path, BSC_MAX_LINES);
             goto fail;
         }
         size_t len = strlen(line);
         if (len > 0 && line[len - 1] != '\n' && !feof(f)) {
-            st = sr_error_set(err, SR_EIO, "", "%s:%ld: line longer than %d characters", path, line_no,
+            st = sr_fail(err, SR_ERR_IO, "sky.kind", "%s:%ld: line longer than %d characters", path, line_no,
                               BSC_MAX_LINE);
             goto fail;
         }
@@ -77,7 +77,7 @@ sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *er
         if (*s == '\0' || *s == '#') continue;
         sr_star star;
         if (parse_line(s, &star) != 0) {
-            st = sr_error_set(err, SR_EIO, "", "%s:%ld: expected Dec (deg), RA (hours), magnitude", path,
+            st = sr_fail(err, SR_ERR_IO, "sky.kind", "%s:%ld: expected Dec (deg), RA (hours), magnitude", path,
                               line_no);
             goto fail;
         }
@@ -85,7 +85,7 @@ sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *er
             size_t ncap = cap ? cap * 2 : 1024;
             sr_star *p = realloc(list, ncap * sizeof *p);
             if (!p) {
-                st = sr_error_set(err, SR_ENOMEM, "", "out of memory loading %s", path);
+                st = sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory loading %s", path);
                 goto fail;
             }
             list = p;
@@ -94,11 +94,11 @@ sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *er
         list[count++] = star;
     }
     if (ferror(f)) {
-        st = sr_error_set(err, SR_EIO, "", "cannot read star catalogue %s", path);
+        st = sr_fail(err, SR_ERR_IO, "sky.kind", "cannot read star catalogue %s", path);
         goto fail;
     }
     if (count == 0) {
-        st = sr_error_set(err, SR_EIO, "", "star catalogue %s holds no stars", path);
+        st = sr_fail(err, SR_ERR_IO, "sky.kind", "star catalogue %s holds no stars", path);
         goto fail;
     }
     fclose(f);

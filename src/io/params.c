@@ -115,17 +115,20 @@ static const row rows[] = {
            .help = "fixed: every step is tau (symplectic); hybrid: tau near the hole, "
                    "growing with r far out."},
      .kind = AT_STEP, .offset = AT(integrator.step)},
-    {.p = {.path = "integrator.tolerance", .type = SR_PARAM_NUMBER, .unit = "", .min = 1e-14, .max = 0.1,
+    {.p = {.path = "integrator.tolerance", .type = SR_PARAM_NUMBER, .unit = "", .min = SR_TOLERANCE_MIN,
+           .max = SR_TOLERANCE_MAX,
            .help = "Local error tolerance of adaptive methods."},
      .kind = AT_DOUBLE, .offset = AT(integrator.tolerance)},
     {.p = {.path = "integrator.iteration_tolerance", .type = SR_PARAM_NUMBER, .unit = "",
-           .min = 1e-16, .max = 1e-3,
+           .min = SR_ITERATION_TOLERANCE_MIN, .max = SR_ITERATION_TOLERANCE_MAX,
            .help = "Fixed-point tolerance of implicit methods."},
      .kind = AT_DOUBLE, .offset = AT(integrator.iteration_tolerance)},
-    {.p = {.path = "integrator.max_iterations", .type = SR_PARAM_INT, .unit = "", .min = 1, .max = 1000,
+    {.p = {.path = "integrator.max_iterations", .type = SR_PARAM_INT, .unit = "", .min = 1,
+           .max = SR_MAX_ITERATIONS,
            .help = "Fixed-point iterations allowed per step of implicit methods."},
      .kind = AT_INT, .offset = AT(integrator.max_iterations)},
-    {.p = {.path = "integrator.max_steps", .type = SR_PARAM_INT, .unit = "steps", .min = 1, .max = 1e8,
+    {.p = {.path = "integrator.max_steps", .type = SR_PARAM_INT, .unit = "steps", .min = 1,
+           .max = SR_MAX_STEPS,
            .help = "Step budget per ray; a ray that spends it ends as max-steps."},
      .kind = AT_LONG, .offset = AT(integrator.max_steps)},
     {.p = {.path = "mode", .type = SR_PARAM_ENUM, .unit = "", .choices = modes,
@@ -380,7 +383,7 @@ static sr_status type_error(const sr_param *p, const char *got, sr_error *err)
 {
     char want[224];
     expected_text(p, want, sizeof want);
-    return sr_error_set(err, SR_EINVAL, p->path, "%s must be %s (got %s)", p->path, want, got);
+    return sr_fail(err, SR_ERR_TYPE, p->path, "%s must be %s (got %s)", p->path, want, got);
 }
 
 /* ------------------------------------------------------------ checking */
@@ -407,10 +410,10 @@ static sr_status range_error(const sr_param *p, double x, sr_error *err)
     sr_param_range_text(p, range, sizeof range);
     format_number(got, sizeof got, x);
     if (p->type == SR_PARAM_VEC3)
-        return sr_error_set(err, SR_EINVAL, p->path, "%s components must be in %s (got %s)", p->path, range,
-                            got);
-    return sr_error_set(err, SR_EINVAL, p->path, "%s must be in %s%s (got %s)", p->path, range,
-                        p->nullable ? ", or null for infinity" : "", got);
+        return sr_fail_range(err, p->path, p->min, p->max, p->min_exclusive, "%s components must be in %s (got %s)",
+                             p->path, range, got);
+    return sr_fail_range(err, p->path, p->min, p->max, p->min_exclusive, "%s must be in %s%s (got %s)", p->path, range,
+                         p->nullable ? ", or null for infinity" : "", got);
 }
 
 static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s, sr_error *err);
@@ -446,7 +449,7 @@ static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s
     case SR_PARAM_INT:
         if (x != floor(x)) {
             format_number(got, sizeof got, x);
-            return sr_error_set(err, SR_EINVAL, p->path, "%s must be an integer (got %s)", p->path, got);
+            return sr_fail(err, SR_ERR_TYPE, p->path, "%s must be an integer (got %s)", p->path, got);
         }
         if (!in_range(p, x))
             return range_error(p, x, err);
@@ -473,13 +476,13 @@ static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s
 
     case SR_PARAM_STRING:
         if (v->len > (size_t)p->max || v->len >= r->size || memchr(v->str, '\0', v->len))
-            return sr_error_set(err, SR_EINVAL, p->path, "%s must be at most %.0f characters (got %zu)",
-                                p->path, p->max, v->len);
+            return sr_fail_range(err, p->path, 0, p->max, 0, "%s must be at most %.0f characters (got %zu)", p->path,
+                                 p->max, v->len);
         memset(slot(r, s), 0, r->size);
         memcpy(slot(r, s), v->str, v->len);
         return SR_OK;
     }
-    return sr_error_set(err, SR_EINVAL, p->path, "%s has an unknown type", p->path);
+    return sr_fail(err, SR_ERR_INTERNAL, p->path, "%s has an unknown type", p->path);
 }
 
 /* The index of name[len] among p's choices, or SIZE_MAX. */
@@ -517,7 +520,7 @@ sr_status sr_param_apply_json(const sr_param *p, const json_t *j, sr_scene *s, s
     char got[64];
 
     if (!r || !j || !s)
-        return sr_error_set(err, SR_EINVAL, p ? p->path : "", "internal: not a parameter row");
+        return sr_fail(err, SR_ERR_INTERNAL, p ? p->path : "", "internal: not a parameter row");
     snprintf(got, sizeof got, "%s", sr_json_type_name(j));
     if (json_is_null(j) && p->nullable && p->type != SR_PARAM_STRING) {
         v.is_null = 1;
@@ -680,7 +683,7 @@ sr_status sr_param_apply_text(const sr_param *p, const char *text, sr_scene *s, 
     char got[64];
 
     if (!r || !text || !s)
-        return sr_error_set(err, SR_EINVAL, p ? p->path : "", "internal: not a parameter row");
+        return sr_fail(err, SR_ERR_INTERNAL, p ? p->path : "", "internal: not a parameter row");
     size_t b = 0, e = strlen(text);
     trim(text, &b, &e);
     const char *t = text + b;

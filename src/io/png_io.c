@@ -131,27 +131,27 @@ static int write_png(png_structp png, png_infop info, png_ctx *ctx, const uint8_
 
 sr_status sr_png_encode_rgb8(const uint8_t *rgb, int width, int height, const char *scene_json,
                              sr_bytes *out, sr_error *err) {
-    if (!out) return sr_error_set(err, SR_EINVAL, "", "the PNG output buffer is NULL");
+    if (!out) return sr_fail(err, SR_ERR_INTERNAL, "", "the PNG output buffer is NULL");
     if (!rgb || width <= 0 || height <= 0)
-        return sr_error_set(err, SR_EINVAL, "", "a PNG needs pixels and a size of at least 1x1 (got %dx%d)",
+        return sr_fail(err, SR_ERR_INTERNAL, "", "a PNG needs pixels and a size of at least 1x1 (got %dx%d)",
                             width, height);
     if ((size_t)width > PNG_UINT_31_MAX / 3 || (size_t)height > PNG_UINT_31_MAX)
-        return sr_error_set(err, SR_EINVAL, "", "image %dx%d is too large for PNG", width, height);
+        return sr_fail(err, SR_ERR_LIMIT, "", "image %dx%d is too large for PNG", width, height);
     png_ctx ctx = {.out = out};
     size_t len0 = out->len;
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, on_error, on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
     if (!info) {
         png_destroy_write_struct(&png, NULL);
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory creating the PNG encoder");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory creating the PNG encoder");
     }
     int rc = write_png(png, info, &ctx, rgb, width, height, scene_json);
     png_destroy_write_struct(&png, &info);
     if (rc != 0) {
         out->len = len0; /* the buffer keeps its memory; the caller frees it */
         if (ctx.out_of_memory)
-            return sr_error_set(err, SR_ENOMEM, "", "out of memory encoding a %dx%d PNG", width, height);
-        return sr_error_set(err, SR_EINVAL, "", "PNG encoding failed: %s", ctx.message);
+            return sr_fail(err, SR_ERR_MEMORY, "", "out of memory encoding a %dx%d PNG", width, height);
+        return sr_fail(err, SR_ERR_INTERNAL, "", "PNG encoding failed: %s", ctx.message);
     }
     return SR_OK;
 }
@@ -221,14 +221,14 @@ static int read_pixels(png_structp png, png_bytep *rows, int height, int interla
 sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long max_pixels,
                              float **rgb, int *width, int *height, sr_error *err) {
     const char *F = "sky.image";
-    if (!rgb || !width || !height) return sr_error_set(err, SR_EINVAL, F, "no output for the decoded image");
+    if (!rgb || !width || !height) return sr_fail(err, SR_ERR_INTERNAL, F, "no output for the decoded image");
     *rgb = NULL;
     *width = *height = 0;
     if (max_side <= 0 || max_pixels <= 0)
-        return sr_error_set(err, SR_EINVAL, F, "image limits must be positive (max_side %d, max_pixels %ld)",
+        return sr_fail(err, SR_ERR_INTERNAL, F, "image limits must be positive (max_side %d, max_pixels %ld)",
                             max_side, max_pixels);
     if (!data || len < 8 || png_sig_cmp(data, 0, 8) != 0)
-        return sr_error_set(err, SR_EINVAL, F, "the data is not a PNG file (no PNG signature)");
+        return sr_fail(err, SR_ERR_FORMAT, F, "the data is not a PNG file (no PNG signature)");
 
     /* Every chunk's claimed length must fit in the bytes that follow it:
      * libpng would otherwise allocate (and zero) what a text chunk claims,
@@ -238,7 +238,7 @@ sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long
         unsigned long n = (unsigned long)data[at] << 24 | (unsigned long)data[at + 1] << 16 |
                           (unsigned long)data[at + 2] << 8 | data[at + 3];
         if (n > len - at - 8 || len - at - 8 - n < 4)
-            return sr_error_set(err, SR_EINVAL, F,
+            return sr_fail(err, SR_ERR_FORMAT, F,
                                 "not a readable PNG: a chunk at byte %zu claims %lu bytes, %zu remain", at, n,
                                 len - at - 8);
         if (memcmp(data + at + 4, "IEND", 4) == 0)
@@ -251,7 +251,7 @@ sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long
     png_infop info = png ? png_create_info_struct(png) : NULL;
     if (!info) {
         png_destroy_read_struct(&png, NULL, NULL);
-        return sr_error_set(err, SR_ENOMEM, F, "out of memory creating the PNG decoder");
+        return sr_fail(err, SR_ERR_MEMORY, F, "out of memory creating the PNG decoder");
     }
     png_set_read_fn(png, &ctx, read_bytes);
     png_set_chunk_malloc_max(png, DECODE_CHUNK_MAX);
@@ -260,29 +260,29 @@ sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long
     sr_status st = SR_OK;
 
     if (read_header(png, info) != 0) {
-        st = sr_error_set(err, SR_EINVAL, F, "not a readable PNG: %s", ctx.message);
+        st = sr_fail(err, SR_ERR_FORMAT, F, "not a readable PNG: %s", ctx.message);
         goto done;
     }
     png_uint_32 w = png_get_image_width(png, info), h = png_get_image_height(png, info);
     if (w > (png_uint_32)max_side || h > (png_uint_32)max_side) {
-        st = sr_error_set(err, SR_EINVAL, F, "image is %lux%lu pixels; the limit is %d pixels per side",
+        st = sr_fail(err, SR_ERR_LIMIT, F, "image is %lux%lu pixels; the limit is %d pixels per side",
                           (unsigned long)w, (unsigned long)h, max_side);
         goto done;
     }
     if ((unsigned long long)w * h > (unsigned long long)max_pixels) {
-        st = sr_error_set(err, SR_EINVAL, F, "image has %llu pixels; the limit is %ld pixels",
+        st = sr_fail(err, SR_ERR_LIMIT, F, "image has %llu pixels; the limit is %ld pixels",
                           (unsigned long long)w * h, max_pixels);
         goto done;
     }
     int passes = 1, channels = 3, depth = 8;
     size_t rowbytes = 0;
     if (read_layout(png, info, &passes, &rowbytes, &channels, &depth) != 0) {
-        st = sr_error_set(err, SR_EINVAL, F, "not a readable PNG: %s", ctx.message);
+        st = sr_fail(err, SR_ERR_FORMAT, F, "not a readable PNG: %s", ctx.message);
         goto done;
     }
     if ((channels != 3 && channels != 4) || (depth != 8 && depth != 16) ||
         rowbytes < (size_t)w * channels * (depth / 8)) {
-        st = sr_error_set(err, SR_EINVAL, F, "unsupported PNG layout (%d channels of %d bits)", channels, depth);
+        st = sr_fail(err, SR_ERR_FORMAT, F, "unsupported PNG layout (%d channels of %d bits)", channels, depth);
         goto done;
     }
     int interlaced = passes > 1;
@@ -291,13 +291,13 @@ sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long
     raw = malloc(n_rows * rowbytes);
     rows = malloc(n_rows * sizeof *rows);
     if (!out || !raw || !rows) {
-        st = sr_error_set(err, SR_ENOMEM, F, "out of memory decoding a %lux%lu PNG", (unsigned long)w,
+        st = sr_fail(err, SR_ERR_MEMORY, F, "out of memory decoding a %lux%lu PNG", (unsigned long)w,
                           (unsigned long)h);
         goto done;
     }
     for (size_t j = 0; j < n_rows; j++) rows[j] = raw + j * rowbytes;
     if (read_pixels(png, rows, (int)h, interlaced, out, w, channels, depth) != 0) {
-        st = sr_error_set(err, SR_EINVAL, F, "corrupt PNG image data: %s", ctx.message);
+        st = sr_fail(err, SR_ERR_FORMAT, F, "corrupt PNG image data: %s", ctx.message);
         goto done;
     }
     *rgb = out;
@@ -317,36 +317,36 @@ done:
 sr_status sr_png_read_file(const char *path, int max_side, long max_pixels, float **rgb, int *width,
                            int *height, sr_error *err) {
     const char *F = "sky.image";
-    if (!path) return sr_error_set(err, SR_EINVAL, F, "no PNG file name");
+    if (!path) return sr_fail(err, SR_ERR_INTERNAL, F, "no PNG file name");
     if (max_side <= 0 || max_pixels <= 0)
-        return sr_error_set(err, SR_EINVAL, F, "image limits must be positive (max_side %d, max_pixels %ld)",
+        return sr_fail(err, SR_ERR_INTERNAL, F, "image limits must be positive (max_side %d, max_pixels %ld)",
                             max_side, max_pixels);
     unsigned long long cap = 8ull * (unsigned long long)max_pixels + (unsigned long long)max_side + (1u << 20);
     if (cap > SIZE_MAX / 2) cap = SIZE_MAX / 2;
     FILE *f = fopen(path, "rb");
-    if (!f) return sr_error_set(err, SR_EIO, F, "cannot open '%s': %s", path, strerror(errno));
+    if (!f) return sr_fail(err, SR_ERR_IO, F, "cannot open '%s': %s", path, strerror(errno));
     struct stat sb;
     if (fstat(fileno(f), &sb) != 0 || !S_ISREG(sb.st_mode)) {
         fclose(f);
-        return sr_error_set(err, SR_EIO, F, "'%s' is not a regular file", path);
+        return sr_fail(err, SR_ERR_IO, F, "'%s' is not a regular file", path);
     }
     if ((unsigned long long)sb.st_size > cap) {
         fclose(f);
-        return sr_error_set(err, SR_EINVAL, F, "'%s' is %lld bytes; the limit for %ld pixels is %llu bytes",
+        return sr_fail(err, SR_ERR_LIMIT, F, "'%s' is %lld bytes; the limit for %ld pixels is %llu bytes",
                             path, (long long)sb.st_size, max_pixels, cap);
     }
     size_t size = (size_t)sb.st_size;
     uint8_t *buf = malloc(size ? size : 1);
     if (!buf) {
         fclose(f);
-        return sr_error_set(err, SR_ENOMEM, F, "out of memory reading '%s' (%zu bytes)", path, size);
+        return sr_fail(err, SR_ERR_MEMORY, F, "out of memory reading '%s' (%zu bytes)", path, size);
     }
     size_t got = fread(buf, 1, size, f);
     int bad = ferror(f) || got != size;
     fclose(f);
     if (bad) {
         free(buf);
-        return sr_error_set(err, SR_EIO, F, "cannot read '%s': short read (%zu of %zu bytes)", path, got, size);
+        return sr_fail(err, SR_ERR_IO, F, "cannot read '%s': short read (%zu of %zu bytes)", path, got, size);
     }
     sr_status st = sr_png_decode_rgbf(buf, size, max_side, max_pixels, rgb, width, height, err);
     free(buf);

@@ -23,60 +23,39 @@
 
 /* ------------------------------------------------------------------ skies */
 
-/* A stored sky name is a plain file stem: letters, digits, '-', '_', '.',
- * not starting with '.', so it can never leave the sky directory. The name
- * lives in a fixed array that need not hold a terminator: bounded by cap. */
-static int sky_name_is_plain(const char *name, size_t cap)
-{
-    size_t n = strnlen(name, cap);
-    if (n == 0 || n >= cap || name[0] == '.')
-        return 0;
-    for (const char *c = name; *c; c++) {
-        int plain = (*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') ||
-                    (*c >= '0' && *c <= '9') || *c == '-' || *c == '_' || *c == '.';
-        if (!plain)
-            return 0;
-    }
-    return 1;
-}
-
 static sr_status sky_from_image(const sr_scene *scene, const char *sky_dir, sr_sky **sky,
                                 sr_error *err)
 {
     const char *name = scene->sky.image;
     if (!sky_dir || sky_dir[0] == '\0')
-        return sr_error_set(err, SR_EINVAL, "sky.image",
-                            "sky.kind image needs a sky directory, and none is configured");
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.image", "sky.kind image needs a sky directory, and none is configured",
+                            "%s", "");
     if (name[0] == '\0')
-        return sr_error_set(err, SR_EINVAL, "sky.image",
-                            "sky.kind image needs sky.image, the name of a stored sky");
-    if (!sky_name_is_plain(name, sizeof scene->sky.image))
-        return sr_error_set(err, SR_EINVAL, "sky.image",
-                            "sky.image must be a plain name (letters, digits, '-', '_', '.'; "
-                            "not starting with '.')");
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.image", "sky.kind image needs sky.image, the name of a stored sky",
+                            "%s", "");
+    if (!memchr(name, '\0', sizeof scene->sky.image) || !sr_sky_name_valid(name)) /* the scene's own rule */
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.image",
+                            "sky.image must match ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ and contain no \"..\"", "%s", "");
 
     char path[PATH_MAX];
     int n = snprintf(path, sizeof path, "%s/%s.png", sky_dir, name);
     if (n < 0 || (size_t)n >= sizeof path)
-        return sr_error_set(err, SR_EINVAL, "sky.image", "the sky image path is too long");
+        return sr_fail(err, SR_ERR_LIMIT, "sky.image", "the sky image path is too long");
 
     struct stat info;
     if (stat(path, &info) != 0 && errno == ENOENT)
-        return sr_error_set(err, SR_EINVAL, "sky.image", "no stored sky named '%s' (%s.png in %s)",
-                            name, name, sky_dir);
+        return sr_fail(err, SR_ERR_NOT_FOUND, "sky.image", "no stored sky named '%s' (%s.png in %s)", name, name,
+                       sky_dir);
 
     float *rgb = NULL;
     int w = 0, h = 0;
     sr_status st = sr_png_read_file(path, SKY_IMAGE_MAX_SIDE, SKY_IMAGE_MAX_PIXELS, &rgb, &w, &h, err);
-    if (st != SR_OK) {
-        if (err)
-            snprintf(err->field, sizeof err->field, "sky.image");
+    if (st != SR_OK) /* its errors name sky.image */
         return st;
-    }
     *sky = sr_sky_new_image(rgb, w, h);
     free(rgb);
     if (!*sky)
-        return sr_error_set(err, SR_ENOMEM, "sky.image", "out of memory building the sky image");
+        return sr_fail(err, SR_ERR_MEMORY, "sky.image", "out of memory building the sky image");
     return SR_OK;
 }
 
@@ -85,15 +64,12 @@ static sr_status sky_from_catalogue(sr_sky **sky, sr_error *err)
     sr_star *stars = NULL;
     size_t n = 0;
     sr_status st = sr_bsc_load(SR_BSC_DEFAULT_PATH, &stars, &n, err);
-    if (st != SR_OK) {
-        if (err && err->field[0] == '\0')
-            snprintf(err->field, sizeof err->field, "sky.kind");
+    if (st != SR_OK) /* its errors name sky.kind */
         return st;
-    }
     *sky = sr_sky_new_catalogue(stars, n);
     free(stars);
     if (!*sky)
-        return sr_error_set(err, SR_ENOMEM, "sky.kind", "out of memory building the bsc sky");
+        return sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory building the bsc sky");
     return SR_OK;
 }
 
@@ -116,11 +92,10 @@ sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky *
     case SR_SKY_IMAGE:
         return sky_from_image(scene, sky_dir, sky, err);
     default:
-        return sr_error_set(err, SR_EINVAL, "sky.kind", "unknown sky.kind (%d)",
-                            (int)scene->sky.kind);
+        return sr_fail(err, SR_ERR_TYPE, "sky.kind", "unknown sky.kind (%d)", (int)scene->sky.kind);
     }
     if (!*sky)
-        return sr_error_set(err, SR_ENOMEM, "sky.kind", "out of memory building the sky");
+        return sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory building the sky");
     return SR_OK;
 }
 
@@ -132,7 +107,7 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     png->data = NULL;
     png->len = png->cap = 0;
     if (!sky)
-        return sr_error_set(err, SR_EINVAL, "sky", "no sky to render against");
+        return sr_fail(err, SR_ERR_INTERNAL, "sky", "no sky to render against");
     sr_status st = sr_scene_validate(scene, err);
     if (st != SR_OK)
         return st;
@@ -140,12 +115,12 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     int w, h; /* the crop's size, or the whole image's */
     sr_scene_window(scene, NULL, NULL, &w, &h);
     if (w <= 0 || h <= 0)
-        return sr_error_set(err, SR_EINVAL, "camera.width", "the image must have at least one pixel");
+        return sr_fail(err, SR_ERR_INTERNAL, "camera.width", "the image must have at least one pixel");
     if ((size_t)w > SIZE_MAX / 3 / (size_t)h)
-        return sr_error_set(err, SR_EINVAL, "camera.width", "a %dx%d image is too large", w, h);
+        return sr_fail(err, SR_ERR_LIMIT, "camera.width", "a %dx%d image is too large", w, h);
     uint8_t *rgb8 = malloc((size_t)w * (size_t)h * 3);
     if (!rgb8)
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory for a %dx%d image", w, h);
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory for a %dx%d image", w, h);
 
     st = sr_render(scene, sky, rgb8, ctl, stats, err);
     if (st != SR_OK) {
@@ -155,7 +130,7 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     char *scene_json = sr_scene_to_json(scene);
     if (!scene_json) {
         free(rgb8);
-        return sr_error_set(err, SR_ENOMEM, "", "out of memory writing the canonical scene");
+        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the canonical scene");
     }
     sr_bytes encoded = {0};
     st = sr_png_encode_rgb8(rgb8, w, h, scene_json, &encoded, err);
@@ -225,7 +200,7 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     sr_table_release(tables, table);
     sr_trace_mode mode = {.mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes};
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
-    return *json ? SR_OK : sr_error_set(err, SR_ENOMEM, "", "out of memory writing the trace JSON");
+    return *json ? SR_OK : sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
 }
 
 sr_status sr_trace_pixel_json(const sr_scene *scene, int i, int j, int max_states, char **json,
@@ -239,8 +214,8 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
 {
     *json = NULL;
     if (max_states < 0 || max_states > TRACE_MAX_STATES)
-        return sr_error_set(err, SR_EINVAL, "states", "states must be in [0, %d] (got %d)",
-                            TRACE_MAX_STATES, max_states);
+        return sr_fail_range(err, "states", 0, TRACE_MAX_STATES, 0, "states must be in [0, %d] (got %d)",
+                             TRACE_MAX_STATES, max_states);
     sr_status st = sr_scene_validate(scene, err);
     if (st != SR_OK)
         return st;
@@ -249,9 +224,8 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
     if (st != SR_OK)
         return st;
     if (i < 0 || i >= cam.width || j < 0 || j >= cam.height)
-        return sr_error_set(err, SR_EINVAL, "pixel",
-                            "pixel (%d, %d) is outside the %dx%d image (0 <= i < %d, 0 <= j < %d)",
-                            i, j, cam.width, cam.height, cam.width, cam.height);
+        return sr_fail(err, SR_ERR_RULE, "pixel", "pixel (%d, %d) is outside the %dx%d image (0 <= i < %d, 0 <= j < %d)",
+                       i, j, cam.width, cam.height, cam.width, cam.height);
 
     sr_ray_setup setup = {.rg = scene->rg, .sky_radius = scene->sky.radius};
     memcpy(setup.position, cam.position, sizeof setup.position);
@@ -279,7 +253,7 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
         if (sampler.wanted > 0) {
             sampler.kept = malloc((size_t)sampler.wanted * sizeof *sampler.kept);
             if (!sampler.kept)
-                return sr_error_set(err, SR_ENOMEM, "states", "out of memory for %ld states",
+                return sr_fail(err, SR_ERR_MEMORY, "states", "out of memory for %ld states",
                                     sampler.wanted);
             st = sr_trace_ray(&scene->integrator, &setup, &res, sample_state, &sampler, err);
         }
@@ -287,7 +261,7 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
     if (st == SR_OK) {
         *json = sr_trace_to_json_mode(&scene->integrator, &res, sampler.kept, (size_t)sampler.n_kept, &mode);
         if (!*json)
-            st = sr_error_set(err, SR_ENOMEM, "", "out of memory writing the trace JSON");
+            st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
     }
     free(sampler.kept);
     return st;

@@ -29,7 +29,7 @@ static sr_status unknown_field(const char *path, sr_error *err)
 {
     char shown[sizeof err->field];
     printable(shown, sizeof shown, path);
-    return sr_error_set(err, SR_EINVAL, shown, "unknown field \"%s\"", shown);
+    return sr_fail(err, SR_ERR_UNKNOWN_FIELD, shown, "unknown field \"%s\"", shown);
 }
 
 /* Does some row live under prefix ("camera" for "camera.fov")? */
@@ -63,7 +63,7 @@ static sr_status apply_object(json_t *obj, const char *prefix, sr_scene *s, sr_e
         else if (is_group(path) && json_is_object(v))
             st = apply_object(v, path, s, err);
         else if (is_group(path))
-            st = sr_error_set(err, SR_EINVAL, path, "%s must be an object (got %s)", path, sr_json_type_name(v));
+            st = sr_fail(err, SR_ERR_TYPE, path, "%s must be an object (got %s)", path, sr_json_type_name(v));
         else
             st = unknown_field(path, err);
         if (st != SR_OK)
@@ -92,22 +92,21 @@ static const char *syntax_problem(const json_error_t *je)
 static sr_status parse_json(const char *text, size_t len, sr_scene *scene, int validate, sr_error *err)
 {
     if (!text || !scene)
-        return sr_error_set(err, SR_EINVAL, "", "no scene text");
+        return sr_fail(err, SR_ERR_INTERNAL, "", "no scene text");
     json_error_t je;
     json_t *root = json_loadb(text, len, JSON_REJECT_DUPLICATES | JSON_DECODE_ANY, &je);
     if (!root) {
         if (json_error_code(&je) == json_error_out_of_memory)
-            return sr_error_set(err, SR_ENOMEM, "", "out of memory parsing the scene JSON");
+            return sr_fail(err, SR_ERR_MEMORY, "", "out of memory parsing the scene JSON");
         char detail[sizeof je.text];
         printable(detail, sizeof detail, je.text);
-        return sr_error_set(err, SR_EINVAL, "",
-                            "malformed JSON at line %d, column %d (byte offset %d): %s (%s)", je.line,
-                            je.column, je.position, syntax_problem(&je), detail);
+        return sr_fail(err, SR_ERR_SYNTAX, "", "malformed JSON at line %d, column %d (byte offset %d): %s (%s)",
+                       je.line, je.column, je.position, syntax_problem(&je), detail);
     }
     sr_status st;
     sr_scene work = *scene; /* *scene changes only if the whole document is good */
     if (!json_is_object(root))
-        st = sr_error_set(err, SR_EINVAL, "", "the scene must be a JSON object (got %s)", sr_json_type_name(root));
+        st = sr_fail(err, SR_ERR_TYPE, "", "the scene must be a JSON object (got %s)", sr_json_type_name(root));
     else
         st = apply_object(root, "", &work, err);
     json_decref(root);
@@ -131,7 +130,7 @@ sr_status sr_scene_from_json(const char *text, size_t len, sr_scene *scene, sr_e
 sr_status sr_scene_set(sr_scene *scene, const char *path, const char *value, sr_error *err)
 {
     if (!scene || !path || !value)
-        return sr_error_set(err, SR_EINVAL, path ? path : "", "no field or value");
+        return sr_fail(err, SR_ERR_INTERNAL, path ? path : "", "no field or value");
     const sr_param *p = sr_param_find(path);
     if (!p)
         return unknown_field(path, err);

@@ -155,21 +155,17 @@ int admit_client(srv_admit *a, srv_ticket *t, srv_problem *pb)
     client_count *c = client_find(a, t->client);
     int rc = 0;
     if (c && c->count >= a->per_client) {
-        rc = problem_limit(pb, 429, "", "renders-per-client", a->per_client,
+        rc = problem_limit(pb, PB_TOO_MANY_REQUESTS, "", "renders-per-client", a->per_client,
                            "this client already has %d renders, traces or jobs in progress "
                            "(--renders-per-client %d)",
                            c->count, a->per_client);
-        pb->slug = "too-many-requests";
-        pb->title = "Too many concurrent requests from this client";
-        pb->retry_after = 1;
     } else if (!c) {
         if (a->n_clients == a->cap_clients) {
             size_t cap = a->cap_clients ? a->cap_clients * 2 : 16;
             client_count *grown = realloc(a->clients, cap * sizeof *grown);
             if (!grown) {
                 pthread_mutex_unlock(&a->lock);
-                problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
-                pb->retry_after = 1;
+                problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
                 return -1;
             }
             a->clients = grown;
@@ -213,9 +209,8 @@ static void unwatch_locked(srv_admit *a, srv_ticket *t)
 
 static int busy(srv_admit *a, srv_problem *pb, const char *why)
 {
-    problem_set(pb, 503, "busy", "All render slots are busy", "", "%s (%d slots, queue of %d)", why, a->n_slots,
+    problem_set(pb, PB_BUSY, "", "%s (%d slots, queue of %d)", why, a->n_slots,
                 a->queue_depth);
-    pb->retry_after = 1;
     return -1;
 }
 
@@ -287,8 +282,7 @@ int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb
     pthread_mutex_lock(&a->lock);
     if (a->draining) {
         pthread_mutex_unlock(&a->lock);
-        problem_set(pb, 503, "draining", "Shutting down", "", "the server is shutting down");
-        pb->retry_after = 5;
+        problem_set(pb, PB_DRAINING, "", "the server is shutting down");
         return -1;
     }
     int got = !a->wait_head && sem_trywait(&a->slots) == 0;
@@ -300,7 +294,7 @@ int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb
         int cancelled = t->cancel;
         pthread_mutex_unlock(&a->lock);
         if (cancelled)
-            return problem_set(pb, 503, "cancelled", "Cancelled", "", "cancelled while waiting for a slot");
+            return problem_set(pb, PB_CANCELLED, "", "cancelled while waiting for a slot");
         return busy(a, pb, "no render slot became free in time");
     }
     t->has_slot = 1;

@@ -166,7 +166,7 @@ static sr_status set_value(const srv_setting *s, const char *text, srv_config *c
     snprintf(flag, sizeof flag, "--%s", s->name);
     if (s->type == SET_TEXT) {
         if (strlen(text) >= s->size)
-            return sr_error_set(err, SR_EINVAL, flag, "%s must be at most %zu characters", flag, s->size - 1);
+            return sr_fail(err, SR_ERR_RANGE, flag, "%s must be at most %zu characters", flag, s->size - 1);
         snprintf(field(s, cfg), s->size, "%s", text);
         return SR_OK;
     }
@@ -177,7 +177,7 @@ static sr_status set_value(const srv_setting *s, const char *text, srv_config *c
     if (!bad && s->type == SET_INT && x != floor(x))
         bad = 1;
     if (bad || x < s->min || x > s->max)
-        return sr_error_set(err, SR_EINVAL, flag, "%s must be %s in [%.15g, %.15g] (got \"%.40s\")", flag,
+        return sr_fail(err, SR_ERR_RANGE, flag, "%s must be %s in [%.15g, %.15g] (got \"%.40s\")", flag,
                             s->type == SET_INT ? "an integer" : "a number", s->min, s->max, text);
     if (s->type == SET_INT)
         *(long *)field(s, cfg) = (long)x;
@@ -200,7 +200,7 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv, int *help, int *ver
             return 1;
         }
         if (strncmp(arg, "--", 2) != 0) {
-            sr_error_set(err, SR_EINVAL, "", "serve takes no positional argument (got \"%.80s\")", arg);
+            sr_fail(err, SR_ERR_UNKNOWN_FIELD, "", "serve takes no positional argument (got \"%.80s\")", arg);
             return -1;
         }
         char name[64];
@@ -211,13 +211,13 @@ int srv_config_parse(srv_config *cfg, int argc, char **argv, int *help, int *ver
         name[n] = '\0';
         const srv_setting *s = srv_setting_find(name);
         if (!s) {
-            sr_error_set(err, SR_EINVAL, "", "unknown option %.80s (see symray serve --help)", arg);
+            sr_fail(err, SR_ERR_UNKNOWN_FIELD, "", "unknown option %.80s (see symray serve --help)", arg);
             return -1;
         }
         const char *value = eq ? eq + 1 : NULL;
         if (!value) {
             if (k + 1 >= argc) {
-                sr_error_set(err, SR_EINVAL, "", "--%s needs a value (--%s %s)", s->name, s->name, s->metavar);
+                sr_fail(err, SR_ERR_TYPE, "", "--%s needs a value (--%s %s)", s->name, s->name, s->metavar);
                 return -1;
             }
             value = argv[++k];

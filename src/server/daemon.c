@@ -206,7 +206,7 @@ int symray_serve_main(int argc, char **argv)
     }
     srv_config_defaults(&app->cfg);
     int help, version;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     int parsed = srv_config_parse(&app->cfg, argc, argv, &help, &version, &err);
     if (parsed != 0) {
         free(app);

@@ -43,7 +43,7 @@ static int if_none_match(const srv_request *r, const char *etag)
 /* Retry-After for a busy server: about one mean render, 1 to 60 s. */
 static void retry_hint(const srv_app *app, srv_problem *pb)
 {
-    if (pb->status == 503 && pb->slug && strcmp(pb->slug, "busy") == 0) {
+    if (pb->kind == PB_BUSY) {
         double mean = metrics_mean_render_seconds(app->metrics);
         int s = (int)ceil(mean);
         pb->retry_after = s < 1 ? 1 : s > 60 ? 60 : s;
@@ -72,9 +72,9 @@ static int admit(srv_request *r, srv_ticket *t, srv_problem *pb)
         admit_leave(app->admit, t);
         if (t->cancel && t->reason == CANCEL_CLIENT_GONE) { /* hung up while queued */
             metrics_reject(app->metrics, REJECT_CLIENT_GONE);
-            pb->status = 0;
+            problem_set(pb, PB_CLIENT_GONE, "", "the client disconnected while queued");
         } else {
-            metrics_reject(app->metrics, strcmp(pb->slug, "draining") == 0 ? REJECT_DRAINING : REJECT_BUSY);
+            metrics_reject(app->metrics, pb->kind == PB_DRAINING ? REJECT_DRAINING : REJECT_BUSY);
         }
         return -1;
     }
@@ -169,7 +169,7 @@ enum MHD_Result h_render_get(srv_request *r)
     if (!q)
         return MHD_NO;
     MHD_get_connection_values(r->conn, MHD_GET_ARGUMENT_KIND, collect_kv, q);
-    int rc = q->overflow ? problem_set(&pb, 400, "malformed-query", "Malformed query", "",
+    int rc = q->overflow ? problem_set(&pb, PB_MALFORMED_QUERY, "",
                                        "at most %zu query parameters", sizeof q->kv / sizeof q->kv[0])
                          : render_req_from_query(r->app, q->kv, q->n, &rq, &pb);
     free(q);
@@ -228,7 +228,7 @@ enum MHD_Result h_estimate_get(srv_request *r)
     if (!q)
         return MHD_NO;
     MHD_get_connection_values(r->conn, MHD_GET_ARGUMENT_KIND, collect_kv, q);
-    int rc = q->overflow ? problem_set(&pb, 400, "malformed-query", "Malformed query", "",
+    int rc = q->overflow ? problem_set(&pb, PB_MALFORMED_QUERY, "",
                                        "at most %zu query parameters", sizeof q->kv / sizeof q->kv[0])
                          : srv_scene_from_query(q->kv, q->n, &scene, &pb);
     free(q);
@@ -355,8 +355,7 @@ enum MHD_Result h_readyz(srv_request *r)
 {
     if (atomic_load(&r->app->draining)) {
         srv_problem pb;
-        problem_set(&pb, 503, "draining", "Shutting down", "", "the server is shutting down");
-        pb.retry_after = 5;
+        problem_set(&pb, PB_DRAINING, "", "the server is shutting down");
         return reply_problem(r, &pb, NULL);
     }
     return reply_json(r, 200, json_pack("{s:s}", "status", "ready"), NULL);
@@ -412,9 +411,10 @@ enum MHD_Result h_static(srv_request *r)
     int fd;
     size_t size;
     const char *type;
-    if (strlen(r->path) + 1 >= sizeof r->path) /* cut when copied: never guess the rest */
-        return problem(r, &(srv_problem){.status = 404, .slug = "not-found", .title = "Not found",
-                                         .detail = "no file at that path"});
+    if (strlen(r->path) + 1 >= sizeof r->path) { /* cut when copied: never guess the rest */
+        problem_set(&pb, PB_NOT_FOUND, "", "no file at that path");
+        return problem(r, &pb);
+    }
     if (static_open(r->app->cfg.web_dir, r->path, &fd, &size, &type, &pb) != 0)
         return problem(r, &pb);
     const srv_header h[] = {{MHD_HTTP_HEADER_CACHE_CONTROL, "no-cache"}, {NULL, NULL}};

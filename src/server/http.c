@@ -79,8 +79,7 @@ enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, con
 {
     if (!text) {
         srv_problem pb;
-        problem_set(&pb, 503, "out-of-memory", "Server out of memory", "", "out of memory writing JSON");
-        pb.retry_after = 1;
+        problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory writing JSON");
         return reply_problem(r, &pb, NULL);
     }
     int has_cache_control = 0;

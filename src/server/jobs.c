@@ -128,7 +128,7 @@ static job *find_locked(srv_jobs *j, const char *id)
 
 static int not_found(const char *id, srv_problem *pb)
 {
-    return problem_set(pb, 404, "not-found", "Not found", "id", "no job with id \"%.40s\"", id);
+    return problem_set(pb, PB_NOT_FOUND, "id", "no job with id \"%.40s\"", id);
 }
 
 /* -------------------------------------------------------------- workers */
@@ -161,7 +161,7 @@ static void *worker_main(void *arg)
         rq.key = strdup(jb->rq.key);
         rq.canonical_url = NULL;
         rc = rq.key ? render_run(app, &rq, &jb->ticket, job_progress, jb, &png, &pb)
-                    : problem_set(&pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
+                    : problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory");
         pthread_mutex_lock(&j->lock);
         char *old = jb->rq.key;
         jb->rq.key = rq.key;
@@ -260,8 +260,7 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **ou
     *out = NULL;
     job *jb = calloc(1, sizeof *jb);
     if (!jb) {
-        problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
-        pb->retry_after = 1;
+        problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
         return -1;
     }
     jb->rq = *rq;
@@ -285,10 +284,8 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **ou
         render_req_free(&jb->rq);
         free(jb);
         metrics_reject(j->app->metrics, REJECT_JOBS_FULL);
-        problem_limit(pb, 503, "", "max-jobs", (double)j->max,
+        problem_limit(pb, PB_BUSY, "", "max-jobs", (double)j->max,
                       "the job table is full (%zu unfinished jobs; --max-jobs)", j->max);
-        pb->slug = "busy";
-        pb->title = "Too many jobs";
         pb->retry_after = 5;
         return -1;
     }
@@ -309,7 +306,7 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **ou
         admit_leave(j->app->admit, &jb->ticket);
         render_req_free(&jb->rq);
         free(jb);
-        problem_set(pb, 503, "busy", "Cannot start a job", "", "no thread for the job");
+        problem_set(pb, PB_BUSY, "", "no thread for the job");
         pb->retry_after = 5;
         return -1;
     }
@@ -346,7 +343,7 @@ int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], srv_pr
         *pb = jb->problem;
         rc = -1;
     } else {
-        rc = problem_set(pb, 409, "not-ready", "Not finished", "", "job %s is %s (progress %.2f); poll GET /v1/jobs/%s",
+        rc = problem_set(pb, PB_NOT_READY, "", "job %s is %s (progress %.2f); poll GET /v1/jobs/%s",
                          id, state_names[jb->state], (double)atomic_load(&jb->progress_ppm) / 1e6, id);
         pb->retry_after = 1;
     }

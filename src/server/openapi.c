@@ -143,20 +143,29 @@ static json_t *trace_schema(const sr_scene *defaults)
     return s;
 }
 
-/* The types a client may want to tell apart. */
-#define PROBLEM_TYPES                                                                                        \
-    SRV_PROBLEM_TYPE_PREFIX                                                                                  \
-        "<slug>. Among them: limit-exceeded (422 and others: the request is over a server "                  \
-        "limit, named in limit), " SRV_DEADLINE_SLUG " (504: " SRV_DEADLINE_TITLE                            \
-        ", --deadline; named in limit), out-of-range, wrong-type, unknown-field, "                           \
-        "invalid-scene, unknown-sky, malformed-json, malformed-query, busy (503)"
+/* "urn:symray:problem:<slug>. The slugs: malformed-json (400), ...": from
+ * problem.c's table of kinds, so the document lists every type there is. */
+static json_t *problem_types_text(void)
+{
+    char text[2048];
+    size_t n = (size_t)snprintf(text, sizeof text, "%s<slug>. The slugs (status):", SRV_PROBLEM_TYPE_PREFIX);
+    for (int k = 0; k < PB_KINDS && n < sizeof text; k++) {
+        const srv_problem_type *t = problem_type((srv_problem_kind)k);
+        if (t->status > 0)
+            n += (size_t)snprintf(text + n, sizeof text - n, "%s %s (%d)", k ? "," : "", t->slug, t->status);
+    }
+    if (n < sizeof text)
+        snprintf(text + n, sizeof text - n, ". limit-exceeded, deadline, busy and too-many-requests name the "
+                                            "setting in limit {name, value}.");
+    return json_string(text);
+}
 
 static json_t *problem_schema(void)
 {
-    return json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s, s:s}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
+    return json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s, s:o}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
                      "s:{s:s}, s:{s:s}, s:{s:s}}}",
                      "type", "object", "required", "type", "title", "status", "detail", "properties", "type", "type",
-                     "string", "description", PROBLEM_TYPES, "title", "type", "string", "status", "type", "integer",
+                     "string", "description", problem_types_text(), "title", "type", "string", "status", "type", "integer",
                      "detail", "type", "string",
                      "field", "type", "string", "description", "dotted path of the offending field", "pointer",
                      "type", "string", "allowed", "type", "string", "allowed_values", "type", "array", "limit",

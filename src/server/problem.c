@@ -1,6 +1,8 @@
-/* problem.c — building problems (problem.h) and writing them as RFC 9457
- * JSON, with the allowed range or values read from the io layer's parameter
- * table. Must not: include microhttpd.h or decide how a problem is sent.
+/* problem.c — the table of problem kinds (status, slug, title), the one
+ * mapping from a library error's kind to a problem, and the RFC 9457 JSON,
+ * with the allowed range or values read from the io layer's parameter
+ * table. Must not: include microhttpd.h, decide how a problem is sent, or
+ * read an error message's text to classify it.
  */
 #include "problem.h"
 
@@ -13,19 +15,59 @@
 #include "params_impl.h"
 #include "util.h"
 
-static void fill(srv_problem *p, int status, const char *slug, const char *title, const char *field)
+/* THE table: a kind's status, type slug and title, each said once. */
+static const srv_problem_type TYPES[PB_KINDS] = {
+    [PB_MALFORMED_JSON] = {400, "malformed-json", "Malformed JSON"},
+    [PB_MALFORMED_QUERY] = {400, "malformed-query", "Malformed query"},
+    [PB_MALFORMED_REQUEST] = {400, "malformed-request", "Malformed request"},
+    [PB_UNKNOWN_FIELD] = {422, "unknown-field", "Unknown field"},
+    [PB_WRONG_TYPE] = {422, "wrong-type", "Wrong type or value"},
+    [PB_OUT_OF_RANGE] = {422, "out-of-range", "Value out of range"},
+    [PB_INVALID_SCENE] = {422, "invalid-scene", "Invalid scene"},
+    [PB_INVALID_VALUE] = {422, "invalid-value", "Invalid value"},
+    [PB_UNKNOWN_SKY] = {422, "unknown-sky", "Unknown sky"},
+    [PB_LIMIT_EXCEEDED] = {422, "limit-exceeded", "Request exceeds a server limit"},
+    [PB_INVALID_SKY_NAME] = {422, "invalid-sky-name", "Invalid sky name"},
+    [PB_NOT_PNG] = {422, "not-png", "Not a PNG"},
+    [PB_INVALID_PNG] = {422, "invalid-png", "Invalid sky image"},
+    [PB_BODY_TOO_LARGE] = {413, "body-too-large", "Request body too large"},
+    [PB_UNSUPPORTED_MEDIA_TYPE] = {415, "unsupported-media-type", "Unsupported media type"},
+    [PB_NOT_FOUND] = {404, "not-found", "Not found"},
+    [PB_METHOD_NOT_ALLOWED] = {405, "method-not-allowed", "Method not allowed"},
+    [PB_NOT_READY] = {409, "not-ready", "Not finished"},
+    [PB_CANCELLED] = {409, "cancelled", "Cancelled"},
+    [PB_TOO_MANY_REQUESTS] = {429, "too-many-requests", "Too many concurrent requests from this client", 1},
+    [PB_BUSY] = {503, "busy", "Server busy", 1},
+    [PB_DRAINING] = {503, "draining", "Shutting down", 5},
+    [PB_OUT_OF_MEMORY] = {503, "out-of-memory", "Server out of memory", 1},
+    [PB_DEADLINE] = {504, "deadline", "The render took longer than the deadline"},
+    [PB_STORAGE_OFF] = {501, "storage-off", "Sky storage is off"},
+    [PB_STORAGE_FULL] = {507, "storage-full", "Sky storage is full"},
+    [PB_IO_ERROR] = {500, "io-error", "Server I/O error"},
+    [PB_INTERNAL] = {500, "internal-error", "Internal server error"},
+    [PB_CLIENT_GONE] = {0, "client-gone", "Client disconnected"},
+};
+
+const srv_problem_type *problem_type(srv_problem_kind kind)
 {
-    memset(p, 0, sizeof *p);
-    p->status = status;
-    p->slug = slug;
-    p->title = title;
-    snprintf(p->field, sizeof p->field, "%s", field ? field : "");
+    return &TYPES[(unsigned)kind < PB_KINDS ? kind : PB_INTERNAL];
 }
 
-int problem_set(srv_problem *p, int status, const char *slug, const char *title, const char *field,
-                const char *fmt, ...)
+static void fill(srv_problem *p, srv_problem_kind kind, const char *field)
 {
-    fill(p, status, slug, title, field);
+    const srv_problem_type *t = problem_type(kind);
+    memset(p, 0, sizeof *p);
+    p->kind = (unsigned)kind < PB_KINDS ? kind : PB_INTERNAL;
+    p->status = t->status;
+    p->slug = t->slug;
+    p->title = t->title;
+    snprintf(p->field, sizeof p->field, "%s", field ? field : "");
+    p->retry_after = t->retry_after;
+}
+
+int problem_set(srv_problem *p, srv_problem_kind kind, const char *field, const char *fmt, ...)
+{
+    fill(p, kind, field);
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(p->detail, sizeof p->detail, fmt, ap);
@@ -33,10 +75,10 @@ int problem_set(srv_problem *p, int status, const char *slug, const char *title,
     return -1;
 }
 
-int problem_limit(srv_problem *p, int status, const char *field, const char *limit, double value,
+int problem_limit(srv_problem *p, srv_problem_kind kind, const char *field, const char *limit, double value,
                   const char *fmt, ...)
 {
-    fill(p, status, "limit-exceeded", "Request exceeds a server limit", field);
+    fill(p, kind, field);
     p->limit = limit;
     p->limit_value = value;
     va_list ap;
@@ -46,56 +88,50 @@ int problem_limit(srv_problem *p, int status, const char *field, const char *lim
     return -1;
 }
 
-/* The rule a scene error broke, when it is not the field's own range: the
- * message up to " (got" or ";" ("camera.width x camera.height must be at
- * most 16777216 pixels"). sky.image has one rule for its format, a missing
- * and an unknown name. */
-static void rule_broken(srv_problem *p, const char *msg)
+/* A library error's kind as the service answers it: the one switch. */
+static srv_problem_kind kind_of(sr_error_kind k)
 {
-    const sr_param *prm = sr_param_find(p->field);
-    if (!prm)
-        return;
-    if (strcmp(p->field, "sky.image") == 0) {
-        snprintf(p->allowed, sizeof p->allowed, "%s", SRV_SKY_IMAGE_RULE);
-        return;
+    switch (k) {
+    case SR_ERR_SYNTAX: return PB_MALFORMED_JSON;
+    case SR_ERR_UNKNOWN_FIELD: return PB_UNKNOWN_FIELD;
+    case SR_ERR_TYPE: return PB_WRONG_TYPE;
+    case SR_ERR_RANGE: return PB_OUT_OF_RANGE;
+    case SR_ERR_RULE: return PB_INVALID_SCENE;
+    case SR_ERR_NOT_FOUND: return PB_UNKNOWN_SKY; /* the one thing a scene names by name is a stored sky */
+    case SR_ERR_LIMIT: return PB_LIMIT_EXCEEDED;
+    case SR_ERR_MEMORY: return PB_OUT_OF_MEMORY;
+    case SR_ERR_CANCELLED: return PB_CANCELLED;
+    case SR_ERR_FORMAT: /* only the server's own files reach here (uploads are checked first) */
+    case SR_ERR_IO: return PB_IO_ERROR;
+    case SR_ERR_NONE:
+    case SR_ERR_INTERNAL: break;
     }
-    char range[512];
-    sr_param_range_text(prm, range, sizeof range);
-    if (strstr(msg, range))
-        return; /* the row's own range: problem_json gives it */
-    size_t n = strcspn(msg, ";");
-    const char *got = strstr(msg, " (got");
-    if (got && (size_t)(got - msg) < n)
-        n = (size_t)(got - msg);
-    snprintf(p->allowed, sizeof p->allowed, "%.*s", (int)n, msg);
+    return PB_INTERNAL;
 }
+
+/* Fields whose rule the server states in its own words, whatever rule the
+ * library broke on them: sky.image names a stored sky, which only the
+ * server can list. */
+static const struct {
+    const char *field;
+    const char *allowed;
+} SERVER_RULES[] = {{"sky.image", SRV_SKY_IMAGE_RULE}};
 
 int problem_from_sr(srv_problem *p, sr_status st, const sr_error *err)
 {
-    const char *msg = err->message[0] ? err->message : sr_status_name(st);
-    switch (st) {
-    case SR_ENOMEM:
-        problem_set(p, 503, "out-of-memory", "Server out of memory", err->field, "%s", msg);
-        p->retry_after = 1;
-        return -1;
-    case SR_EIO: return problem_set(p, 500, "io-error", "Server I/O error", err->field, "%s", msg);
-    case SR_ECANCELLED:
-        return problem_set(p, 503, "cancelled", "Render cancelled", err->field, "%s", msg);
-    case SR_OK:
-    case SR_EINVAL: break;
-    }
-    if (strncmp(msg, "malformed JSON", 14) == 0)
-        return problem_set(p, 400, "malformed-json", "Malformed JSON", "", "%s", msg);
-    if (strncmp(msg, "unknown field", 13) == 0)
-        return problem_set(p, 422, "unknown-field", "Unknown field", err->field, "%s", msg);
-    if (strstr(msg, " must be in ") || strstr(msg, " components must be in ") ||
-        strstr(msg, " must be at most "))
-        problem_set(p, 422, "out-of-range", "Value out of range", err->field, "%s", msg);
-    else if (strstr(msg, " must be ") && strstr(msg, "(got "))
-        return problem_set(p, 422, "wrong-type", "Wrong type or value", err->field, "%s", msg);
-    else
-        problem_set(p, 422, "invalid-scene", "Invalid scene", err->field, "%s", msg);
-    rule_broken(p, msg);
+    sr_error_kind k = err->kind != SR_ERR_NONE ? err->kind
+                      : st == SR_ENOMEM       ? SR_ERR_MEMORY
+                      : st == SR_EIO          ? SR_ERR_IO
+                      : st == SR_ECANCELLED   ? SR_ERR_CANCELLED
+                                              : SR_ERR_INTERNAL;
+    const srv_problem_kind kind = kind_of(k);
+    problem_set(p, kind, kind == PB_MALFORMED_JSON ? "" : err->field, "%s",
+                err->message[0] ? err->message : sr_status_name(st));
+    snprintf(p->allowed, sizeof p->allowed, "%s", err->rule);
+    if (k == SR_ERR_RANGE || k == SR_ERR_RULE || k == SR_ERR_NOT_FOUND)
+        for (size_t i = 0; i < sizeof SERVER_RULES / sizeof SERVER_RULES[0]; i++)
+            if (strcmp(p->field, SERVER_RULES[i].field) == 0)
+                snprintf(p->allowed, sizeof p->allowed, "%s", SERVER_RULES[i].allowed);
     return -1;
 }
 

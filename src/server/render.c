@@ -22,22 +22,22 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv
     const int cropped = s->crop.width > 0;
     long long pixels = (long long)w * h;
     if (pixels > c->max_pixels)
-        return problem_limit(pb, 422, cropped ? "crop.width" : "camera.width", "max-pixels", (double)c->max_pixels,
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, cropped ? "crop.width" : "camera.width", "max-pixels", (double)c->max_pixels,
                              "%s = %d x %d = %lld pixels; this server renders at most %ld pixels (--max-pixels)%s",
                              cropped ? "crop.width x crop.height" : "camera.width x camera.height", w, h, pixels,
                              c->max_pixels, cropped ? "" : "; render the image in tiles with crop");
     if (s->camera.samples > c->max_samples)
-        return problem_limit(pb, 422, "camera.samples", "max-samples", (double)c->max_samples,
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "camera.samples", "max-samples", (double)c->max_samples,
                              "camera.samples = %d; this server allows at most %ld (--max-samples)",
                              s->camera.samples, c->max_samples);
     if (s->integrator.max_steps > c->max_steps)
-        return problem_limit(pb, 422, "integrator.max_steps", "max-steps", (double)c->max_steps,
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)c->max_steps,
                              "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
                              s->integrator.max_steps, c->max_steps);
     sr_estimate e;
     sr_estimate_scene(s, &e);
     if (e.cost > max_cost)
-        return problem_limit(pb, 422, "", max_cost == c->max_cost ? "max-cost" : "job-max-cost", max_cost,
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "", max_cost == c->max_cost ? "max-cost" : "job-max-cost", max_cost,
                              "the estimated cost is %.3g ray-steps (%.0f samples x %.0f steps each, plus any "
                              "table); this server allows at most %.3g (--%s); use fewer pixels or samples, or "
                              "POST /v1/jobs",
@@ -121,8 +121,7 @@ static int make_key(srv_render_req *rq)
 
 static int out_of_memory(srv_problem *pb)
 {
-    problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
-    pb->retry_after = 1;
+    problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
     return -1;
 }
 
@@ -140,7 +139,7 @@ int render_req_finish(srv_app *app, srv_render_req *rq, double max_cost, srv_pro
 int srv_scene_from_json(const char *body, size_t len, sr_scene *scene, srv_problem *pb)
 {
     sr_scene_defaults(scene);
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_scene_from_json(body, len, scene, &err);
     return st == SR_OK ? 0 : problem_from_sr(pb, st, &err);
 }
@@ -148,14 +147,14 @@ int srv_scene_from_json(const char *body, size_t len, sr_scene *scene, srv_probl
 int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_problem *pb)
 {
     sr_scene_defaults(scene);
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     for (size_t i = 0; i < n; i++) {
         if (!kv[i].value)
-            return problem_set(pb, 400, "malformed-query", "Malformed query", kv[i].key,
+            return problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
                                "query parameter \"%.60s\" needs a value (%.60s=VALUE)", kv[i].key, kv[i].key);
         for (size_t j = 0; j < i; j++) /* as a JSON body may not repeat a key */
             if (strcmp(kv[j].key, kv[i].key) == 0) {
-                problem_set(pb, 400, "malformed-query", "Malformed query", kv[i].key,
+                problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
                             "query parameter \"%.60s\" is given more than once; give it once", kv[i].key);
                 snprintf(pb->allowed, sizeof pb->allowed, "each parameter at most once");
                 return -1;
@@ -229,22 +228,19 @@ static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
     switch ((srv_cancel_reason)t->reason) {
     case CANCEL_DEADLINE:
         metrics_reject(app->metrics, REJECT_DEADLINE);
-        problem_limit(pb, 504, "", "deadline", t->run_seconds,
+        problem_limit(pb, PB_DEADLINE, "", "deadline", t->run_seconds,
                       "the render ran past this server's deadline of %g s and was cancelled "
                       "(--deadline; use fewer pixels, or POST /v1/jobs)",
                       t->run_seconds);
-        pb->slug = SRV_DEADLINE_SLUG;
-        pb->title = SRV_DEADLINE_TITLE;
         return -1;
     case CANCEL_CLIENT_GONE:
         metrics_reject(app->metrics, REJECT_CLIENT_GONE);
-        return problem_set(pb, 0, "client-gone", "Client disconnected", "", "the client disconnected");
-    case CANCEL_USER: return problem_set(pb, 409, "cancelled", "Cancelled", "", "the job was cancelled");
+        return problem_set(pb, PB_CLIENT_GONE, "", "the client disconnected");
+    case CANCEL_USER: return problem_set(pb, PB_CANCELLED, "", "the job was cancelled");
     case CANCEL_SHUTDOWN:
     case CANCEL_NONE: break;
     }
-    problem_set(pb, 503, "draining", "Shutting down", "", "the server is shutting down; the render was cancelled");
-    pb->retry_after = 5;
+    problem_set(pb, PB_DRAINING, "", "the server is shutting down; the render was cancelled");
     return -1;
 }
 
@@ -270,7 +266,7 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
 #endif
     sr_render_stats stats = {0};
     sr_bytes png = {0};
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     double started = srv_now();
     sr_status st = sr_render_png(&rq->scene, sky_ref_sky(sky), &ctl, &png, &stats, &err);
     double seconds = srv_now() - started;

@@ -19,7 +19,7 @@
 
 #define JSON "application/json"
 #define NOT_MODIFIED {304, "Not Modified: If-None-Match matched the ETag (no body)", 0}
-#define DEADLINE {504, "the render ran past --deadline (type " SRV_PROBLEM_TYPE_PREFIX SRV_DEADLINE_SLUG ")", 1}
+#define DEADLINE {504, "the render ran past --deadline (type " SRV_PROBLEM_TYPE_PREFIX "deadline)", 1}
 
 /* clang-format off */
 static const srv_route routes[] = {
@@ -139,9 +139,8 @@ static int method_is(const srv_route *rt, const char *method)
     return strcmp(rt->method, method) == 0 || (strcmp(method, "HEAD") == 0 && strcmp(rt->method, "GET") == 0);
 }
 
-/* The route for (path, method), or NULL; *allow lists the path's methods. */
-static const srv_route *resolve(const char *path, const char *method, char *param, char *allow, size_t cap,
-                                const char **pattern)
+const srv_route *srv_route_resolve(const char *path, const char *method, char *param, char *allow, size_t cap,
+                                   const char **pattern)
 {
     const srv_route *found = NULL;
     size_t used = 0;
@@ -213,11 +212,9 @@ static enum MHD_Result too_large(srv_request *r)
     srv_problem pb;
     metrics_reject(r->app->metrics, REJECT_BODY);
     int png = r->route->body == BODY_PNG;
-    problem_limit(&pb, 413, "body", png ? "sky-max-bytes" : "max-body", (double)r->body_max,
+    problem_limit(&pb, PB_BODY_TOO_LARGE, "body", png ? "sky-max-bytes" : "max-body", (double)r->body_max,
                   "the request body is larger than this server's limit of %zu bytes (--%s)", r->body_max,
                   png ? "sky-max-bytes" : "max-body");
-    pb.slug = "body-too-large";
-    pb.title = "Request body too large";
     return reply_problem(r, &pb, NULL);
 }
 
@@ -228,7 +225,7 @@ static int check_body_headers(srv_request *r, enum MHD_Result *result)
     srv_problem pb;
     r->body_max = (size_t)(r->route->body == BODY_JSON ? r->app->cfg.max_body : r->app->cfg.sky_max_bytes);
     if (!media_is(request_header(r, MHD_HTTP_HEADER_CONTENT_TYPE), want)) {
-        problem_set(&pb, 415, "unsupported-media-type", "Unsupported media type", "Content-Type",
+        problem_set(&pb, PB_UNSUPPORTED_MEDIA_TYPE, "Content-Type",
                     "%s %s takes Content-Type: %s", r->route->method, r->route->pattern, want);
         pb.accept = want;
         *result = reply_problem(r, &pb, NULL);
@@ -245,9 +242,8 @@ static int check_body_headers(srv_request *r, enum MHD_Result *result)
     }
     if (r->route->body == BODY_PNG) {
         if (sem_trywait(&r->app->uploads) != 0) {
-            problem_set(&pb, 503, "busy", "Too many uploads", "", "another sky upload is being received (--uploads %ld)",
+            problem_set(&pb, PB_BUSY, "", "another sky upload is being received (--uploads %ld)",
                         r->app->cfg.uploads);
-            pb.retry_after = 1;
             metrics_reject(r->app->metrics, REJECT_BUSY);
             *result = reply_problem(r, &pb, NULL);
             return -1;
@@ -305,7 +301,7 @@ static enum MHD_Result first_call(srv_request *r, const char *url)
 {
     char allow[160];
     const char *pattern;
-    r->route = resolve(url, r->method, r->param, allow, sizeof allow, &pattern);
+    r->route = srv_route_resolve(url, r->method, r->param, allow, sizeof allow, &pattern);
     r->label = pattern ? label_of(pattern) : n_labels;
     srv_problem pb;
     if (strcmp(r->method, "OPTIONS") == 0) {
@@ -315,13 +311,13 @@ static enum MHD_Result first_call(srv_request *r, const char *url)
             return preflight(r, allow);
     }
     if (!r->route && pattern) {
-        problem_set(&pb, 405, "method-not-allowed", "Method not allowed", "", "%s does not take %s; it takes %s",
+        problem_set(&pb, PB_METHOD_NOT_ALLOWED, "", "%s does not take %s; it takes %s",
                     pattern, r->method, allow);
         const srv_header h[] = {{"Allow", allow}, {NULL, NULL}};
         return reply_problem(r, &pb, h);
     }
     if (!r->route) {
-        problem_set(&pb, 404, "not-found", "Not found", "", "no resource at %.200s (see /openapi.json)", url);
+        problem_set(&pb, PB_NOT_FOUND, "", "no resource at %.200s (see /openapi.json)", url);
         return reply_problem(r, &pb, NULL);
     }
     enum MHD_Result result = MHD_YES;
@@ -351,7 +347,7 @@ enum MHD_Result srv_dispatch(void *cls, struct MHD_Connection *c, const char *ur
         if (strcmp(version, MHD_HTTP_VERSION_1_1) == 0 && !request_header(r, MHD_HTTP_HEADER_HOST)) {
             /* RFC 9112 3.2: an HTTP/1.1 request without Host MUST get 400 (MHD lets it through) */
             srv_problem pb;
-            problem_set(&pb, 400, "malformed-request", "Malformed request", "Host", "an HTTP/1.1 request needs a Host header");
+            problem_set(&pb, PB_MALFORMED_REQUEST, "Host", "an HTTP/1.1 request needs a Host header");
             return reply_problem(r, &pb, NULL);
         }
         return first_call(r, url);

@@ -90,7 +90,7 @@ static srv_sky_ref *build_builtin(sr_sky_kind kind, srv_problem *pb)
     sr_scene_defaults(&scene);
     scene.sky.kind = kind;
     sr_sky *sky = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_sky_from_scene(&scene, NULL, &sky, &err);
     if (st != SR_OK) {
         problem_from_sr(pb, st, &err);
@@ -98,7 +98,7 @@ static srv_sky_ref *build_builtin(sr_sky_kind kind, srv_problem *pb)
     }
     srv_sky_ref *r = ref_new(sky);
     if (!r)
-        problem_set(pb, 503, "out-of-memory", "Server out of memory", "sky.kind", "out of memory building a sky");
+        problem_set(pb, PB_OUT_OF_MEMORY, "sky.kind", "out of memory building a sky");
     return r;
 }
 
@@ -183,7 +183,7 @@ static int scan(srv_skies *s, srv_problem *pb)
 {
     DIR *d = opendir(s->dir);
     if (!d)
-        return problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot read %s: %s", s->dir,
+        return problem_set(pb, PB_IO_ERROR, "", "cannot read %s: %s", s->dir,
                            strerror(errno));
     struct dirent *de;
     while ((de = readdir(d)) != NULL) {
@@ -231,7 +231,7 @@ srv_skies *skies_open(const char *data_dir, const srv_sky_limits *lim, srv_probl
 {
     srv_skies *s = calloc(1, sizeof *s);
     if (!s) {
-        problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
+        problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
         return NULL;
     }
     s->lim = *lim;
@@ -246,12 +246,12 @@ srv_skies *skies_open(const char *data_dir, const srv_sky_limits *lim, srv_probl
     if (data_dir && data_dir[0]) {
         int n = snprintf(s->dir, sizeof s->dir, "%s/skies", data_dir);
         if (n < 0 || (size_t)n >= sizeof s->dir - 80) {
-            problem_set(pb, 500, "io-error", "Server I/O error", "", "--data-dir is too long");
+            problem_set(pb, PB_IO_ERROR, "", "--data-dir is too long");
             skies_close(s);
             return NULL;
         }
         if (make_dir(data_dir) != 0 || make_dir(s->dir) != 0) {
-            problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot create %s: %s", s->dir,
+            problem_set(pb, PB_IO_ERROR, "", "cannot create %s: %s", s->dir,
                         strerror(errno));
             skies_close(s);
             return NULL;
@@ -284,10 +284,10 @@ const char *skies_dir(const srv_skies *s) { return s->dir; }
 static int not_stored(srv_skies *s, const char *name, srv_problem *pb)
 {
     if (!skies_enabled(s))
-        problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
+        problem_set(pb, PB_UNKNOWN_SKY, "sky.image",
                     "sky.image names a stored sky, and this server stores none (no --data-dir)");
     else
-        problem_set(pb, 422, "unknown-sky", "Unknown sky", "sky.image",
+        problem_set(pb, PB_UNKNOWN_SKY, "sky.image",
                     "no stored sky named \"%.63s\" (see GET /v1/skies)", name);
     snprintf(pb->allowed, sizeof pb->allowed, "%s", SRV_SKY_IMAGE_RULE);
     return -1;
@@ -309,7 +309,7 @@ int skies_scene_hash(srv_skies *s, const sr_scene *scene, uint64_t *hash, srv_pr
 static int acquire_builtin(srv_skies *s, sr_sky_kind kind, srv_sky_ref **ref, srv_problem *pb)
 {
     if ((size_t)kind >= sizeof s->builtin / sizeof s->builtin[0])
-        return problem_set(pb, 422, "invalid-scene", "Invalid scene", "sky.kind", "unknown sky.kind");
+        return problem_set(pb, PB_INVALID_SCENE, "sky.kind", "unknown sky.kind");
     pthread_mutex_lock(&s->lock);
     srv_sky_ref *r = s->builtin[kind] ? ref_retain(s->builtin[kind]) : NULL;
     pthread_mutex_unlock(&s->lock);
@@ -371,12 +371,12 @@ int skies_acquire(srv_skies *s, const sr_scene *scene, srv_sky_ref **ref, uint64
         rc = not_stored(s, scene->sky.image, pb);
     } else if (!r) {
         sr_sky *sky = NULL;
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         sr_status st = sr_sky_from_scene(scene, s->dir, &sky, &err);
         if (st != SR_OK) {
             rc = problem_from_sr(pb, st, &err);
         } else if (!(r = ref_new(sky))) {
-            rc = problem_set(pb, 503, "out-of-memory", "Server out of memory", "sky.image", "out of memory");
+            rc = problem_set(pb, PB_OUT_OF_MEMORY, "sky.image", "out of memory");
         } else {
             pthread_mutex_lock(&s->lock);
             e = find(s, scene->sky.image); /* unchanged: PUT and DELETE need the write lock */
@@ -396,13 +396,13 @@ int skies_acquire(srv_skies *s, const sr_scene *scene, srv_sky_ref **ref, uint64
 
 static int storage_off(srv_problem *pb)
 {
-    return problem_set(pb, 501, "storage-off", "Sky storage is off", "",
+    return problem_set(pb, PB_STORAGE_OFF, "",
                        "this server stores no skies (start it with --data-dir DIR)");
 }
 
 static int bad_name(const char *name, srv_problem *pb)
 {
-    problem_set(pb, 422, "invalid-sky-name", "Invalid sky name", "name",
+    problem_set(pb, PB_INVALID_SKY_NAME, "name",
                 "a sky name must match %s: a letter or digit, then letters, digits, '_', '.' or '-', "
                 "at most 63 in all, no \"..\" (got \"%.63s\")",
                 SR_SKY_NAME_PATTERN, name);
@@ -489,27 +489,27 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
     if (skies_check_name(s, name, pb) != 0)
         return -1;
     if ((long)len > s->lim.max_bytes)
-        return problem_limit(pb, 413, "body", "sky-max-bytes", (double)s->lim.max_bytes,
+        return problem_limit(pb, PB_BODY_TOO_LARGE, "body", "sky-max-bytes", (double)s->lim.max_bytes,
                              "the sky is %zu bytes; this server takes at most %ld (--sky-max-bytes)", len,
                              s->lim.max_bytes);
     if (len < sizeof png_signature || memcmp(data, png_signature, sizeof png_signature) != 0)
-        return problem_set(pb, 422, "not-png", "Not a PNG", "body", "the body does not start with the PNG signature");
+        return problem_set(pb, PB_NOT_PNG, "body", "the body does not start with the PNG signature");
 
     char why[160];
     if (!chunks_fit(data, len, why, sizeof why))
-        return problem_set(pb, 422, "invalid-png", "Invalid sky image", "body", "not a readable PNG: %s", why);
+        return problem_set(pb, PB_INVALID_PNG, "body", "not a readable PNG: %s", why);
 
     /* Decode once (limits checked by the io layer before it decodes) so a
      * stored sky is known to render. */
     float *rgb = NULL;
     int w = 0, h = 0;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_png_decode_rgbf(data, len, (int)s->lim.max_side, s->lim.max_pixels, &rgb, &w, &h, &err);
     free(rgb);
     if (st != SR_OK) {
         if (st == SR_ENOMEM)
             return problem_from_sr(pb, st, &err);
-        return problem_set(pb, 422, "invalid-png", "Invalid sky image", "body",
+        return problem_set(pb, PB_INVALID_PNG, "body",
                            "%s (limits: --sky-max-side %ld, --sky-max-pixels %ld)", err.message,
                            (long)s->lim.max_side, s->lim.max_pixels);
     }
@@ -519,7 +519,7 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
     size_t count = s->n;
     pthread_mutex_unlock(&s->lock);
     if (!exists && (long)count >= s->lim.max_skies)
-        return problem_limit(pb, 507, "name", "max-skies", (double)s->lim.max_skies,
+        return problem_limit(pb, PB_STORAGE_FULL, "name", "max-skies", (double)s->lim.max_skies,
                              "the sky store is full (%zu skies; --max-skies %ld): delete one first", count,
                              s->lim.max_skies);
 
@@ -528,12 +528,12 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
              atomic_fetch_add(&s->tmp_counter, 1));
     snprintf(final, sizeof final, "%s/%s.png", s->dir, name);
     if (write_file(tmp, data, len) != 0)
-        return problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot write the sky: %s", strerror(errno));
+        return problem_set(pb, PB_IO_ERROR, "", "cannot write the sky: %s", strerror(errno));
 
     pthread_rwlock_wrlock(&s->files);
     int rc = 0;
     if (rename(tmp, final) != 0) {
-        rc = problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot store the sky: %s", strerror(errno));
+        rc = problem_set(pb, PB_IO_ERROR, "", "cannot store the sky: %s", strerror(errno));
         unlink(tmp);
     } else {
         sync_dir(s->dir);
@@ -551,7 +551,7 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
             e->height = h;
             *info = entry_json(e);
         } else {
-            rc = problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
+            rc = problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
         }
         pthread_mutex_unlock(&s->lock);
     }
@@ -572,9 +572,9 @@ int skies_delete(srv_skies *s, const char *name, srv_problem *pb)
     entry *e = find(s, name);
     int rc = 0;
     if (!e) {
-        rc = problem_set(pb, 404, "not-found", "Not found", "name", "no stored sky named \"%s\"", name);
+        rc = problem_set(pb, PB_NOT_FOUND, "name", "no stored sky named \"%s\"", name);
     } else if (unlink(path) != 0 && errno != ENOENT) {
-        rc = problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot delete the sky: %s", strerror(errno));
+        rc = problem_set(pb, PB_IO_ERROR, "", "cannot delete the sky: %s", strerror(errno));
     } else {
         drop(s, e);
     }
@@ -590,7 +590,7 @@ int skies_open_file(srv_skies *s, const char *name, int *fd, size_t *size, uint6
 {
     *fd = -1;
     if (!skies_enabled(s) || !srv_sky_name_ok(name))
-        return problem_set(pb, 404, "not-found", "Not found", "name", "no stored sky named \"%.63s\"", name);
+        return problem_set(pb, PB_NOT_FOUND, "name", "no stored sky named \"%.63s\"", name);
     char path[PATH_MAX + 128];
     snprintf(path, sizeof path, "%s/%s.png", s->dir, name);
     pthread_rwlock_rdlock(&s->files);
@@ -602,9 +602,9 @@ int skies_open_file(srv_skies *s, const char *name, int *fd, size_t *size, uint6
     int rc = 0;
     struct stat st;
     if (!e) {
-        rc = problem_set(pb, 404, "not-found", "Not found", "name", "no stored sky named \"%s\"", name);
+        rc = problem_set(pb, PB_NOT_FOUND, "name", "no stored sky named \"%s\"", name);
     } else if ((*fd = open(path, O_RDONLY | O_CLOEXEC)) < 0 || fstat(*fd, &st) != 0) {
-        rc = problem_set(pb, 500, "io-error", "Server I/O error", "", "cannot read the sky: %s", strerror(errno));
+        rc = problem_set(pb, PB_IO_ERROR, "", "cannot read the sky: %s", strerror(errno));
         if (*fd >= 0)
             close(*fd);
         *fd = -1;

@@ -63,7 +63,7 @@ static int plain_segments(const char *rel)
 
 static int not_found(const char *url_path, srv_problem *pb)
 {
-    return problem_set(pb, 404, "not-found", "Not found", "", "no file at %.200s", url_path);
+    return problem_set(pb, PB_NOT_FOUND, "", "no file at %.200s", url_path);
 }
 
 int static_open(const char *web_dir, const char *url_path, int *fd, size_t *size, const char **type,

@@ -15,7 +15,7 @@
 
 static int member_error(srv_problem *pb, const char *field, const char *fmt, const char *got)
 {
-    return problem_set(pb, 422, "wrong-type", "Wrong type or value", field, fmt, got);
+    return problem_set(pb, PB_WRONG_TYPE, field, fmt, got);
 }
 
 static const char *type_name(const json_t *v)
@@ -41,7 +41,7 @@ static int take_pixel(const json_t *v, srv_trace_req *tr, srv_problem *pb)
         const json_t *c = json_array_get(v, k);
         json_int_t x = json_is_integer(c) ? json_integer_value(c) : 0;
         if (!json_is_integer(c) || x < 0 || x > 16383)
-            return problem_set(pb, 422, "out-of-range", "Value out of range", "pixel",
+            return problem_set(pb, PB_OUT_OF_RANGE, "pixel",
                                "pixel must be two integers in [0, 16383] inside the image, i from the left, j from the top");
         tr->pixel[k] = (int)x;
     }
@@ -65,7 +65,7 @@ static int take_direction(const json_t *v, srv_trace_req *tr, srv_problem *pb)
             scale = fabs(d[k]);
     }
     if (!(scale > 0) || !isfinite(scale))
-        return problem_set(pb, 422, "invalid-value", "Invalid value", "direction",
+        return problem_set(pb, PB_INVALID_VALUE, "direction",
                            "direction must be a finite non-zero vector");
     for (size_t k = 0; k < 3; k++)
         n2 += (d[k] / scale) * (d[k] / scale);
@@ -83,7 +83,7 @@ static int take_methods(const json_t *v, const sr_scene *base, srv_trace_req *tr
         return 0;
     }
     if (!json_is_array(v) || json_array_size(v) == 0 || json_array_size(v) > TRACE_MAX_METHODS)
-        return problem_set(pb, 422, "wrong-type", "Wrong type or value", "methods",
+        return problem_set(pb, PB_WRONG_TYPE, "methods",
                            "methods must be an array of 1 to %d integrator names (see GET /v1/integrators)",
                            TRACE_MAX_METHODS);
     for (size_t k = 0; k < json_array_size(v); k++) {
@@ -93,19 +93,16 @@ static int take_methods(const json_t *v, const sr_scene *base, srv_trace_req *tr
         if (!json_is_string(name))
             return member_error(pb, field, "methods must hold integrator names (got %s)", type_name(name));
         sr_scene s = *base;
-        sr_error err = {{0}, {0}};
-        sr_status st = sr_scene_set(&s, "integrator.method", json_string_value(name), &err);
-        if (st == SR_OK)
-            st = sr_scene_validate(&s, &err);
-        if (st != SR_OK) { /* about this member when the name is what was wrong */
-            problem_from_sr(pb, st, &err);
-            if (strcmp(pb->field, "integrator.method") == 0 && !sr_method_find(json_string_value(name))) {
-                snprintf(pb->field, sizeof pb->field, "%s", field);
-                snprintf(pb->detail, sizeof pb->detail, "%s: %s", field, err.message);
-                pb->values_of = "integrator.method";
-            }
+        sr_error err = {0};
+        if (sr_scene_set(&s, "integrator.method", json_string_value(name), &err) != SR_OK) {
+            /* the member names no method: a problem about the member, with the choices of the row */
+            problem_set(pb, PB_WRONG_TYPE, field, "%s: %s", field, err.message);
+            pb->values_of = "integrator.method";
             return -1;
         }
+        sr_status st = sr_scene_validate(&s, &err); /* the method with the scene's frame, say */
+        if (st != SR_OK)
+            return problem_from_sr(pb, st, &err);
         tr->scene[tr->n++] = s;
     }
     return 0;
@@ -116,19 +113,19 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
     memset(tr, 0, sizeof *tr);
     sr_scene base;
     sr_scene_defaults(&base);
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     json_error_t je;
     json_t *root = json_loadb(body, len, JSON_REJECT_DUPLICATES | JSON_DECODE_ANY, &je);
     if (!root) { /* the io layer words malformed JSON (with the byte offset) */
         sr_status st = sr_scene_from_json(body, len, &base, &err);
         if (st == SR_OK)
-            sr_error_set(&err, SR_EINVAL, "", "malformed JSON at byte offset %d: %s", je.position, je.text);
+            sr_fail(&err, SR_ERR_SYNTAX, "", "malformed JSON at byte offset %d: %s", je.position, je.text);
         return problem_from_sr(pb, SR_EINVAL, &err);
     }
     int rc = 0;
     json_t *pixel = NULL, *direction = NULL, *methods = NULL, *states = NULL;
     if (!json_is_object(root)) {
-        rc = problem_set(pb, 422, "wrong-type", "Wrong type or value", "", "the request must be a JSON object (a scene plus \"pixel\" or \"direction\")");
+        rc = problem_set(pb, PB_WRONG_TYPE, "", "the request must be a JSON object (a scene plus \"pixel\" or \"direction\")");
     } else {
         pixel = json_incref(json_object_get(root, "pixel"));
         direction = json_incref(json_object_get(root, "direction"));
@@ -145,17 +142,17 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
             rc = problem_from_sr(pb, st, &err);
     }
     if (rc == 0 && !!pixel == !!direction)
-        rc = problem_set(pb, 422, "invalid-value", "Invalid value", "pixel",
+        rc = problem_set(pb, PB_INVALID_VALUE, "pixel",
                          "a trace needs exactly one of \"pixel\": [i, j] or \"direction\": [x, y, z]");
     if (rc == 0)
         rc = pixel ? take_pixel(pixel, tr, pb) : take_direction(direction, tr, pb);
     if (rc == 0 && states) {
         json_int_t n = json_is_integer(states) ? json_integer_value(states) : -1;
         if (n < 0 || n > app->cfg.max_trace_states)
-            rc = problem_limit(pb, 422, "states", "max-trace-states", (double)app->cfg.max_trace_states,
+            rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "states", "max-trace-states", (double)app->cfg.max_trace_states,
                                "states must be an integer in [0, %ld] (--max-trace-states)", app->cfg.max_trace_states);
         else if (n > 0 && direction)
-            rc = problem_set(pb, 422, "invalid-value", "Invalid value", "states",
+            rc = problem_set(pb, PB_INVALID_VALUE, "states",
                              "states are recorded for \"pixel\" traces only");
         tr->states = (int)n;
     }
@@ -163,7 +160,7 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
         rc = take_methods(methods, &base, tr, pb);
     for (size_t k = 0; rc == 0 && k < tr->n; k++)
         if (tr->scene[k].integrator.max_steps > app->cfg.max_steps)
-            rc = problem_limit(pb, 422, "integrator.max_steps", "max-steps", (double)app->cfg.max_steps,
+            rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)app->cfg.max_steps,
                                "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
                                tr->scene[k].integrator.max_steps, app->cfg.max_steps);
     if (rc == 0) {
@@ -174,7 +171,7 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
             cost += tr->has_pixel && tr->states == 0 ? e.steps_per_ray + e.table_steps : e.ray_steps;
         }
         if (cost > app->cfg.max_cost)
-            rc = problem_limit(pb, 422, "methods", "max-cost", app->cfg.max_cost,
+            rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "methods", "max-cost", app->cfg.max_cost,
                                "the estimated cost is %.3g ray-steps; this server allows at most %.3g (--max-cost)",
                                cost, app->cfg.max_cost);
     }
@@ -201,7 +198,7 @@ static char *trace_direction(const sr_scene *s, const double dir[3], sr_error *e
         return NULL;
     char *json = sr_trace_to_json(&s->integrator, &res, NULL, 0);
     if (!json)
-        *st = sr_error_set(err, SR_ENOMEM, "", "out of memory writing the trace JSON");
+        *st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
     return json;
 }
 
@@ -209,7 +206,7 @@ json_t *trace_run(srv_app *app, const srv_trace_req *tr, srv_problem *pb)
 {
     json_t *results = json_array();
     for (size_t k = 0; results && k < tr->n; k++) {
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         sr_status st;
         char *text = NULL;
         if (tr->has_pixel)
@@ -233,8 +230,7 @@ json_t *trace_run(srv_app *app, const srv_trace_req *tr, srv_problem *pb)
     }
     json_t *out = results ? json_pack("{s:o}", "results", results) : NULL;
     if (!out) {
-        problem_set(pb, 503, "out-of-memory", "Server out of memory", "", "out of memory");
-        pb->retry_after = 1;
+        problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
     }
     return out;
 }

@@ -58,15 +58,21 @@ static inline int fuzz_utf8_ok(const char *s, size_t n)
     return 1;
 }
 
-/* A rejected input: the error is a sentence (NUL-terminated, non-empty) and
- * the field a path, both valid UTF-8, so the server can put them in
- * problem+json as they are. */
+/* A rejected input: the error has a kind (what the server answers by) that
+ * a bad input can cause (never internal, memory or I/O), a sentence
+ * (NUL-terminated, non-empty) and a field path, both valid UTF-8, so the
+ * server can put them in problem+json as they are; a rule, when given,
+ * starts the message. */
 static inline void fuzz_check_error(const sr_error *err)
 {
     const char *m_end = memchr(err->message, '\0', sizeof err->message);
     const char *f_end = memchr(err->field, '\0', sizeof err->field);
     FUZZ_REQUIRE(m_end && f_end, "error message or field is not NUL-terminated");
     FUZZ_REQUIRE(err->message[0] != '\0', "rejected without a message (field \"%s\")", err->field);
+    FUZZ_REQUIRE(err->kind >= SR_ERR_SYNTAX && err->kind <= SR_ERR_FORMAT, "rejected with kind %s: %s",
+                 sr_error_kind_name(err->kind), err->message);
+    FUZZ_REQUIRE(!err->rule[0] || strncmp(err->message, err->rule, strlen(err->rule)) == 0,
+                 "the message does not start with the rule: %s | %s", err->rule, err->message);
     FUZZ_REQUIRE(fuzz_utf8_ok(err->message, (size_t)(m_end - err->message)), "message is not UTF-8: %s",
                  err->message);
     FUZZ_REQUIRE(fuzz_utf8_ok(err->field, (size_t)(f_end - err->field)), "field is not UTF-8: %s",
@@ -79,7 +85,7 @@ static inline void fuzz_check_error(const sr_error *err)
  * canonical URL is made of) reads back to an equal, valid scene. */
 static inline void fuzz_check_canonical(const sr_scene *s)
 {
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     FUZZ_REQUIRE(sr_scene_validate(s, &err) == SR_OK, "accepted scene fails sr_scene_validate: %s: %s",
                  err.field, err.message);
 

@@ -23,7 +23,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static float sentinel;
     float *rgb = &sentinel; /* not NULL: the decoder must set it */
     int w = -1, h = -1;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_png_decode_rgbf(data, size, MAX_SIDE, MAX_PIXELS, &rgb, &w, &h, &err);
     if (st != SR_OK) {
         FUZZ_REQUIRE(rgb == NULL && w == 0 && h == 0, "refused PNG left output: %p %dx%d", (void *)rgb, w, h);

@@ -51,7 +51,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     text[size] = '\0'; /* an embedded NUL ends the query, as in a C string */
 
     sr_scene s;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_scene_defaults(&s);
     int accepted = 1;
     char *save = NULL;

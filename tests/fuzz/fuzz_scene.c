@@ -15,7 +15,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     sr_scene s, before;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_scene_defaults(&s);
     before = s;
     if (sr_scene_from_json((const char *)data, size, &s, &err) != SR_OK) {

@@ -43,7 +43,7 @@ static void check_trace(const char *text)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     sr_scene s;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_scene_defaults(&s);
     if (sr_scene_from_json((const char *)data, size, &s, &err) != SR_OK)
         return 0;

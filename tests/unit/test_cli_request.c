@@ -226,7 +226,7 @@ TEST(trace_pixel_json_keeps_exactly_n_states_both_ends_included)
 {
     sr_scene scene = tiny_scene();
     char *text = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_trace_pixel_json(&scene, 5, 4, 5, &text, &err) == SR_OK);
     json_t *root = parse_object(text);
     CHECK(root != NULL);
@@ -249,7 +249,7 @@ TEST(trace_pixel_json_with_no_states_asked_gives_an_empty_list)
 {
     sr_scene scene = tiny_scene();
     char *text = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_trace_pixel_json(&scene, 16, 9, 0, &text, &err) == SR_OK);
     json_t *root = parse_object(text);
     CHECK(root != NULL);
@@ -266,7 +266,7 @@ TEST(trace_pixel_json_refuses_a_pixel_outside_the_image)
     const int outside[][2] = {{32, 0}, {0, 18}, {-1, 0}, {0, -1}};
     for (size_t k = 0; k < sizeof outside / sizeof outside[0]; k++) {
         char *text = (char *)"untouched";
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         CHECK(sr_trace_pixel_json(&scene, outside[k][0], outside[k][1], 5, &text, &err) == SR_EINVAL);
         CHECK(strcmp(err.field, "pixel") == 0);
         CHECK(err.message[0] != '\0');
@@ -294,7 +294,7 @@ static int png_has_text(const uint8_t *png, size_t len, const char *keyword, con
 TEST(render_png_of_a_tiny_scene_is_a_png_carrying_the_canonical_scene)
 {
     sr_scene scene = tiny_scene();
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_sky *sky = NULL;
     CHECK(sr_sky_from_scene(&scene, NULL, &sky, &err) == SR_OK);
     sr_bytes png = {0};
@@ -323,7 +323,7 @@ TEST(render_png_refuses_an_invalid_scene_before_rendering)
 {
     sr_scene scene = tiny_scene();
     scene.observer.r = 0.5; /* inside the horizon */
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_sky *sky = sr_sky_new_grid();
     sr_bytes png = {(uint8_t *)"stale", 5, 5};
     CHECK(sr_render_png(&scene, sky, NULL, &png, NULL, &err) == SR_EINVAL);
@@ -339,7 +339,7 @@ TEST(builtin_skies_need_no_files)
         sr_scene scene = tiny_scene();
         scene.sky.kind = kinds[k];
         sr_sky *sky = NULL;
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         CHECK(sr_sky_from_scene(&scene, NULL, &sky, &err) == SR_OK);
         CHECK(sky != NULL);
         sr_sky_free(sky);
@@ -352,7 +352,7 @@ TEST(image_sky_without_a_sky_dir_names_sky_image)
     scene.sky.kind = SR_SKY_IMAGE;
     strcpy(scene.sky.image, "milkyway");
     sr_sky *sky = (sr_sky *)&scene; /* must be reset */
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_sky_from_scene(&scene, NULL, &sky, &err) == SR_EINVAL);
     CHECK(strcmp(err.field, "sky.image") == 0);
     CHECK(sky == NULL);
@@ -364,7 +364,7 @@ TEST(image_sky_missing_from_the_sky_dir_names_sky_image)
     scene.sky.kind = SR_SKY_IMAGE;
     strcpy(scene.sky.image, "no-such-sky-anywhere");
     sr_sky *sky = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_sky_from_scene(&scene, "/nonexistent-symray-sky-dir", &sky, &err) != SR_OK);
     CHECK(strcmp(err.field, "sky.image") == 0);
     CHECK(sky == NULL);
@@ -376,7 +376,7 @@ TEST(image_sky_name_cannot_climb_out_of_the_sky_dir)
     scene.sky.kind = SR_SKY_IMAGE;
     strcpy(scene.sky.image, "../etc/passwd");
     sr_sky *sky = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_sky_from_scene(&scene, "/tmp", &sky, &err) == SR_EINVAL);
     CHECK(strcmp(err.field, "sky.image") == 0);
     CHECK(sky == NULL);

@@ -35,7 +35,7 @@ static float *render_decoded(const sr_scene *s, const sr_sky *sky, int threads, 
 {
     sr_render_control ctl = {.threads = threads};
     sr_bytes png = {0};
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_render_png(s, sky, &ctl, &png, stats, &err);
     if (st != SR_OK)
         fprintf(stderr, "render: %s: %s\n", err.field, err.message);
@@ -138,7 +138,7 @@ static void check_rejects(const char *json, const char *field, const char *text)
 {
     sr_scene s;
     sr_scene_defaults(&s);
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_scene_from_json(json, strlen(json), &s, &err);
     if (st == SR_OK)
         st = sr_scene_validate(&s, &err);
@@ -171,7 +171,7 @@ TEST(a_crop_of_a_huge_image_is_one_small_render)
 {
     sr_scene s;
     sr_scene_defaults(&s);
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     const char *json = "{\"camera\":{\"width\":16384,\"height\":16384},"
                        "\"crop\":{\"x\":8000,\"y\":8100,\"width\":64,\"height\":32}}";
     CHECK(sr_scene_from_json(json, strlen(json), &s, &err) == SR_OK);

@@ -34,7 +34,7 @@ static uint8_t *render(const sr_scene *s, int threads, sr_render_stats *st)
         return NULL;
     sr_render_control ctl = {.threads = threads};
     sr_render_stats local;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status rc = sr_render(s, NULL, px, &ctl, st ? st : &local, &err);
     if (rc != SR_OK)
         fprintf(stderr, "render: %s\n", err.message);
@@ -102,7 +102,7 @@ TEST(each_diagnostic_output_is_a_scene_field_and_renders_direct_saying_why)
         char doc[64];
         snprintf(doc, sizeof doc, "{\"output\": \"%s\"}", DIAG_NAMES[k]);
         sr_scene s;
-        sr_error err = {{0}, {0}};
+        sr_error err = {0};
         sr_scene_defaults(&s);
         CHECK(sr_scene_from_json(doc, strlen(doc), &s, &err) == SR_OK);
         CHECK(s.output == DIAGS[k]);

@@ -104,7 +104,7 @@ static membuf write_reference_png(const uint8_t *raw, int w, int h, int color, i
 
 static sr_bytes encode_ok(const uint8_t *px, int w, int h, const char *scene) {
     sr_bytes out = {0};
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     sr_status st = sr_png_encode_rgb8(px, w, h, scene, &out, &err);
     CHECK(st == SR_OK);
     if (st != SR_OK) fprintf(stderr, "  encode: %s\n", err.message);
@@ -246,7 +246,7 @@ TEST(png_oversized_side_refused_before_decode_naming_the_limit) {
     put32(png.data + 29, crc32_png(png.data + 12, 17));
     float *rgb = (float *)1;
     int w = -1, h = -1;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_decode_rgbf(png.data, png.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
     CHECK(strstr(err.message, "4096") != NULL);
     CHECK(strstr(err.message, "100000") != NULL);
@@ -261,7 +261,7 @@ TEST(png_too_many_pixels_refused_naming_the_limit) {
     sr_bytes png = encode_ok(px, 100, 100, NULL);
     float *rgb = NULL;
     int w, h;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_decode_rgbf(png.data, png.len, 4096, 5000, &rgb, &w, &h, &err) == SR_EINVAL);
     CHECK(strstr(err.message, "5000") != NULL);
     CHECK(rgb == NULL);
@@ -274,7 +274,7 @@ TEST(png_garbage_is_refused) {
     for (int i = 0; i < 200; i++) junk[i] = (uint8_t)(i * 37 + 11);
     float *rgb = NULL;
     int w, h;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_decode_rgbf(junk, sizeof junk, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
     CHECK(err.message[0] != '\0');
     CHECK(sr_png_decode_rgbf(junk, 0, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
@@ -287,7 +287,7 @@ TEST(png_truncated_file_is_refused) {
     sr_bytes png = encode_ok(px, 64, 64, NULL);
     float *rgb = NULL;
     int w, h;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_decode_rgbf(png.data, png.len / 2, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
     CHECK(rgb == NULL);
     png.data[png.len / 2] ^= 0x55; /* corrupt IDAT: CRC mismatch */
@@ -310,7 +310,7 @@ TEST(png_16_bit_decodes_to_its_own_values) {
     CHECK(png.p != NULL);
     float *rgb = NULL;
     int w = 0, h = 0;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_decode_rgbf(png.p, png.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_OK);
     CHECK(w == 3 && h == 2);
     for (int i = 0; rgb && i < 18; i++) CHECK_NEAR(rgb[i], v[i] / 65535.0, 1e-7);
@@ -388,7 +388,7 @@ TEST(png_read_file_round_trips_and_names_a_missing_file) {
     close(fd);
     float *rgb = NULL;
     int w, h;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_png_read_file(path, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_OK);
     CHECK(w == 5 && h == 3 && rgb && rgb[7] == px[7] / 255.0f);
     free(rgb);
@@ -410,7 +410,7 @@ TEST(bsc_loads_debian_catalogue_with_sirius) {
     }
     sr_star *stars = NULL;
     size_t n = 0;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_bsc_load(SR_BSC_DEFAULT_PATH, &stars, &n, &err) == SR_OK);
     CHECK(n > 5000);
     /* Sirius, alpha CMa: RA 101.29 deg (6h45m), Dec -16.72 deg, V = -1.46. */
@@ -432,7 +432,7 @@ TEST(bsc_loads_debian_catalogue_with_sirius) {
 TEST(bsc_missing_file_names_path_and_package) {
     sr_star *stars = (sr_star *)1;
     size_t n = 7;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_bsc_load("/nonexistent/stars/BSC", &stars, &n, &err) == SR_EIO);
     CHECK(strstr(err.message, "/nonexistent/stars/BSC") != NULL);
     CHECK(strstr(err.message, "xplanet") != NULL);
@@ -452,7 +452,7 @@ TEST(bsc_refuses_a_file_too_long_to_be_the_catalogue) {
     write_text_file(path, " 10.0  1.0  5.0\n", 100001);
     sr_star *stars = NULL;
     size_t n = 0;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_bsc_load(path, &stars, &n, &err) != SR_OK);
     CHECK(strstr(err.message, "100000") != NULL);
     CHECK(stars == NULL && n == 0);
@@ -468,7 +468,7 @@ TEST(bsc_reports_a_malformed_line_by_number) {
     fclose(f);
     sr_star *stars = NULL;
     size_t n = 0;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_bsc_load(path, &stars, &n, &err) == SR_EIO);
     CHECK(strstr(err.message, ":4:") != NULL);
     CHECK(stars == NULL);

@@ -541,7 +541,7 @@ TEST(a_table_refuses_the_global_frame)
     sr_table_spec spec;
     sr_table_spec_from_scene(&s, &spec);
     sr_table *t = NULL;
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_table_build(&spec, 1, &t, &err) == SR_EINVAL);
     CHECK(strcmp(err.field, "integrator.frame") == 0 && t == NULL);
 }
@@ -552,7 +552,7 @@ TEST(mode_output_and_table_tolerance_are_scene_fields)
     sr_scene_defaults(&s);
     CHECK(s.mode == SR_MODE_TABLE && s.output == SR_OUTPUT_IMAGE && s.table_tolerance == 1e-9);
     const char *doc = "{\"mode\": \"direct\", \"output\": \"order\", \"table_tolerance\": 1e-7}";
-    sr_error err = {{0}, {0}};
+    sr_error err = {0};
     CHECK(sr_scene_from_json(doc, strlen(doc), &s, &err) == SR_OK);
     CHECK(s.mode == SR_MODE_DIRECT && s.output == SR_OUTPUT_ORDER && s.table_tolerance == 1e-7);
     const char *bad[][2] = {{"{\"mode\": \"fast\"}", "mode"},
