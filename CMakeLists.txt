@@ -57,7 +57,10 @@ add_library(symray_core STATIC
   src/core/table.c
   src/core/render.c
   src/core/estimate.c)
-target_include_directories(symray_core PUBLIC src/core)
+# Each library's public header is the only one its include directory holds;
+# its other headers are private, so a layer that reaches past another's
+# contract fails to compile.
+target_include_directories(symray_core PUBLIC src/core/include PRIVATE src/core)
 target_link_libraries(symray_core PUBLIC OpenMP::OpenMP_C Threads::Threads m)
 
 # The format layer: scene JSON, PNG, the star catalogue.
@@ -69,7 +72,7 @@ add_library(symray_io STATIC
   src/io/trace_json.c
   src/io/integrators_json.c
   src/io/request.c)
-target_include_directories(symray_io PUBLIC src/io)
+target_include_directories(symray_io PUBLIC src/io/include PRIVATE src/io)
 target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG)
 
 # The render service: the only code that includes microhttpd.h.
@@ -91,7 +94,7 @@ add_library(symray_server STATIC
   src/server/routes.c
   src/server/handlers.c
   src/server/daemon.c)
-target_include_directories(symray_server PUBLIC src/server)
+target_include_directories(symray_server PUBLIC src/server/include PRIVATE src/server)
 target_compile_definitions(symray_server PRIVATE SYMRAY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_link_libraries(symray_server PUBLIC symray_io PkgConfig::MHD Threads::Threads)
 
@@ -111,6 +114,9 @@ target_link_libraries(bench_render PRIVATE symray_io)
 # can offer them as `symray bench precision|paper`; standalone mains today.
 add_library(symray_bench STATIC bench/common.c bench/precision.c bench/paper.c bench/paper_figs.c)
 target_include_directories(symray_bench PUBLIC bench)
+# The one exception to the layers: the paper's Fig. 2/3 drive the registry's
+# steppers past escape and capture (bench/paper.c), which needs integrator.h.
+target_include_directories(symray_bench PRIVATE src/core)
 # symray_io: the PNG writer for the paper's image figures.
 target_link_libraries(symray_bench PUBLIC symray_core symray_io)
 add_executable(bench_precision bench/bench_precision.c)

@@ -2,7 +2,8 @@
 function(symray_unit name)
   add_executable(${name} unit/${name}.c)
   target_link_libraries(${name} PRIVATE symray_io)
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/core)
+  # white-box tests: the private headers of the core and the io layer too
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/src/io)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT 300)
 endfunction()
@@ -14,6 +15,7 @@ endforeach()
 # The daemon's own pieces (problems, routes, settings) without a socket.
 add_executable(test_server unit/test_server.c)
 target_link_libraries(test_server PRIVATE symray_server)
+target_include_directories(test_server PRIVATE ${PROJECT_SOURCE_DIR}/src/server)
 add_test(NAME test_server COMMAND test_server)
 set_tests_properties(test_server PROPERTIES LABELS unit TIMEOUT 60)
 
@@ -39,6 +41,7 @@ set_tests_properties(reports PROPERTIES LABELS reports TIMEOUT 600)
 foreach(target scene query png trace)
   add_executable(replay_${target} fuzz/fuzz_${target}.c fuzz/replay_main.c)
   target_link_libraries(replay_${target} PRIVATE symray_io)
+  target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
   add_test(NAME fuzz_replay_${target}
            COMMAND replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}
                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes/${target})
@@ -46,13 +49,13 @@ foreach(target scene query png trace)
   if(SYMRAY_FUZZ)
     add_executable(fuzz_${target} fuzz/fuzz_${target}.c)
     target_link_libraries(fuzz_${target} PRIVATE symray_io)
+    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()
 
 # The render service against a live daemon (node's built-in test runner, no
-# npm packages). SYMRAY_SERVE_CMD, when set, replaces the command the tests
-# start (e.g. "$<TARGET_FILE:symray> serve" once the CLI has its serve row).
+# npm packages). SYMRAY_SERVE_CMD is the command the tests start.
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE)
   add_test(NAME api COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/api/)

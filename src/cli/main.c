@@ -15,7 +15,6 @@
 #include <unistd.h>
 
 #include "bench.h"
-#include "params_impl.h" /* the fields' default text, as /openapi.json shows it */
 #include "scene_input.h"
 #include "server.h"
 #include "symray_io.h"

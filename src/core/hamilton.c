@@ -1,7 +1,7 @@
 /* hamilton.c — the ray Hamiltonian H(q, p) in Schwarzschild coordinates and
  * Hamilton's equations dq/ds = dH/dp, dp/ds = -dH/dq (integrator.h), shared
  * by gl4 and dopri5. Reference: Misner, Thorne & Wheeler (1973) ch. 25
- * (geodesics as a Hamiltonian flow); H is NOTES.md's, signature (+,-,-,-). */
+ * (geodesics as a Hamiltonian flow); H is docs/physics.md's (§2), signature (+,-,-,-). */
 #include <math.h>
 
 #include "integrator.h"

@@ -12,7 +12,7 @@
 
 /* Canonical phase space, covariant momenta, signature (+,-,-,-):
  * H = pt^2/(2f) - f pr^2/2 - pth^2/(2 r^2) - pph^2/(2 r^2 sin^2 th),
- * f = 1 - rg/r; H = 0 on a light ray (NOTES.md). */
+ * f = 1 - rg/r; H = 0 on a light ray (docs/physics.md, §2 The Hamiltonian for light rays). */
 enum { SR_T, SR_R, SR_TH, SR_PH, SR_PT, SR_PR, SR_PTH, SR_PPH, SR_DIM };
 
 /* Planar frame: the ray's own orbit plane; th = pi/2 and pth = 0 always,

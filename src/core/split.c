@@ -1,5 +1,5 @@
 /* split.c — the explicit symplectic methods: the paper's five exactly
- * solvable flows (Satoh et al. 2001, NOTES.md table), their symmetric
+ * solvable flows (Satoh et al. 2001; docs/physics.md, §4 and §5), their symmetric
  * second-order step S2, and compositions of S2 (Yoshida 1990 triple jump
  * and order 6 "solution A", Suzuki 1990 fractal, Kahan-Li 1997 orders 6
  * and 8). Three families of S2:
@@ -31,7 +31,7 @@ static inline double cbrt_near_one(double k)
     return c * (c3 + 2.0 * k) / (2.0 * c3 + k);
 }
 
-/* ---- the five flows (NOTES.md), each exact for a step tau ---- */
+/* ---- the five flows (docs/physics.md, §4), each exact for a step tau ---- */
 
 /* H1 = pt^2/(2f): t += tau pt/f; pr += tau rg pt^2 / (2 (r - rg)^2). */
 static inline int flow_h1(double rg, double y[SR_DIM], double tau, int with_t)
@@ -175,7 +175,7 @@ static sr_step_status compose(family fam, const composition *c, double rg, doubl
 }
 
 /* Weights. Yoshida 1990, Phys. Lett. A 150, 262: triple jump
- * d1 = 1/(2 - 2^(1/3)), d2 = 1 - 2 d1 (NOTES.md), and order 6 solution A. */
+ * d1 = 1/(2 - 2^(1/3)), d2 = 1 - 2 d1 (docs/physics.md, §5.4), and order 6 solution A. */
 static const double w_s2[] = {1.0};
 static const double w_yoshida4[] = {1.3512071919596578, -1.7024143839193155, 1.3512071919596578};
 /* Suzuki 1990, Phys. Lett. A 146, 319: p = 1/(4 - 4^(1/3)), stages p p (1-4p) p p. */

@@ -1,7 +1,9 @@
 /* params_impl.h — private to src/io: how one row of the parameter table
- * (symray_io.h) reads and writes an sr_scene, as JSON and as text. The JSON
- * parser, sr_scene_set, the canonical form, `--help` and the API docs all go
- * through these, so a field's type, range and messages exist once.
+ * (symray_io.h) is written into an sr_scene from JSON and from text, and
+ * compared. The JSON parser, sr_scene_set and the canonical form go through
+ * these, so a field's type, range and messages exist once. (What other
+ * layers read of a row — its choices, its value and default as text or
+ * JSON, its range — is public, in symray_io.h.)
  *
  * Conventions of the rows, beyond what symray_io.h says:
  *  - ENUM with choices == NULL takes its choices from the integrator registry
@@ -22,14 +24,6 @@
 
 #include "symray_io.h"
 
-/* The choices of an ENUM row (0 for other rows); NULL past the end. */
-size_t sr_param_choice_count(const sr_param *p);
-const char *sr_param_choice_at(const sr_param *p, size_t i);
-
-/* The field's value as JSON (a new reference): unset and non-finite values
- * are null, -0 is written as 0. NULL on allocation failure. */
-json_t *sr_param_get_json(const sr_param *p, const sr_scene *s);
-
 /* A JSON value's type as error messages name it ("number", "string", ...). */
 const char *sr_json_type_name(const json_t *v);
 
@@ -40,15 +34,6 @@ const char *sr_json_type_name(const json_t *v);
  * surrounding blanks are ignored. */
 sr_status sr_param_apply_json(const sr_param *p, const json_t *v, sr_scene *s, sr_error *err);
 sr_status sr_param_apply_text(const sr_param *p, const char *text, sr_scene *s, sr_error *err);
-
-/* The field as text that sr_param_apply_text reads back to the same value
- * ("60", "0,0,1", "null", "inf", "yoshida6-grouped"). snprintf semantics. */
-int sr_param_get_text(const sr_param *p, const sr_scene *s, char *buf, size_t n);
-/* The same for the default (sr_scene_defaults), for help and the API docs. */
-int sr_param_default_text(const sr_param *p, char *buf, size_t n);
-/* "(0, 179.9]", "[1, 16384]"; for ENUM the choices "a, b, c"; for STRING
- * "at most 63 characters". snprintf semantics. */
-int sr_param_range_text(const sr_param *p, char *buf, size_t n);
 
 /* Equality as the canonical form sees it (an unset camera.forward ignores
  * its components; 0 == -0). */

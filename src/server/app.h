@@ -17,15 +17,6 @@
 
 typedef struct srv_jobs srv_jobs;
 
-/* Issue 3's deflection tables (mode table): a cache shared by every render
- * keeps one table per observer. Detected by a macro of the same symray.h
- * section while that work lands; drop the guard once it is everywhere. */
-#if defined(SR_LADDER_MAX_RUNG)
-#define SRV_HAVE_TABLES 1
-#else
-#define SRV_HAVE_TABLES 0
-#endif
-
 typedef struct srv_app {
     srv_config cfg;
     int cpus;    /* usable CPUs */
@@ -37,9 +28,7 @@ typedef struct srv_app {
     srv_skies *skies;
     srv_jobs *jobs;
     srv_metrics *metrics;
-#if SRV_HAVE_TABLES
-    struct sr_table_cache *tables;
-#endif
+    struct sr_table_cache *tables; /* deflection tables shared by every render (mode table) */
     sem_t uploads;     /* sky uploads being received */
     char *openapi;     /* the generated document, made once at start */
     atomic_int draining;

@@ -70,9 +70,7 @@ static int app_start(srv_app *app)
     app->jobs = jobs_new(app);
     app->openapi = openapi_build(app);
     int tables_ok = 1;
-#if SRV_HAVE_TABLES
     tables_ok = (app->tables = sr_table_cache_new((size_t)app->cfg.table_cache_bytes)) != NULL;
-#endif
     if (sem_init(&app->uploads, 0, (unsigned)app->cfg.uploads) != 0 || !app->metrics || !app->cache || !app->admit ||
         !app->jobs || !app->openapi || !tables_ok) {
         fprintf(stderr, "symray: out of memory starting the server\n");
@@ -92,9 +90,7 @@ static void app_stop(srv_app *app)
     skies_close(app->skies);
     cache_free(app->cache);
     metrics_free(app->metrics);
-#if SRV_HAVE_TABLES
     sr_table_cache_free(app->tables); /* every render has released its table by now */
-#endif
     free(app->openapi);
     sem_destroy(&app->uploads);
 }

@@ -90,7 +90,6 @@ static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv
     snprintf(timing, sizeof timing, "render;dur=%.1f, cache;desc=\"%s\"", png_render_ms(png), cache);
     snprintf(rays, sizeof rays, "%ld", st->rays);
     snprintf(steps, sizeof steps, "%ld", st->steps);
-#if SRV_HAVE_TABLES
     mode = sr_mode_name(st->mode);
     mode_reason = st->mode_reason;
     if (isfinite(st->table_error))
@@ -99,7 +98,6 @@ static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv
         size_t n = strlen(timing);
         snprintf(timing + n, sizeof timing - n, ", table;desc=\"%s\"", st->table_cached ? "cached" : "built");
     }
-#endif
     const srv_header h[] = {{MHD_HTTP_HEADER_ETAG, rq->etag},
                             {MHD_HTTP_HEADER_CACHE_CONTROL, cache_control},
                             {MHD_HTTP_HEADER_CONTENT_LOCATION, rq->canonical_url},
@@ -369,17 +367,14 @@ enum MHD_Result h_metrics(srv_request *r)
     admit_usage(app->admit, &g.renders_in_progress, &g.renders_queued);
     cache_usage(app->cache, &g.cache_bytes, &g.cache_entries);
     jobs_counts(app->jobs, &g.jobs_queued, &g.jobs_running, &g.jobs_done, &g.jobs_failed);
-#if SRV_HAVE_TABLES
     sr_table_cache_stats ts;
     sr_table_cache_get_stats(app->tables, &ts);
-    g.have_tables = 1;
     g.table_lookups = ts.lookups;
     g.table_hits = ts.hits;
     g.table_builds = ts.builds;
     g.table_evictions = ts.evictions;
     g.tables = ts.tables;
     g.table_bytes = (long)ts.bytes;
-#endif
     const srv_header h[] = {{MHD_HTTP_HEADER_CACHE_CONTROL, "no-store"}, {NULL, NULL}};
     return reply_text(r, 200, "text/plain; version=0.0.4; charset=utf-8", metrics_text(app->metrics, &g), h);
 }

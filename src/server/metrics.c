@@ -226,20 +226,18 @@ char *metrics_text(const srv_metrics *m, const srv_gauges *g)
     for (int r = 0; r < REJECT_COUNT; r++)
         put(&t, "symray_rejections_total{reason=\"%s\"} %lu\n", reject_names[r], load(&m->rejections[r]));
 
-    if (g->have_tables) {
-        header(&t, "symray_table_cache_lookups_total", "counter", "Deflection-table lookups (mode table renders).");
-        put(&t, "symray_table_cache_lookups_total %ld\n", g->table_lookups);
-        header(&t, "symray_table_cache_hits_total", "counter", "Deflection tables found in the table cache.");
-        put(&t, "symray_table_cache_hits_total %ld\n", g->table_hits);
-        header(&t, "symray_table_cache_builds_total", "counter", "Deflection tables built.");
-        put(&t, "symray_table_cache_builds_total %ld\n", g->table_builds);
-        header(&t, "symray_table_cache_evictions_total", "counter", "Deflection tables evicted.");
-        put(&t, "symray_table_cache_evictions_total %ld\n", g->table_evictions);
-        header(&t, "symray_table_cache_tables", "gauge", "Deflection tables held.");
-        put(&t, "symray_table_cache_tables %ld\n", g->tables);
-        header(&t, "symray_table_cache_bytes", "gauge", "Bytes of deflection tables held.");
-        put(&t, "symray_table_cache_bytes %ld\n", g->table_bytes);
-    }
+    header(&t, "symray_table_cache_lookups_total", "counter", "Deflection-table lookups (mode table renders).");
+    put(&t, "symray_table_cache_lookups_total %ld\n", g->table_lookups);
+    header(&t, "symray_table_cache_hits_total", "counter", "Deflection tables found in the table cache.");
+    put(&t, "symray_table_cache_hits_total %ld\n", g->table_hits);
+    header(&t, "symray_table_cache_builds_total", "counter", "Deflection tables built.");
+    put(&t, "symray_table_cache_builds_total %ld\n", g->table_builds);
+    header(&t, "symray_table_cache_evictions_total", "counter", "Deflection tables evicted.");
+    put(&t, "symray_table_cache_evictions_total %ld\n", g->table_evictions);
+    header(&t, "symray_table_cache_tables", "gauge", "Deflection tables held.");
+    put(&t, "symray_table_cache_tables %ld\n", g->tables);
+    header(&t, "symray_table_cache_bytes", "gauge", "Bytes of deflection tables held.");
+    put(&t, "symray_table_cache_bytes %ld\n", g->table_bytes);
     header(&t, "symray_renders_in_progress", "gauge", "Renders and traces holding a slot.");
     put(&t, "symray_renders_in_progress %ld\n", g->renders_in_progress);
     header(&t, "symray_render_queue_depth", "gauge", "Renders waiting for a slot.");

@@ -29,7 +29,6 @@ typedef struct {
     long jobs_queued, jobs_running, jobs_done, jobs_failed;
     long requests_in_flight;
     int draining;
-    int have_tables; /* the deflection-table cache (mode table) */
     long table_lookups, table_hits, table_builds, table_evictions, tables, table_bytes;
 } srv_gauges;
 

@@ -8,7 +8,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "params_impl.h"
+#include "symray_io.h"
 #include "routes.h"
 #include "util.h"
 

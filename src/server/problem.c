@@ -12,7 +12,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "params_impl.h"
+#include "symray_io.h"
 #include "util.h"
 
 /* THE table: a kind's status, type slug and title, each said once. */

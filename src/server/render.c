@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "params_impl.h"
+#include "symray_io.h"
 #include "util.h"
 
 int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb)
@@ -261,9 +261,7 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
     }
     sr_render_control ctl = {.progress = progress, .ctx = progress_ctx, .cancel = &t->cancel,
                              .threads = app->threads};
-#if SRV_HAVE_TABLES
     ctl.tables = app->tables;
-#endif
     sr_render_stats stats = {0};
     sr_bytes png = {0};
     sr_error err = {0};

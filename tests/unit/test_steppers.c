@@ -22,7 +22,7 @@ static const char *frame_name(int f)
 
 static const sr_step_params tight = {1e-13, 1e-15, 100};
 
-/* NOTES.md: a ray leaving a static observer at (r, th) along the unit local
+/* docs/physics.md, §3: a ray leaving a static observer at (r, th) along the unit local
  * direction (n_r, n_th, n_ph), normalised to pt = 1. */
 static void null_ray(double rg, double r, double th, double n_r, double n_th, double n_ph, double y[SR_DIM])
 {

@@ -1,5 +1,5 @@
 /* server.h — the one entry point of the render service, for the CLI's
- * command table (`symray serve`) and the stand-alone symray-serve. The rest
+ * command table (`symray serve`). The rest
  * of src/server is private to it, and src/server is the only code that
  * includes microhttpd.h (this header does not, so callers need not).
  */

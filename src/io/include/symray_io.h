@@ -39,6 +39,26 @@ size_t sr_param_count(void);
 const sr_param *sr_param_at(size_t i);
 const sr_param *sr_param_find(const char *path);
 
+/* The choices of an ENUM row (0 for other rows; the integrator registry's
+ * names for integrator.method); NULL past the end. */
+size_t sr_param_choice_count(const sr_param *p);
+const char *sr_param_choice_at(const sr_param *p, size_t i);
+
+/* The field as text that `--set` and a query read back to the same value
+ * ("60", "0,0,1", "null", "inf", "yoshida6-grouped"). snprintf semantics. */
+int sr_param_get_text(const sr_param *p, const sr_scene *s, char *buf, size_t n);
+/* The same for the default (sr_scene_defaults), for help and the API docs. */
+int sr_param_default_text(const sr_param *p, char *buf, size_t n);
+/* "(0, 179.9]", "[1, 16384]"; for ENUM the choices "a, b, c"; for STRING
+ * "at most 63 characters". snprintf semantics. */
+int sr_param_range_text(const sr_param *p, char *buf, size_t n);
+
+/* The field's value as a jansson JSON value (a new reference): unset and
+ * non-finite values are null, -0 is written as 0. NULL on allocation
+ * failure. (jansson's json_t; this header does not include jansson.h.) */
+struct json_t;
+struct json_t *sr_param_get_json(const sr_param *p, const sr_scene *s);
+
 /* Parses a scene JSON document (strict: unknown fields, wrong types, NaN,
  * out-of-range values and duplicate keys are errors naming the field).
  * Fields not present keep the values already in *scene (call
