@@ -22,6 +22,7 @@ typedef struct srv_app {
     int cpus;    /* usable CPUs */
     int slots;   /* render slots */
     int threads; /* OpenMP threads per render */
+    double seconds_per_step; /* one ray-step on one thread: --seconds-per-step, or calibrated at start */
     char cpus_why[96];
     srv_admit *admit;
     srv_cache *cache;

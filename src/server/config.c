@@ -74,6 +74,10 @@ static const srv_setting settings[] = {
     {.name = "deadline", .type = SET_SECONDS, .metavar = "S", .min = 0.01, .max = 86400, .def = 60,
      .help = "seconds a render may run once it has a slot; then it is cancelled: 504",
      .offset = AT(deadline)},
+    {.name = "seconds-per-step", .type = SET_NUMBER, .metavar = "S", .min = 0, .max = 1e-3, .def = 0,
+     .help = "seconds one estimated ray-step takes on one thread, for refusing up front what cannot finish "
+             "before its deadline; 0: measured at start (a few ms of tracing)",
+     .offset = AT(seconds_per_step)},
     {.name = "max-jobs", .type = SET_INT, .metavar = "N", .min = 1, .max = 4096, .def = 16,
      .help = "jobs kept at once (queued, running or finished); full: 503 + Retry-After",
      .offset = AT(max_jobs)},

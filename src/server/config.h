@@ -37,6 +37,7 @@ typedef struct {
     long max_steps;
     double max_cost;         /* estimated ray-steps per request */
     double deadline;         /* seconds per render */
+    double seconds_per_step; /* admission's time per ray-step on one thread; 0: calibrated at start */
     long max_jobs;
     double job_max_cost;
     double job_deadline;

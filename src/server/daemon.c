@@ -24,6 +24,7 @@
 #include "cpus.h"
 #include "jobs.h"
 #include "openapi.h"
+#include "render.h"
 #include "routes.h"
 #include "util.h"
 
@@ -52,6 +53,7 @@ static int app_start(srv_app *app)
     app->cpus = srv_usable_cpus(app->cpus_why, sizeof app->cpus_why);
     app->slots = app->cfg.slots > 0 ? (int)app->cfg.slots : (app->cpus / 2 > 1 ? app->cpus / 2 : 1);
     app->threads = app->cfg.threads > 0 ? (int)app->cfg.threads : (app->cpus / app->slots > 1 ? app->cpus / app->slots : 1);
+    app->seconds_per_step = app->cfg.seconds_per_step > 0 ? app->cfg.seconds_per_step : srv_calibrate_seconds_per_step();
 
     const char *const *labels;
     size_t n_labels = srv_route_labels(&labels);
@@ -247,8 +249,9 @@ int symray_serve_main(int argc, char **argv)
     }
     const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
     unsigned port = info ? info->port : (unsigned)app->cfg.port;
-    fprintf(stderr, "symray: %d render slots x %d threads (usable CPUs %s); data dir %s\n", app->slots,
-            app->threads, app->cpus_why, app->cfg.data_dir[0] ? app->cfg.data_dir : "(none: sky uploads off)");
+    fprintf(stderr, "symray: %d render slots x %d threads (usable CPUs %s); %.0f ns per ray-step (%s); data dir %s\n",
+            app->slots, app->threads, app->cpus_why, app->seconds_per_step * 1e9,
+            app->cfg.seconds_per_step > 0 ? "--seconds-per-step" : "measured", app->cfg.data_dir[0] ? app->cfg.data_dir : "(none: sky uploads off)");
     fprintf(stderr, "symray: listening on http://%s%s%s:%u/\n", ipv6 ? "[" : "", app->cfg.bind, ipv6 ? "]" : "",
             port);
 

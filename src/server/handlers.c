@@ -184,7 +184,7 @@ enum MHD_Result h_render_post(srv_request *r)
 {
     srv_render_req rq;
     srv_problem pb;
-    if (render_req_from_json(r->app, r->body ? r->body : "", r->body_len, r->app->cfg.max_cost, &rq, &pb) != 0) {
+    if (render_req_from_json(r->app, r->body ? r->body : "", r->body_len, BUDGET_RENDER, &rq, &pb) != 0) {
         render_req_free(&rq);
         return problem(r, &pb);
     }
@@ -250,7 +250,7 @@ enum MHD_Result h_job_post(srv_request *r)
     srv_problem pb;
     json_t *job = NULL;
     char location[96];
-    if (render_req_from_json(r->app, r->body ? r->body : "", r->body_len, r->app->cfg.job_max_cost, &rq, &pb) != 0 ||
+    if (render_req_from_json(r->app, r->body ? r->body : "", r->body_len, BUDGET_JOB, &rq, &pb) != 0 ||
         jobs_submit(r->app->jobs, &rq, r->client, &job, location, sizeof location, &pb) != 0) {
         render_req_free(&rq);
         return problem(r, &pb);

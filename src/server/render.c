@@ -14,7 +14,45 @@
 #include "symray_io.h"
 #include "util.h"
 
-int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb)
+/* What a kind of request may spend: its cost setting, its deadline setting
+ * and the threads it renders with. */
+typedef struct {
+    const char *cost_flag, *deadline_flag;
+    double max_cost, deadline;
+} budget;
+
+static budget budget_of(const srv_app *app, srv_budget b)
+{
+    const srv_config *c = &app->cfg;
+    if (b == BUDGET_JOB)
+        return (budget){"job-max-cost", "job-deadline", c->job_max_cost, c->job_deadline};
+    return (budget){"max-cost", "deadline", c->max_cost, c->deadline};
+}
+
+double srv_estimated_seconds(const srv_app *app, double cost, int threads)
+{
+    return cost * app->seconds_per_step / (threads > 0 ? threads : 1);
+}
+
+int srv_check_cost(const srv_app *app, double cost, int threads, srv_budget which, const char *field,
+                   const char *advice, srv_problem *pb)
+{
+    const budget b = budget_of(app, which);
+    if (cost > b.max_cost)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, field, b.cost_flag, b.max_cost,
+                             "the estimated cost is %.3g ray-steps; this server allows at most %.3g (--%s)%s", cost,
+                             b.max_cost, b.cost_flag, advice ? advice : "");
+    double seconds = srv_estimated_seconds(app, cost, threads);
+    if (seconds > b.deadline)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, field, b.deadline_flag, b.deadline,
+                             "the estimated time is %.3g s (%.3g ray-steps at %.3g ns each on %d threads), more than "
+                             "this server's deadline of %g s (--%s), so it could not finish%s",
+                             seconds, cost, app->seconds_per_step * 1e9, threads > 0 ? threads : 1, b.deadline,
+                             b.deadline_flag, advice ? advice : "");
+    return 0;
+}
+
+int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, srv_problem *pb)
 {
     const srv_config *c = &app->cfg;
     int w, h; /* a crop renders (and is limited by) its own pixels */
@@ -22,7 +60,8 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv
     const int cropped = s->crop.width > 0;
     long long pixels = (long long)w * h;
     if (pixels > c->max_pixels)
-        return problem_limit(pb, PB_LIMIT_EXCEEDED, cropped ? "crop.width" : "camera.width", "max-pixels", (double)c->max_pixels,
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, cropped ? "crop.width" : "camera.width", "max-pixels",
+                             (double)c->max_pixels,
                              "%s = %d x %d = %lld pixels; this server renders at most %ld pixels (--max-pixels)%s",
                              cropped ? "crop.width x crop.height" : "camera.width x camera.height", w, h, pixels,
                              c->max_pixels, cropped ? "" : "; render the image in tiles with crop");
@@ -36,14 +75,49 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv
                              s->integrator.max_steps, c->max_steps);
     sr_estimate e;
     sr_estimate_scene(s, &e);
-    if (e.cost > max_cost)
-        return problem_limit(pb, PB_LIMIT_EXCEEDED, "", max_cost == c->max_cost ? "max-cost" : "job-max-cost", max_cost,
+    const budget b = budget_of(app, which);
+    if (e.cost > b.max_cost)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "", b.cost_flag, b.max_cost,
                              "the estimated cost is %.3g ray-steps (%.0f samples x %.0f steps each, plus any "
                              "table); this server allows at most %.3g (--%s); use fewer pixels or samples, or "
                              "POST /v1/jobs",
-                             e.cost, e.rays, e.steps_per_ray, max_cost,
-                             max_cost == c->max_cost ? "max-cost" : "job-max-cost");
-    return 0;
+                             e.cost, e.rays, e.steps_per_ray, b.max_cost, b.cost_flag);
+    return srv_check_cost(app, e.cost, app->threads, which, "",
+                          which == BUDGET_RENDER ? "; use fewer pixels or samples, or POST /v1/jobs" : NULL, pb);
+}
+
+/* The calibration workload: rays across the default scene's image, traced
+ * directly with the default integrator (what a ray-step of the cost model
+ * is), the fastest of a few passes (the least disturbed by other work). */
+#define CALIBRATION_RAYS 48
+#define CALIBRATION_PASSES 3
+
+double srv_calibrate_seconds_per_step(void)
+{
+    sr_scene s;
+    sr_scene_defaults(&s);
+    sr_camera cam;
+    if (sr_camera_from_scene(&s, &cam, NULL) != SR_OK)
+        return 2e-7;
+    sr_ray_setup su = {.rg = s.rg, .sky_radius = s.sky.radius};
+    memcpy(su.position, cam.position, sizeof su.position);
+    double best = INFINITY;
+    long steps = 0;
+    for (int pass = 0; pass < CALIBRATION_PASSES; pass++) {
+        steps = 0;
+        double t0 = srv_now();
+        for (int k = 0; k < CALIBRATION_RAYS; k++) {
+            double x = (k + 0.5) / CALIBRATION_RAYS;
+            sr_camera_direction(&cam, x * cam.width, x * cam.height, su.direction);
+            sr_ray_result res;
+            if (sr_trace_ray(&s.integrator, &su, &res, NULL, NULL, NULL) == SR_OK)
+                steps += res.steps;
+        }
+        double t = srv_now() - t0;
+        if (t < best)
+            best = t;
+    }
+    return steps > 0 && best > 0 ? best / (double)steps : 2e-7;
 }
 
 /* ------------------------------------------------------------ key, URL */
@@ -125,9 +199,9 @@ static int out_of_memory(srv_problem *pb)
     return -1;
 }
 
-int render_req_finish(srv_app *app, srv_render_req *rq, double max_cost, srv_problem *pb)
+int render_req_finish(srv_app *app, srv_render_req *rq, srv_budget which, srv_problem *pb)
 {
-    if (srv_check_limits(app, &rq->scene, max_cost, pb) != 0)
+    if (srv_check_limits(app, &rq->scene, which, pb) != 0)
         return -1;
     if (skies_scene_hash(app->skies, &rq->scene, &rq->sky_hash, pb) != 0)
         return -1;
@@ -167,13 +241,13 @@ int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_proble
     return st == SR_OK ? 0 : problem_from_sr(pb, st, &err);
 }
 
-int render_req_from_json(srv_app *app, const char *body, size_t len, double max_cost, srv_render_req *rq,
+int render_req_from_json(srv_app *app, const char *body, size_t len, srv_budget which, srv_render_req *rq,
                          srv_problem *pb)
 {
     memset(rq, 0, sizeof *rq);
     if (srv_scene_from_json(body, len, &rq->scene, pb) != 0)
         return -1;
-    return render_req_finish(app, rq, max_cost, pb);
+    return render_req_finish(app, rq, which, pb);
 }
 
 int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb)
@@ -181,14 +255,14 @@ int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_r
     memset(rq, 0, sizeof *rq);
     if (srv_scene_from_query(kv, n, &rq->scene, pb) != 0)
         return -1;
-    return render_req_finish(app, rq, app->cfg.max_cost, pb);
+    return render_req_finish(app, rq, BUDGET_RENDER, pb);
 }
 
 /* Whether a request of this cost budget would be admitted: {"admitted", "limit"}. */
-static json_t *admission_json(const srv_app *app, const sr_scene *s, double max_cost)
+static json_t *admission_json(const srv_app *app, const sr_scene *s, srv_budget which)
 {
     srv_problem pb;
-    if (srv_check_limits(app, s, max_cost, &pb) == 0)
+    if (srv_check_limits(app, s, which, &pb) == 0)
         return json_pack("{s:b, s:n}", "admitted", 1, "limit");
     return json_pack("{s:b, s:{s:s, s:o}}", "admitted", 0, "limit", "name", pb.limit ? pb.limit : "", "value",
                      srv_json_number(pb.limit_value));
@@ -201,12 +275,13 @@ json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb)
         return NULL;
     sr_estimate e;
     sr_estimate_scene(s, &e);
-    json_t *render = admission_json(app, s, app->cfg.max_cost);
-    json_t *job = admission_json(app, s, app->cfg.job_max_cost);
-    json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:O, s:O, s:o}", "mode", sr_mode_name(e.mode), "rays",
+    json_t *render = admission_json(app, s, BUDGET_RENDER);
+    json_t *job = admission_json(app, s, BUDGET_JOB);
+    json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:f, s:O, s:O, s:o}", "mode", sr_mode_name(e.mode), "rays",
                           srv_json_number(e.rays), "steps_per_ray", srv_json_number(e.steps_per_ray), "ray_steps",
                           srv_json_number(e.ray_steps), "table_steps", srv_json_number(e.table_steps), "cost",
-                          srv_json_number(e.cost), "admitted", json_object_get(render, "admitted"), "limit",
+                          srv_json_number(e.cost), "seconds", srv_estimated_seconds(app, e.cost, app->threads),
+                          "admitted", json_object_get(render, "admitted"), "limit",
                           json_object_get(render, "limit"), "job", job);
     json_decref(render);
     if (!o)

@@ -31,20 +31,37 @@ typedef struct {
 int srv_scene_from_json(const char *body, size_t len, sr_scene *scene, srv_problem *pb);
 int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_problem *pb);
 
+/* What a kind of request may spend: renders and traces --max-cost and
+ * --deadline, jobs --job-max-cost and --job-deadline. */
+typedef enum { BUDGET_RENDER, BUDGET_JOB } srv_budget;
+
 /* The same into rq, then render_req_finish. */
-int render_req_from_json(srv_app *app, const char *body, size_t len, double max_cost, srv_render_req *rq,
+int render_req_from_json(srv_app *app, const char *body, size_t len, srv_budget which, srv_render_req *rq,
                          srv_problem *pb);
 int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb);
 /* Checks the daemon's limits, looks up the sky hash, computes key, ETag and canonical URL. */
-int render_req_finish(srv_app *app, srv_render_req *rq, double max_cost, srv_problem *pb);
+int render_req_finish(srv_app *app, srv_render_req *rq, srv_budget which, srv_problem *pb);
 void render_req_free(srv_render_req *rq);
 
-/* 422 when the scene is over max-pixels, max-samples, max-steps or max_cost
- * (the core's estimate, sr_estimate_scene). */
-int srv_check_limits(const srv_app *app, const sr_scene *s, double max_cost, srv_problem *pb);
+/* 422 when the scene is over max-pixels, max-samples, max-steps, or the
+ * budget's cost (the core's estimate, sr_estimate_scene) or time (that cost
+ * at the calibrated seconds per step on the server's threads per render:
+ * a render that cannot finish before its deadline is refused up front). */
+int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, srv_problem *pb);
+/* The cost and time part alone, for work that is not one scene (a trace's
+ * methods): field names the member to blame. */
+int srv_check_cost(const srv_app *app, double cost, int threads, srv_budget which, const char *field,
+                   const char *advice, srv_problem *pb);
+/* Times a fixed small workload (rays of the default scene traced directly,
+ * one thread) and returns its seconds per step: what --seconds-per-step 0
+ * uses. Deterministic in its work, not in its time. */
+double srv_calibrate_seconds_per_step(void);
+/* Seconds that cost ray-steps take on threads threads (app->seconds_per_step). */
+double srv_estimated_seconds(const srv_app *app, double cost, int threads);
 /* What rendering s would cost (sr_estimate_scene) and whether a render or a
  * job of it would be admitted: {"mode", "rays", "steps_per_ray", "ray_steps",
- * "table_steps", "cost", "admitted", "limit": {"name", "value"} or null,
+ * "table_steps", "cost", "seconds" (the render's estimated time on this
+ * server), "admitted", "limit": {"name", "value"} or null,
  * "job": {"admitted", "limit"}}. NULL with a problem when the scene's stored
  * sky does not exist (a render would refuse it too) or memory runs out. */
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);

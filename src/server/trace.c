@@ -170,10 +170,7 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
             sr_estimate_scene(&tr->scene[k], &e);
             cost += tr->has_pixel && tr->states == 0 ? e.steps_per_ray + e.table_steps : e.ray_steps;
         }
-        if (cost > app->cfg.max_cost)
-            rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "methods", "max-cost", app->cfg.max_cost,
-                               "the estimated cost is %.3g ray-steps; this server allows at most %.3g (--max-cost)",
-                               cost, app->cfg.max_cost);
+        rc = srv_check_cost(app, cost, 1, BUDGET_RENDER, "methods", NULL, pb); /* a trace runs on one thread */
     }
     json_decref(pixel);
     json_decref(direction);

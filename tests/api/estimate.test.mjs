@@ -62,6 +62,24 @@ describe('/v1/estimate', () => {
     assert.equal(big.job.admitted, false);
   });
 
+  test('a render that cannot finish before --deadline is refused up front, naming the deadline', async () => {
+    const slow = await startDaemon(['--seconds-per-step', '1e-6', '--deadline', '1', '--threads', '2']);
+    try {
+      const q = 'camera.width=100&camera.height=100&mode=direct';
+      const e = await (await fetch(`${slow.url}/v1/estimate?${q}`)).json();
+      assert.ok(Math.abs(e.seconds - e.cost * 1e-6 / 2) < 1e-9 * e.seconds, `seconds ${e.seconds}, cost ${e.cost}`);
+      assert.deepEqual(e.limit, { name: 'deadline', value: 1 });
+      const t0 = Date.now();
+      const p = await expectProblem(await fetch(`${slow.url}/v1/render.png?${q}`), 422, { type: 'limit-exceeded' });
+      assert.ok(Date.now() - t0 < 1000, 'refused before any work');
+      assert.deepEqual(p.limit, { name: 'deadline', value: 1 });
+      assert.match(p.detail, /estimated time is [0-9.]+ s/);
+      const ok = await fetch(`${slow.url}/v1/render.png?camera.width=16&camera.height=9&mode=direct`);
+      assert.equal(ok.status, 200, 'a small one still renders');
+      await ok.arrayBuffer();
+    } finally { assert.equal((await slow.stop()).code, 0); }
+  });
+
   test('a bad scene is the same problem as a render of it', async () => {
     const a = await expectProblem(await fetch(`${d.url}/v1/estimate?camera.fov=500`), 422, { field: 'camera.fov' });
     const b = await expectProblem(await fetch(`${d.url}/v1/render.png?camera.fov=500`), 422, { field: 'camera.fov' });

@@ -23,9 +23,13 @@ export function tempDir(prefix = 'symray-api-') {
 }
 
 // Starts the daemon; resolves once it prints "symray: listening on http://HOST:PORT/".
+// Admission's seconds per ray-step is pinned (1e-10 s unless args set it):
+// measured at start it would follow the machine's load, and a test would
+// not know whether a render is refused up front or runs.
 export async function startDaemon(args = [], { dataDir = tempDir(), keepDataDir = false } = {}) {
   const [exe, ...pre] = serveCommand();
-  const child = spawn(exe, [...pre, '--bind', '127.0.0.1', '--port', '0', '--data-dir', dataDir, ...args],
+  const pin = args.some(a => String(a).startsWith('--seconds-per-step')) ? [] : ['--seconds-per-step', '1e-10'];
+  const child = spawn(exe, [...pre, '--bind', '127.0.0.1', '--port', '0', '--data-dir', dataDir, ...pin, ...args],
     { stdio: ['ignore', 'ignore', 'pipe'] });
   let stderr = '';
   child.stderr.setEncoding('utf8');
