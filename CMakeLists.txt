@@ -95,8 +95,14 @@ target_include_directories(symray_server PUBLIC src/server)
 target_compile_definitions(symray_server PRIVATE SYMRAY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_link_libraries(symray_server PUBLIC symray_io PkgConfig::MHD Threads::Threads)
 
+# The option table (src/cli/options.h): the CLI's commands and the reports
+# (symray_bench) parse their options with it.
+add_library(symray_cli_options STATIC src/cli/options.c)
+target_include_directories(symray_cli_options PUBLIC src/cli)
+target_link_libraries(symray_cli_options PUBLIC symray_core)
+
 add_executable(symray src/cli/main.c src/cli/scene_input.c)
-target_link_libraries(symray PRIVATE symray_io symray_server symray_bench)
+target_link_libraries(symray PRIVATE symray_io symray_server symray_bench symray_cli_options)
 install(TARGETS symray RUNTIME DESTINATION bin)
 install(DIRECTORY web/ DESTINATION share/symray/web)
 
@@ -107,12 +113,13 @@ target_link_libraries(bench_methods PRIVATE symray_bench)
 add_executable(bench_render bench/bench_render.c)
 target_link_libraries(bench_render PRIVATE symray_io)
 
-# The reports (issue 5): one function per bench in symray_bench, so the CLI
-# can offer them as `symray bench precision|paper`; standalone mains today.
+# The reports (issue 5): one function per report in symray_bench, run as
+# `symray bench precision|paper`, and by bench_precision and bench_paper, the
+# same reports as executables of their own (the reports' READMEs name them).
 add_library(symray_bench STATIC bench/common.c bench/precision.c bench/paper.c bench/paper_figs.c)
 target_include_directories(symray_bench PUBLIC bench)
 # symray_io: the PNG writer for the paper's image figures.
-target_link_libraries(symray_bench PUBLIC symray_core symray_io)
+target_link_libraries(symray_bench PUBLIC symray_core symray_io symray_cli_options)
 add_executable(bench_precision bench/bench_precision.c)
 target_link_libraries(bench_precision PRIVATE symray_bench)
 add_executable(bench_paper bench/bench_paper.c)

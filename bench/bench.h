@@ -1,9 +1,10 @@
 /* bench.h — the benchmarks' entry points and the helpers they share.
  *
  * Owns: the two report commands (`symray bench precision`, `symray bench
- * paper`; today also the standalone bench_precision and bench_paper
- * executables), the issue's fixed ray set, thread CPU timing and the small
- * file and gnuplot helpers. Uses only the public libsymray API (and
+ * paper`; the bench_precision and bench_paper executables run the same
+ * functions), the issue's fixed ray set, thread CPU timing and the small
+ * file and gnuplot helpers. The reports declare their options as rows of
+ * the CLI's option table (src/cli/options.h) and parse them with it. Uses only the public libsymray API (and
  * symray_io.h's PNG writer for the paper's image figures), except the Fig.
  * 2/3 half of bench_paper, which drives the steppers of the registry
  * directly (integrator.h) because those figures step past escape and capture.
@@ -16,13 +17,16 @@
 
 #include "symray.h"
 
-/* `symray bench precision [--quick] [--out DIR]`: the work-precision report
- * (docs/precision/). Returns a process exit code. */
+/* `symray bench precision [--quick] [--out DIR] [--only NAME]...`: the
+ * work-precision report (docs/precision/). argv[0] names the report (the
+ * program or "precision"); the options follow. Returns a process exit code:
+ * 2, with the option and its rule on stderr, for bad usage. */
 int symray_bench_precision_main(int argc, char **argv);
 
-/* `symray bench paper [--quick] [--no-figures] [--out DIR]`: the paper's
- * Fig. 2/3, the Hamiltonian over 25,000 steps (bench/paper.c), and its
- * image figures 5/6, 8/9 and 10 (bench/paper_figs.c), into docs/paper/.
+/* `symray bench paper [--quick] [--no-figures] [--out DIR] [--delta D]
+ * [--inclination DEG]`: the paper's Fig. 2/3, the Hamiltonian over 25,000
+ * steps (bench/paper.c), and its image figures 5/6, 8/9 and 10
+ * (bench/paper_figs.c), into docs/paper/. argv as for the precision report.
  * Returns a process exit code. */
 int symray_bench_paper_main(int argc, char **argv);
 

@@ -26,12 +26,14 @@
  * are allocated.
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "bench.h"
 #include "integrator.h"
+#include "options.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -391,16 +393,6 @@ static const char *verdict(const paper_run *r, double pt)
     return diverges(r, pt) ? "**yes**: grows" : "no";
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: bench_paper [--quick] [--no-figures] [--out DIR] [--delta D] [--inclination DEG]\n"
-               "  the paper's Fig. 2/3 (H over 25,000 steps) and its image figures 5/6, 8/9 and 10 with\n"
-               "  render times per method; writes data, plots, PNGs and README.md to DIR (default\n"
-               "  docs/paper). --delta fixes the launch (b = b_c (1 + D)) instead of the scan;\n"
-               "  --inclination tilts the orbit plane against the equator (default 0). --quick: 1 repeat,\n"
-               "  half-size figures, a sparser timing lattice. --no-figures: Fig. 2/3 only.\n");
-}
-
 /* "all complete", or which runs of one scan case broke down and where. */
 static void scan_cell(FILE *f, const scan_row *row, int c)
 {
@@ -421,36 +413,46 @@ static void scan_cell(FILE *f, const scan_row *row, int c)
 static int paper_report(const char *out, int quick, int figures, double fixed_delta, double inclination,
                         scan_row *rows, paper_run (*runs)[N_TAUS][N_METHODS], paper_run (*plunge)[N_METHODS]);
 
+/* ------------------------------------------------------------ the options */
+
+typedef struct {
+    int quick, no_figures;
+    const char *out;
+    double delta;       /* NAN: the scan chooses it */
+    double inclination; /* deg */
+    int help;
+} paper_options;
+
+#define FIELD(name) .offset = offsetof(paper_options, name)
+static const cli_option option_rows[] = {
+    {.name = "--quick", .kind = CLI_OPT_SWITCH, FIELD(quick),
+     .help = "1 repeat, half-size figures, a sparser timing lattice"},
+    {.name = "--no-figures", .kind = CLI_OPT_SWITCH, FIELD(no_figures), .help = "Fig. 2/3 only"},
+    {.name = "--out", .metavar = "DIR", .kind = CLI_OPT_TEXT, FIELD(out),
+     .help = "write the report here (default docs/paper)"},
+    {.name = "--delta", .metavar = "D", .kind = CLI_OPT_NUMBER, FIELD(delta), .range = CLI_OPEN(-1, 1, NULL),
+     .help = "fix the launch, b = b_c (1 + D), instead of the scan"},
+    {.name = "--inclination", .metavar = "DEG", .kind = CLI_OPT_NUMBER, FIELD(inclination),
+     .range = CLI_OPEN(-80, 80, "degrees"), .help = "tilt the orbit plane against the equator (default 0)"},
+    CLI_OPTION_HELP(paper_options, help, 0),
+};
+#undef FIELD
+
+static const cli_parser option_parser = {
+    .command = "bench paper",
+    CLI_ROWS(option_rows),
+    .usage = "usage: symray bench paper [--quick] [--no-figures] [--out DIR] [--delta D] [--inclination DEG]\n\n"
+             "The paper's Fig. 2/3 (H over 25,000 steps) and its image figures 5/6, 8/9 and 10 with\n"
+             "render times per method; writes data, plots, PNGs and README.md to DIR (default docs/paper).\n"};
+
 int symray_bench_paper_main(int argc, char **argv)
 {
-    const char *out = "docs/paper";
-    int quick = 0, figures = 1;
-    double fixed_delta = NAN, inclination = 0.0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0)
-            quick = 1;
-        else if (strcmp(argv[i], "--no-figures") == 0)
-            figures = 0;
-        else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
-            out = argv[++i];
-        else if (strcmp(argv[i], "--delta") == 0 && i + 1 < argc)
-            fixed_delta = atof(argv[++i]);
-        else if (strcmp(argv[i], "--inclination") == 0 && i + 1 < argc)
-            inclination = atof(argv[++i]);
-        else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
-    if (!(fabs(inclination) < 80)) {
-        fprintf(stderr, "bench_paper: --inclination must be within 80 degrees of the equator\n");
-        return 2;
-    }
-    if (bench_mkdir_p(out) != 0) {
-        perror(out);
+    paper_options opt = {.out = "docs/paper", .delta = NAN};
+    int code = cli_options_read(&option_parser, argc - 1, argv + 1, &opt, &opt.help);
+    if (code != CLI_CONTINUE)
+        return code;
+    if (bench_mkdir_p(opt.out) != 0) {
+        perror(opt.out);
         return 1;
     }
     /* the work arrays: ~17 kB a run */
@@ -462,7 +464,7 @@ int symray_bench_paper_main(int argc, char **argv)
         free(rows), free(runs), free(plunge);
         return 1;
     }
-    int code = paper_report(out, quick, figures, fixed_delta, inclination, rows, runs, plunge);
+    code = paper_report(opt.out, opt.quick, !opt.no_figures, opt.delta, opt.inclination, rows, runs, plunge);
     free(rows), free(runs), free(plunge);
     return code;
 }

@@ -16,11 +16,13 @@
  * libsymray API; no globals (the families are allocated).
  */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "bench.h"
+#include "options.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -633,38 +635,45 @@ static void write_readme(FILE *f, const family *fams, int n, const settings *st,
                "`precision.gp` (the plots: `gnuplot precision.gp` in this directory).\n");
 }
 
-static void usage(FILE *f)
-{
-    fprintf(f, "usage: bench_precision [--quick] [--out DIR] [--only NAME]...\n"
-               "  the work-precision report: every integrator x frame x step policy x tau on the fixed ray set;\n"
-               "  writes precision.csv, the plots and README.md to DIR (default docs/precision).\n"
-               "  --quick: coarser sweep, one timing pass, a lower cost cap (about a minute).\n"
-               "  --only NAME: keep only the families whose name (\"method frame step\") contains NAME;\n"
-               "               repeatable; for experiments (write them elsewhere with --out).\n");
-}
+/* ------------------------------------------------------------ the options */
 
+typedef struct {
+    int quick;
+    const char *out;
+    const char *only[MAX_FAMILIES];
+    int n_only;
+    int help;
+} precision_options;
+
+#define FIELD(name) .offset = offsetof(precision_options, name)
+static const cli_option option_rows[] = {
+    {.name = "--quick", .kind = CLI_OPT_SWITCH, FIELD(quick),
+     .help = "coarser sweep, one timing pass, a lower cost cap (about a minute)"},
+    {.name = "--out", .metavar = "DIR", .kind = CLI_OPT_TEXT, FIELD(out),
+     .help = "write the report here (default docs/precision)"},
+    {.name = "--only", .metavar = "NAME", .kind = CLI_OPT_LIST, FIELD(only),
+     .count_offset = offsetof(precision_options, n_only), .cap = MAX_FAMILIES,
+     .help = "keep the families whose name (\"method frame step\") contains NAME; repeatable"},
+    CLI_OPTION_HELP(precision_options, help, 0),
+};
+#undef FIELD
+
+static const cli_parser option_parser = {
+    .command = "bench precision",
+    CLI_ROWS(option_rows),
+    .usage = "usage: symray bench precision [--quick] [--out DIR] [--only NAME]...\n\n"
+             "The work-precision report: every integrator x frame x step policy x tau on the fixed ray set;\n"
+             "writes precision.csv, the plots and README.md to DIR (default docs/precision).\n"
+             "--only is for experiments: write them elsewhere with --out.\n"};
 
 int symray_bench_precision_main(int argc, char **argv)
 {
-    const char *out = "docs/precision";
-    int quick = 0, n_only = 0;
-    const char *only[MAX_FAMILIES];
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0)
-            quick = 1;
-        else if (strcmp(argv[i], "--out") == 0 && i + 1 < argc)
-            out = argv[++i];
-        else if (strcmp(argv[i], "--only") == 0 && i + 1 < argc && n_only < MAX_FAMILIES)
-            only[n_only++] = argv[++i];
-        else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
-            usage(stdout);
-            return 0;
-        } else {
-            usage(stderr);
-            return 2;
-        }
-    }
-    const settings st = quick ? (settings){1, 1, 400.0, 0.5, 2} : (settings){0, 3, 5000.0, M_SQRT1_2, 4};
+    precision_options opt = {.out = "docs/precision"};
+    int code = cli_options_read(&option_parser, argc - 1, argv + 1, &opt, &opt.help);
+    if (code != CLI_CONTINUE)
+        return code;
+    const char *out = opt.out;
+    const settings st = opt.quick ? (settings){1, 1, 400.0, 0.5, 2} : (settings){0, 3, 5000.0, M_SQRT1_2, 4};
     if (bench_mkdir_p(out) != 0) {
         perror(out);
         return 1;
@@ -679,11 +688,11 @@ int symray_bench_precision_main(int argc, char **argv)
         free(set), free(fams);
         return 1;
     }
-    int code = 1;
+    code = 1;
     if (bench_ray_set_build(set, (1u << BENCH_KINDS) - 1) != 0)
         goto done;
     int n_planar = set->n - set->count[BENCH_POLE], n_global = set->n;
-    int n = build_families(fams, only, n_only);
+    int n = build_families(fams, opt.only, opt.n_only);
     if (n == 0) {
         fprintf(stderr, "bench_precision: no family matches --only\n");
         code = 2;

@@ -60,12 +60,42 @@ if expect_exit bad_option 2 "$symray" render --no-such-option -o "$work/x.png" &
     expect_exit bad_command 2 "$symray" no-such-command &&
     expect_exit no_output 2 "$symray" render --width 32 --height 18 &&
     expect_exit bench_unknown 2 "$symray" bench no-such-report &&
-    expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q 'only --quick' "$work/err" &&
+    expect_exit bench_all_option 2 "$symray" bench all --out /tmp && grep -q -- 'does not take --out' "$work/err" &&
     expect_exit output_kind 2 "$symray" render --output x.png && grep -q '^symray: output must be one of' "$work/err" &&
     expect_exit no_out 2 "$symray" render --width 8 --height 8 && grep -q '^symray: -o: ' "$work/err"; then
     pass "bad usage exits 2"
 else
     fail "bad usage exits 2"
+fi
+
+# the reports read their options through the CLI's option table: the same
+# errors (exit 2, the option and its rule named) and a --help listing the rows
+many_only=$(i=0; while [ $i -lt 100 ]; do printf ' --only x'; i=$((i + 1)); done)
+# shellcheck disable=SC2086 # many_only is 100 words on purpose
+if expect_exit bench_only_cap 2 "$symray" bench precision $many_only &&
+    grep -q -- '^symray: --only: may be given at most [0-9]* times' "$work/err" &&
+    expect_exit bench_unknown_option 2 "$symray" bench precision --out "$work/never" --no-such &&
+    grep -q -- 'bench precision does not take --no-such' "$work/err" && [ ! -e "$work/never" ] &&
+    expect_exit bench_bad_number 2 "$symray" bench paper --delta abc &&
+    grep -q -- '^symray: --delta: expected a number in (-1, 1) (got "abc")' "$work/err" &&
+    expect_exit bench_out_of_range 2 "$symray" bench paper --inclination 85 &&
+    grep -q -- '--inclination: expected a number in (-80, 80) degrees' "$work/err" &&
+    expect_exit bench_missing_value 2 "$symray" bench precision --out &&
+    grep -q -- '--out: needs a value (--out DIR)' "$work/err" &&
+    expect_exit bench_switch_value 2 "$symray" bench all --quick=yes && grep -q -- '--quick: takes no value' "$work/err" &&
+    expect_exit bench_operand 2 "$symray" bench paper extra && grep -q 'takes no argument' "$work/err"; then
+    pass "a bad report option exits 2 and names the option and its rule"
+else
+    fail "a bad report option exits 2 and names the option and its rule"
+fi
+
+if expect_exit bench_precision_help 0 "$symray" bench precision --help && grep -q -- '--only NAME' "$work/out" &&
+    expect_exit bench_paper_help 0 "$symray" bench paper -h && grep -q -- '--inclination DEG' "$work/out" &&
+    grep -q -- '--no-figures' "$work/out" &&
+    expect_exit bench_all_help 0 "$symray" bench all --help && grep -q -- '--quick' "$work/out"; then
+    pass "each report's --help lists its options"
+else
+    fail "each report's --help lists its options"
 fi
 
 if expect_exit missing_file 1 "$symray" render "$work/no-such-scene.json" -o "$work/x.png"; then

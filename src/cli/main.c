@@ -1,7 +1,8 @@
 /* main.c — the `symray` command-line tool: parses argv, reads the scene, calls
  * the shared request path (symray_io.h) and writes the output. Thin on
  * purpose: no physics, rendering or scene rules live here. A command is one
- * row of `commands`; an option is one row of `options`.
+ * row of `commands`, a report one row of `bench_reports`; an option is one
+ * row of `options`, parsed by the option table's machinery (options.h).
  */
 #include <errno.h>
 #include <jansson.h>
@@ -15,40 +16,28 @@
 #include <unistd.h>
 
 #include "bench.h"
+#include "options.h"
 #include "params_impl.h" /* the fields' default text, as /openapi.json shows it */
 #include "scene_input.h"
 #include "server.h"
 #include "symray_io.h"
 
-/* Exit codes: 0 done, 1 a runtime failure (I/O, memory), 2 a bad scene or usage. */
-enum { EXIT_RUNTIME = 1, EXIT_USAGE = 2 };
-
-static int exit_code_for(sr_status st)
-{
-    return st == SR_OK ? EXIT_SUCCESS : st == SR_EINVAL ? EXIT_USAGE : EXIT_RUNTIME;
-}
-
 /* "symray: <field>: <message>" on stderr; returns the exit code. */
-static int report(sr_status st, const sr_error *err)
-{
-    const char *message = err->message[0] ? err->message : sr_status_name(st);
-    size_t n = strlen(err->field);
-    if (n && strncmp(message, err->field, n) == 0 && message[n] == ' ')
-        fprintf(stderr, "symray: %s\n", message); /* the message names its field already */
-    else if (n)
-        fprintf(stderr, "symray: %s: %s\n", err->field, message);
-    else
-        fprintf(stderr, "symray: %s\n", message);
-    return exit_code_for(st);
-}
+static int report(sr_status st, const sr_error *err) { return cli_report("symray", st, err); }
 
 /* ------------------------------------------------------------ the options */
 
 /* Which commands take an option. */
-enum { FOR_RENDER = 1u << 0, FOR_TRACE = 1u << 1, FOR_INTEGRATORS = 1u << 2, FOR_LADDER = 1u << 3 };
+enum {
+    FOR_RENDER = 1u << 0,
+    FOR_TRACE = 1u << 1,
+    FOR_INTEGRATORS = 1u << 2,
+    FOR_LADDER = 1u << 3,
+    FOR_BENCH_ALL = 1u << 4
+};
 #define FOR_SCENE (FOR_RENDER | FOR_TRACE | FOR_LADDER)
 #define FOR_IMAGES (FOR_RENDER | FOR_LADDER)
-#define FOR_ALL (FOR_RENDER | FOR_TRACE | FOR_INTEGRATORS | FOR_LADDER)
+#define FOR_ALL (FOR_RENDER | FOR_TRACE | FOR_INTEGRATORS | FOR_LADDER | FOR_BENCH_ALL)
 
 /* The ladder's default: rungs 0-5 show orders 0-5. */
 #define LADDER_DEFAULT_RUNGS 6
@@ -68,104 +57,31 @@ typedef struct {
     int max_states;
     int rungs;
     int json;
+    int quick;
     int help;
 } cli_args;
 
-/* What an option does with its value. */
-typedef enum {
-    OPT_OUTPUT,     /* output_path */
-    OPT_SKY_DIR,    /* sky_dir */
-    OPT_THREADS,    /* threads, in [0, 4096] */
-    OPT_QUIET,      /* switch */
-    OPT_PIXEL,      /* "I,J" */
-    OPT_STATES,     /* max_states, >= 0 */
-    OPT_RUNGS,      /* rungs, in [1, SR_LADDER_MAX_RUNG + 1] */
-    OPT_JSON,       /* switch */
-    OPT_HELP,       /* switch */
-    OPT_ASSIGNMENT, /* "PATH=VALUE" for the scene */
-    OPT_ALIAS       /* VALUE for the scene field scene_path */
-} cli_option_action;
-
-typedef struct {
-    const char *name;       /* "--output" */
-    const char *short_name; /* "-o", or NULL */
-    const char *metavar;    /* the value's name; NULL for a switch */
-    unsigned commands;      /* FOR_* */
-    cli_option_action action;
-    const char *scene_path; /* OPT_ALIAS: the scene field it sets */
-    const char *help;
-} cli_option;
-
-static const cli_option options[] = {
-    {.name = "--out", .short_name = "-o", .metavar = "PATH", .commands = FOR_IMAGES, .action = OPT_OUTPUT,
-     .help = "render: write the PNG here (\"-\": standard output); ladder: the frames' directory"},
-    {.name = "--set", .metavar = "PATH=VALUE", .commands = FOR_SCENE, .action = OPT_ASSIGNMENT,
-     .help = "set any scene field, e.g. --set camera.fov=30 (repeatable)"},
-    {.name = "--method", .metavar = "NAME", .commands = FOR_SCENE, .action = OPT_ALIAS,
-     .scene_path = "integrator.method", .help = "= --set integrator.method=NAME"},
-    {.name = "--frame", .metavar = "FRAME", .commands = FOR_SCENE, .action = OPT_ALIAS,
-     .scene_path = "integrator.frame", .help = "= --set integrator.frame=FRAME"},
-    {.name = "--tau", .metavar = "T", .commands = FOR_SCENE, .action = OPT_ALIAS,
-     .scene_path = "integrator.tau", .help = "= --set integrator.tau=T"},
-    {.name = "--width", .metavar = "W", .commands = FOR_SCENE, .action = OPT_ALIAS,
-     .scene_path = "camera.width", .help = "= --set camera.width=W"},
-    {.name = "--height", .metavar = "H", .commands = FOR_SCENE, .action = OPT_ALIAS,
-     .scene_path = "camera.height", .help = "= --set camera.height=H"},
-    {.name = "--mode", .metavar = "MODE", .commands = FOR_SCENE, .action = OPT_ALIAS, .scene_path = "mode",
-     .help = "= --set mode=MODE (table | direct)"},
-    {.name = "--output", .metavar = "KIND", .commands = FOR_RENDER, .action = OPT_ALIAS, .scene_path = "output",
-     .help = "= --set output=KIND (image | order | steps | hamiltonian | error | status); the file is -o"},
-    {.name = "--sky-dir", .metavar = "DIR", .commands = FOR_IMAGES, .action = OPT_SKY_DIR,
-     .help = "where sky.kind image finds <sky.image>.png"},
-    {.name = "--threads", .metavar = "N", .commands = FOR_IMAGES, .action = OPT_THREADS,
-     .help = "render threads (0: the OpenMP default; the image is the same for any N)"},
-    {.name = "--quiet", .short_name = "-q", .commands = FOR_IMAGES, .action = OPT_QUIET,
-     .help = "no progress bar and no summary line"},
-    {.name = "--rungs", .metavar = "N", .commands = FOR_LADDER, .action = OPT_RUNGS,
-     .help = "write rungs 0 .. N-1 (default 6: orders 0-5)"},
-    {.name = "--pixel", .metavar = "I,J", .commands = FOR_TRACE, .action = OPT_PIXEL,
-     .help = "the pixel to trace (i = 0 left, j = 0 top; required)"},
-    {.name = "--states", .metavar = "N", .commands = FOR_TRACE, .action = OPT_STATES,
-     .help = "record at most N states, evenly spread, both ends included (default 0)"},
-    {.name = "--json", .commands = FOR_INTEGRATORS, .action = OPT_JSON,
-     .help = "print the registry as JSON"},
-    {.name = "--help", .short_name = "-h", .commands = FOR_ALL, .action = OPT_HELP,
-     .help = "show this help"},
-};
-#define N_OPTIONS (sizeof options / sizeof options[0])
-
-/* Finds the option arg names: "--name", "--name=value" (*inline_value set) or "-o". */
-static const cli_option *find_option(const char *arg, const char **inline_value)
+/* --set PATH=VALUE: one scene assignment. */
+static sr_status apply_assignment(void *target, const cli_option *opt, const char *value, sr_error *err)
 {
-    *inline_value = NULL;
-    for (size_t k = 0; k < N_OPTIONS; k++) {
-        const cli_option *opt = &options[k];
-        size_t n = strlen(opt->name);
-        if (strncmp(arg, opt->name, n) == 0 && (arg[n] == '\0' || arg[n] == '=')) {
-            if (arg[n] == '=')
-                *inline_value = arg + n + 1;
-            return opt;
-        }
-        if (opt->short_name && strcmp(arg, opt->short_name) == 0)
-            return opt;
-    }
-    return NULL;
+    cli_args *a = target;
+    return cli_assignment_parse(value, &a->assignments[a->n_assignments++], err);
 }
 
-static sr_status parse_int(const cli_option *opt, const char *text, int min, int max, int *out,
-                           sr_error *err)
+/* An alias: VALUE for the scene field opt->data. */
+static sr_status apply_alias(void *target, const cli_option *opt, const char *value, sr_error *err)
 {
-    char *end;
-    long v = strtol(text, &end, 10);
-    if (end == text || *end != '\0' || v < min || v > max)
-        return sr_fail(err, SR_ERR_RANGE, opt->name, "expected an integer in [%d, %d] (got \"%.40s\")",
-                            min, max, text);
-    *out = (int)v;
+    cli_args *a = target;
+    cli_assignment *as = &a->assignments[a->n_assignments++];
+    snprintf(as->path, sizeof as->path, "%s", opt->data);
+    as->value = value;
     return SR_OK;
 }
 
-static sr_status parse_pixel(const cli_option *opt, const char *text, cli_args *a, sr_error *err)
+/* --pixel I,J */
+static sr_status apply_pixel(void *target, const cli_option *opt, const char *text, sr_error *err)
 {
+    cli_args *a = target;
     char *end_i, *end_j = NULL;
     long i = strtol(text, &end_i, 10), j = 0;
     int ok = end_i != text && *end_i == ',';
@@ -185,42 +101,67 @@ static sr_status parse_pixel(const cli_option *opt, const char *text, cli_args *
     return SR_OK;
 }
 
-static sr_status apply_option(cli_args *a, const cli_option *opt, const char *value, sr_error *err)
+#define ARG(field) .offset = offsetof(cli_args, field)
+#define ALIAS(path) .kind = CLI_OPT_CALL, .apply = apply_alias, .data = path
+
+static const cli_option options[] = {
+    {.name = "--out", .short_name = "-o", .metavar = "PATH", .commands = FOR_IMAGES, .kind = CLI_OPT_TEXT,
+     ARG(output_path),
+     .help = "render: write the PNG here (\"-\": standard output); ladder: the frames' directory"},
+    {.name = "--set", .metavar = "PATH=VALUE", .commands = FOR_SCENE, .kind = CLI_OPT_CALL,
+     .apply = apply_assignment, .help = "set any scene field, e.g. --set camera.fov=30 (repeatable)"},
+    {.name = "--method", .metavar = "NAME", .commands = FOR_SCENE, ALIAS("integrator.method"),
+     .help = "= --set integrator.method=NAME"},
+    {.name = "--frame", .metavar = "FRAME", .commands = FOR_SCENE, ALIAS("integrator.frame"),
+     .help = "= --set integrator.frame=FRAME"},
+    {.name = "--tau", .metavar = "T", .commands = FOR_SCENE, ALIAS("integrator.tau"),
+     .help = "= --set integrator.tau=T"},
+    {.name = "--width", .metavar = "W", .commands = FOR_SCENE, ALIAS("camera.width"),
+     .help = "= --set camera.width=W"},
+    {.name = "--height", .metavar = "H", .commands = FOR_SCENE, ALIAS("camera.height"),
+     .help = "= --set camera.height=H"},
+    {.name = "--mode", .metavar = "MODE", .commands = FOR_SCENE, ALIAS("mode"),
+     .help = "= --set mode=MODE (table | direct)"},
+    {.name = "--output", .metavar = "KIND", .commands = FOR_RENDER, ALIAS("output"),
+     .help = "= --set output=KIND (image | order | steps | hamiltonian | error | status); the file is -o"},
+    {.name = "--sky-dir", .metavar = "DIR", .commands = FOR_IMAGES, .kind = CLI_OPT_TEXT, ARG(sky_dir),
+     .help = "where sky.kind image finds <sky.image>.png"},
+    {.name = "--threads", .metavar = "N", .commands = FOR_IMAGES, .kind = CLI_OPT_INT, ARG(threads),
+     .range = CLI_CLOSED(0, 4096),
+     .help = "render threads (0: the OpenMP default; the image is the same for any N)"},
+    {.name = "--quiet", .short_name = "-q", .commands = FOR_IMAGES, .kind = CLI_OPT_SWITCH, ARG(quiet),
+     .help = "no progress bar and no summary line"},
+    {.name = "--rungs", .metavar = "N", .commands = FOR_LADDER, .kind = CLI_OPT_INT, ARG(rungs),
+     .range = CLI_CLOSED(1, SR_LADDER_MAX_RUNG + 1), .help = "write rungs 0 .. N-1 (default 6: orders 0-5)"},
+    {.name = "--pixel", .metavar = "I,J", .commands = FOR_TRACE, .kind = CLI_OPT_CALL, .apply = apply_pixel,
+     .help = "the pixel to trace (i = 0 left, j = 0 top; required)"},
+    {.name = "--states", .metavar = "N", .commands = FOR_TRACE, .kind = CLI_OPT_INT, ARG(max_states),
+     .range = CLI_CLOSED(0, INT_MAX),
+     .help = "record at most N states, evenly spread, both ends included (default 0)"},
+    {.name = "--json", .commands = FOR_INTEGRATORS, .kind = CLI_OPT_SWITCH, ARG(json),
+     .help = "print the registry as JSON"},
+    {.name = "--quick", .commands = FOR_BENCH_ALL, .kind = CLI_OPT_SWITCH, ARG(quick),
+     .help = "run each report in its --quick form"},
+    CLI_OPTION_HELP(cli_args, help, FOR_ALL),
+};
+#undef ARG
+#undef ALIAS
+
+/* SCENE: the one positional argument of the scene commands. */
+static sr_status take_scene(void *target, const char *arg, sr_error *err)
 {
-    switch (opt->action) {
-    case OPT_OUTPUT:
-        a->output_path = value;
-        return SR_OK;
-    case OPT_SKY_DIR:
-        a->sky_dir = value;
-        return SR_OK;
-    case OPT_THREADS:
-        return parse_int(opt, value, 0, 4096, &a->threads, err);
-    case OPT_QUIET:
-        a->quiet = 1;
-        return SR_OK;
-    case OPT_PIXEL:
-        return parse_pixel(opt, value, a, err);
-    case OPT_STATES:
-        return parse_int(opt, value, 0, INT_MAX, &a->max_states, err);
-    case OPT_RUNGS:
-        return parse_int(opt, value, 1, SR_LADDER_MAX_RUNG + 1, &a->rungs, err);
-    case OPT_JSON:
-        a->json = 1;
-        return SR_OK;
-    case OPT_HELP:
-        a->help = 1;
-        return SR_OK;
-    case OPT_ASSIGNMENT:
-        return cli_assignment_parse(value, &a->assignments[a->n_assignments++], err);
-    case OPT_ALIAS: {
-        cli_assignment *as = &a->assignments[a->n_assignments++];
-        snprintf(as->path, sizeof as->path, "%s", opt->scene_path);
-        as->value = value;
-        return SR_OK;
-    }
-    }
-    return sr_fail(err, SR_ERR_INTERNAL, opt->name, "unhandled option");
+    cli_args *a = target;
+    if (a->scene_path)
+        return sr_fail(err, SR_ERR_RULE, "", "only one SCENE may be given (got \"%.80s\" and \"%.80s\")",
+                            a->scene_path, arg);
+    a->scene_path = arg;
+    return SR_OK;
+}
+
+static cli_parser parser_for(const char *command, unsigned command_bit)
+{
+    return (cli_parser){.command = command, CLI_ROWS(options), .bit = command_bit,
+                        .operand = (command_bit & FOR_SCENE) ? take_scene : NULL};
 }
 
 /* Parses the arguments after the command name. Options and the one
@@ -233,42 +174,8 @@ static sr_status parse_args(const char *command, unsigned command_bit, int argc,
     a->assignments = calloc((size_t)argc + 1, sizeof *a->assignments);
     if (!a->assignments)
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory");
-    int options_done = 0;
-    for (int k = 0; k < argc; k++) {
-        const char *arg = argv[k];
-        int is_option = !options_done && arg[0] == '-' && arg[1] != '\0';
-        if (is_option && strcmp(arg, "--") == 0) {
-            options_done = 1;
-            continue;
-        }
-        if (!is_option) {
-            if (!(command_bit & FOR_SCENE))
-                return sr_fail(err, SR_ERR_RULE, "", "%s takes no SCENE argument (got \"%.80s\")",
-                                    command, arg);
-            if (a->scene_path)
-                return sr_fail(err, SR_ERR_RULE, "", "only one SCENE may be given (got \"%.80s\" and \"%.80s\")",
-                                    a->scene_path, arg);
-            a->scene_path = arg;
-            continue;
-        }
-        const char *value;
-        const cli_option *opt = find_option(arg, &value);
-        if (!opt || !(opt->commands & command_bit))
-            return sr_fail(err, SR_ERR_UNKNOWN_FIELD, "", "%s does not take %.80s (see symray %s --help)",
-                                command, arg, command);
-        if (opt->metavar && !value) {
-            if (k + 1 >= argc)
-                return sr_fail(err, SR_ERR_TYPE, opt->name, "needs a value (%s %s)", opt->name,
-                                    opt->metavar);
-            value = argv[++k];
-        } else if (!opt->metavar && value) {
-            return sr_fail(err, SR_ERR_TYPE, opt->name, "takes no value");
-        }
-        sr_status st = apply_option(a, opt, value, err);
-        if (st != SR_OK)
-            return st;
-    }
-    return SR_OK;
+    const cli_parser p = parser_for(command, command_bit);
+    return cli_options_parse(&p, argc, argv, a, err);
 }
 
 static void free_args(cli_args *a) { free(a->assignments); }
@@ -285,19 +192,10 @@ struct cli_command {
     const char *details; /* paragraphs for `symray COMMAND --help` */
 };
 
-static void print_options(FILE *out, unsigned command_bit)
+static void print_options(FILE *out, const char *command, unsigned command_bit)
 {
-    fprintf(out, "\noptions:\n");
-    for (size_t k = 0; k < N_OPTIONS; k++) {
-        const cli_option *opt = &options[k];
-        if (!(opt->commands & command_bit))
-            continue;
-        char left[64];
-        snprintf(left, sizeof left, "%s%s%s%s%s", opt->short_name ? opt->short_name : "",
-                 opt->short_name ? ", " : "    ", opt->name, opt->metavar ? " " : "",
-                 opt->metavar ? opt->metavar : "");
-        fprintf(out, "  %-26s %s\n", left, opt->help);
-    }
+    const cli_parser p = parser_for(command, command_bit);
+    cli_options_print(out, &p);
 }
 
 /* The rule a field's value must follow, from its parameter-table row. An
@@ -349,7 +247,8 @@ static void print_scene_fields(FILE *out)
 static void print_command_help(FILE *out, const cli_command *cmd)
 {
     fprintf(out, "usage: %s\n\n%s\n", cmd->usage, cmd->details);
-    print_options(out, cmd->bit);
+    if (cmd->bit)
+        print_options(out, cmd->name, cmd->bit);
     if (cmd->bit & FOR_SCENE)
         print_scene_fields(out);
 }
@@ -628,7 +527,7 @@ static int print_methods_table(void)
     sr_integration_defaults(&defaults);
     printf("\ndefault: %s, %s frame, %s step, tau %g rg\n", defaults.method ? defaults.method->name : "-",
            sr_frame_name(defaults.frame), sr_step_policy_name(defaults.step), defaults.tau);
-    return fflush(stdout) == 0 ? EXIT_SUCCESS : EXIT_RUNTIME;
+    return fflush(stdout) == 0 ? EXIT_SUCCESS : CLI_EXIT_RUNTIME;
 }
 
 static int print_methods_json(void)
@@ -636,11 +535,11 @@ static int print_methods_json(void)
     char *text = sr_integrators_to_json(); /* the bytes GET /v1/integrators answers */
     if (!text) {
         fprintf(stderr, "symray: out of memory\n");
-        return EXIT_RUNTIME;
+        return CLI_EXIT_RUNTIME;
     }
     int written = printf("%s\n", text) >= 0 && fflush(stdout) == 0;
     free(text);
-    return written ? EXIT_SUCCESS : EXIT_RUNTIME;
+    return written ? EXIT_SUCCESS : CLI_EXIT_RUNTIME;
 }
 
 static int run_integrators(const cli_command *cmd, int argc, char **argv)
@@ -659,26 +558,42 @@ static int run_integrators(const cli_command *cmd, int argc, char **argv)
     return json ? print_methods_json() : print_methods_table();
 }
 
-/* The daemon and the reports parse their own options (src/server, bench/). */
+/* The daemon parses its own settings (src/server). */
 static int run_serve(const cli_command *cmd, int argc, char **argv)
 {
     (void)cmd;
     return symray_serve_main(argc, argv);
 }
 
+/* The reports parse their options with the same table machinery
+ * (options.h; their rows are in bench/). argv[0] is the report's name. */
+static int run_precision_report(const cli_command *cmd, int argc, char **argv)
+{
+    (void)cmd;
+    return symray_bench_precision_main(argc, argv);
+}
+
+static int run_paper_report(const cli_command *cmd, int argc, char **argv)
+{
+    (void)cmd;
+    return symray_bench_paper_main(argc, argv);
+}
+
 /* `symray bench all [--quick]`: every report into its docs/ folder, one
  * after the other (they are single-threaded and timed: running them side by
  * side would time each against the other). */
-static int run_all_reports(int argc, char **argv)
+static int run_all_reports(const cli_command *cmd, int argc, char **argv)
 {
-    int quick = 0;
-    for (int i = 1; i < argc; i++) {
-        if (strcmp(argv[i], "--quick") == 0)
-            quick = 1;
-        else {
-            fprintf(stderr, "symray: bench all: unknown option %s (it takes only --quick)\n", argv[i]);
-            return 2;
-        }
+    sr_error err = {0};
+    cli_args a;
+    sr_status st = parse_args("bench all", cmd->bit, argc - 1, argv + 1, &a, &err);
+    int quick = a.quick, help = a.help;
+    free_args(&a);
+    if (st != SR_OK)
+        return report(st, &err);
+    if (help) {
+        print_command_help(stdout, cmd);
+        return EXIT_SUCCESS;
     }
     double started = seconds_now();
     char precision[] = "precision", paper[] = "paper", quick_flag[] = "--quick";
@@ -691,21 +606,26 @@ static int run_all_reports(int argc, char **argv)
     return code;
 }
 
+/* `symray bench REPORT`: one row per report. */
+static const cli_command bench_reports[] = {
+    {.name = "precision", .run = run_precision_report},
+    {.name = "paper", .run = run_paper_report},
+    {.name = "all", .run = run_all_reports, .bit = FOR_BENCH_ALL, .usage = "symray bench all [--quick]",
+     .details = "Runs bench precision, then bench paper, each into its docs/ folder (under 10\n"
+                "minutes here). Exit codes: 0 done, 1 runtime failure, 2 bad usage."},
+};
+
 static int run_bench(const cli_command *cmd, int argc, char **argv)
 {
-    /* argv[0] is the report's name and stands in for its program name */
-    if (argc >= 1 && strcmp(argv[0], "precision") == 0)
-        return symray_bench_precision_main(argc, argv);
-    if (argc >= 1 && strcmp(argv[0], "paper") == 0)
-        return symray_bench_paper_main(argc, argv);
-    if (argc >= 1 && strcmp(argv[0], "all") == 0)
-        return run_all_reports(argc, argv);
+    for (size_t k = 0; argc >= 1 && k < sizeof bench_reports / sizeof bench_reports[0]; k++)
+        if (strcmp(argv[0], bench_reports[k].name) == 0)
+            return bench_reports[k].run(&bench_reports[k], argc, argv);
     if (argc >= 1 && (strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "-h") == 0)) {
         print_command_help(stdout, cmd);
         return EXIT_SUCCESS;
     }
     fprintf(stderr, "symray: bench: name a report: precision, paper or all (see symray bench --help)\n");
-    return 2;
+    return CLI_EXIT_USAGE;
 }
 
 /* ------------------------------------------------------------ commands */
@@ -746,14 +666,14 @@ static const cli_command commands[] = {
     {.name = "serve", .run = run_serve, .bit = 0, .usage = "symray serve [options]",
      .summary = "serve renders and traces over HTTP",
      .details = "Starts the render service; \"symray serve --help\" lists its settings."},
-    {.name = "bench", .run = run_bench, .bit = 0, .usage = "symray bench precision|paper|all [--quick] [--out DIR]",
+    {.name = "bench", .run = run_bench, .bit = 0, .usage = "symray bench precision|paper|all [options]",
      .summary = "run a report: speed against error (precision), the paper reproduced (paper), or both (all)",
      .details = "precision: every integrator, frame, step policy and tau on the fixed ray set,\n"
                 "written to docs/precision/ (CSV, plots, the fastest configuration per target).\n"
                 "paper: the paper's figures (H over 25,000 steps as in Fig. 2/3, and the rendered\n"
                 "figures with per-method times), written to docs/paper/.\n"
                 "all: precision, then paper, into their docs/ folders (under 10 minutes here).\n"
-                "precision and paper take --quick, --out DIR and --help; all takes --quick."},
+                "\"symray bench REPORT --help\" lists a report's options (--quick, --out DIR, ...)."},
     {.name = "integrators", .run = run_integrators, .bit = FOR_INTEGRATORS,
      .usage = "symray integrators [--json]",
      .summary = "list the integrator registry",
@@ -776,7 +696,7 @@ int main(int argc, char **argv)
 {
     if (argc < 2) {
         print_usage(stderr);
-        return EXIT_USAGE;
+        return CLI_EXIT_USAGE;
     }
     const char *name = argv[1];
     if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0 || strcmp(name, "help") == 0) {
@@ -791,5 +711,5 @@ int main(int argc, char **argv)
         if (strcmp(name, commands[k].name) == 0)
             return commands[k].run(&commands[k], argc - 2, argv + 2);
     fprintf(stderr, "symray: unknown command \"%s\" (see symray --help)\n", name);
-    return EXIT_USAGE;
+    return CLI_EXIT_USAGE;
 }
