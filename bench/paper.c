@@ -410,8 +410,415 @@ static void scan_cell(FILE *f, const scan_row *row, int c)
     fprintf(f, "%s |", any ? "" : " all complete");
 }
 
-static int paper_report(const char *out, int quick, int figures, double fixed_delta, double inclination,
-                        scan_row *rows, paper_run (*runs)[N_TAUS][N_METHODS], paper_run (*plunge)[N_METHODS]);
+/* ------------------------------------------------------------- the report */
+
+/* One report run: its settings, what it measured, and what its files need. */
+typedef struct {
+    const char *out;
+    int quick, figures, reps;
+    double inclination;          /* the figures' orbit plane against the equator (deg) */
+    double incl[2], incl_deg[2]; /* the scan's two planes, the figures' first (rad, deg) */
+    double chosen;               /* the launch: delta = b/b_c - 1 */
+    launch plunge_launch;
+    char machine[320], date[64];
+    int n_rows; /* the scan's rows (none when --delta fixed the launch) */
+    scan_row *rows;
+    paper_run (*runs)[N_TAUS][N_METHODS]; /* Fig. 2/3: [pt][tau][method] */
+    paper_run (*plunge)[N_METHODS];       /* the plunging ray: [tau][method] */
+    int plotted;                          /* gnuplot drew fig2/fig3/plunge.png */
+} paper_report;
+
+/* The launch delta: fixed_delta, or the scan's (NAN). Returns a process exit code. */
+static int choose_launch(paper_report *R, double fixed_delta)
+{
+    R->chosen = fixed_delta;
+    if (isnan(fixed_delta) && scan(R->incl, R->rows, &R->n_rows, &R->chosen, &R->plunge[0][0]) != 0) {
+        fprintf(stderr, "bench_paper: no launch completes 25,000 steps for every method\n");
+        return 1;
+    }
+    launch l = {R->chosen, R->incl[0], 1.0};
+    double ph[SR_DIM];
+    if (initial_state(&l, ph) != 0) {
+        fprintf(stderr, "bench_paper: delta %g: no direction from r0 = %g has b = b_c (1 + delta)\n", R->chosen,
+                PAPER_R0);
+        return 2;
+    }
+    fprintf(stderr, "bench_paper: launch delta = %.3g, inclination %g deg\n", R->chosen, R->inclination);
+    return 0;
+}
+
+/* Every method on one launch and tau, into runs, and their data file. Returns 0 or -1. */
+static int run_case(const paper_report *R, const launch *l, double tau, paper_run runs[N_METHODS],
+                    const char *name)
+{
+    for (int im = 0; im < N_METHODS; im++)
+        do_run(sr_method_find(METHOD_NAMES[im]), l, tau, R->reps, &runs[im]);
+    return write_dat(R->out, name, runs, l, tau);
+}
+
+/* Fig. 2/3 at pt = 1 and pt = 100, then the plunging ray. Returns 0 or -1. */
+static int run_experiments(paper_report *R)
+{
+    char name[64];
+    for (int ip = 0; ip < N_PTS; ip++)
+        for (int it = 0; it < N_TAUS; it++) {
+            launch l = {R->chosen, R->incl[0], PTS[ip]};
+            snprintf(name, sizeof name, "paper_tau%g_pt%g.dat", TAUS[it], PTS[ip]);
+            if (run_case(R, &l, TAUS[it], R->runs[ip][it], name) != 0)
+                return -1;
+        }
+    for (int it = 0; it < N_TAUS; it++) {
+        snprintf(name, sizeof name, "paper_plunge_tau%g.dat", TAUS[it]);
+        if (run_case(R, &R->plunge_launch, TAUS[it], R->plunge[it], name) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* paper_runs.csv: every run, the winding ones and the plunging ones. Returns 0 or -1. */
+static int write_runs_csv(const paper_report *R)
+{
+    FILE *f = bench_open_out(R->out, "paper_runs.csv");
+    if (!f)
+        return -1;
+    fprintf(f, "case,delta,inclination_deg,pt,tau,method,steps,status,cpu_ms,ns_per_step,evaluations,iterations,"
+               "h_max,h_max_over_pt2,h_final,growth,r_min_over_rg,r_final_over_rg,last_step_below_2rg,diverges\n");
+    for (int c = 0; c < N_PTS + 1; c++)
+        for (int it = 0; it < N_TAUS; it++)
+            for (int im = 0; im < N_METHODS; im++) {
+                const paper_run *r = c < N_PTS ? &R->runs[c][it][im] : &R->plunge[it][im];
+                double pt = c < N_PTS ? PTS[c] : 1.0;
+                fprintf(f, "%s,%.3g,%g,%g,%g,%s,%ld,%s,%.3f,%.1f,%ld,%ld,%.3e,%.3e,%.3e,%.3g,%.4f,%.4f,%ld,%d\n",
+                        c < N_PTS ? "winding" : "plunging", c < N_PTS ? R->chosen : R->plunge_launch.delta,
+                        R->inclination, pt, TAUS[it], METHOD_NAMES[im], r->steps, step_status_name(r->status),
+                        1e3 * r->seconds, r->steps ? 1e9 * r->seconds / r->steps : 0.0, r->evaluations,
+                        r->iterations, r->h_max, r->h_max / (pt * pt), r->h_final, growth(r), r->r_min / PAPER_RG,
+                        r->r_final / PAPER_RG, r->last_near, diverges(r, pt));
+            }
+    fclose(f);
+    return 0;
+}
+
+/* paper_scan.csv: every run of the launch scan (none when --delta fixed it). Returns 0 or -1. */
+static int write_scan_csv(const paper_report *R)
+{
+    if (!R->n_rows)
+        return 0;
+    FILE *f = bench_open_out(R->out, "paper_scan.csv");
+    if (!f)
+        return -1;
+    fprintf(f, "delta,pt,inclination_deg,method,tau,steps,status\n");
+    for (int k = 0; k < R->n_rows; k++)
+        for (int c = 0; c < N_CASES; c++)
+            for (int im = 0; im < N_METHODS; im++)
+                for (int it = 0; it < N_TAUS; it++)
+                    fprintf(f, "%.3g,%g,%g,%s,%g,%ld,%s\n", R->rows[k].delta, c < 2 ? PTS[0] : PTS[1],
+                            R->incl_deg[c % 2], METHOD_NAMES[im], TAUS[it], R->rows[k].steps[c][im][it],
+                            step_status_name(R->rows[k].status[c][im][it]));
+    fclose(f);
+    return 0;
+}
+
+/* paper.gp, and gnuplot run on it (R->plotted). Returns 0, or -1 if the script cannot be written. */
+static int write_plots(paper_report *R)
+{
+    FILE *f = bench_open_out(R->out, "paper.gp");
+    if (!f)
+        return -1;
+    write_gnuplot(f, R->machine, R->inclination, R->chosen);
+    fclose(f);
+    R->plotted = bench_gnuplot(R->out, "paper.gp") == 0;
+    return 0;
+}
+
+/* ------------------------------------------------------------- the README */
+
+/* The title and how the report was made. */
+static void readme_header(FILE *f, const paper_report *R)
+{
+    fprintf(f, "# The paper reproduced: Fig. 2/3 (H over 25,000 steps)%s\n\n",
+            R->figures ? ", Fig. 5/6 (render times), Fig. 8/9 and Fig. 10" : "");
+    char build[320], load[64];
+    bench_build(build, sizeof build);
+    bench_load(load, sizeof load);
+    fprintf(f, "Generated by `build/bench_paper` (`symray bench paper`) on %s: %s, single thread, %s; times are "
+               "thread CPU time, the median of %d runs (%s at the start; the run's own thread counts about 1 of it). Regenerate "
+               "with `build/bench_paper` from the repository root (`--no-figures`: Fig. 2/3 only).%s\n\n",
+            R->date, R->machine, build, R->reps, load,
+            R->figures ? " Sections: [Fig. 2/3](#what-the-paper-claims), [Fig. 5/6](#fig-5-and-6-the-sky-without-"
+                         "and-with-the-hole), [Fig. 8/9](#fig-8-and-9-the-four-colour-sky), [Fig. 10](#fig-10-the-"
+                         "nested-spacetime-zoomed)."
+                       : "");
+}
+
+/* What the paper says of Fig. 2 and 3. */
+static void readme_claims(FILE *f)
+{
+    fprintf(f, "## What the paper claims\n\n"
+               "Satoh et al. (2001), §3.3, Fig. 2 and 3: a ray launched from r = 15.8 (rg = 10) \"at the angle "
+               "called the turning-back angle\" (跳ね返り角), its Hamiltonian (which must stay 0) plotted over "
+               "25,000 steps. At τ = 0.02 the implicit symplectic method and RK4 stay near zero and the explicit "
+               "symplectic S4 fluctuates at about 1e-12; at τ = 0.05 \"only the Runge–Kutta computation's "
+               "Hamiltonian diverges in the minus direction\", so RK4 \"can become unstable depending on the "
+               "step\". Explicit S4 and RK4 took under 20 min (Fig. 2) and under 5 min (Fig. 3), the implicit "
+               "method over 8 h and over 6 h (Mathematica at 16 digits, one R10000 CPU, timings the authors call "
+               "imprecise): implicit ≥ 24× and ≥ 72× slower. The paper states neither its momentum normalisation "
+               "nor the ray's orbit plane.\n\n");
+}
+
+/* The steppers, the launch direction, the normalisation, and Fig. 2/3. */
+static void readme_what_we_ran(FILE *f, const paper_report *R)
+{
+    const double alpha_deg = 180 - asin(SR_CRITICAL_B * (1 + R->chosen) * sqrt(1 - 1 / 1.58) / 1.58) * 180 / PI;
+    fprintf(f, "## What we ran\n\n"
+               "The registry's own steppers — `s4` (the paper's method), `rk4` (on the geodesic equation), `gl4` "
+               "(2-stage Gauss–Legendre, fixed-point iteration to 1e-14, at most 50 sweeps) — in the global frame "
+               "(the paper's 8-D state), driven directly for 25,000 fixed steps: no sky sphere and no capture "
+               "test, because the paper's plot runs all 25,000 steps whatever the ray does. A run stops early "
+               "only when its stepper breaks down (the horizon, a non-converged iteration). H is evaluated after "
+               "every step; the plots show it at every step up to step %d, then the max |H| over each %d steps, "
+               "so no spike is lost. Orbit plane: inclined %g° to the equator.\n\n",
+            DENSE, BUCKET, R->inclination);
+    fprintf(f, "**The launch direction.** An ingoing ray with b just above b_c = (3√3/2) rg turns back near the "
+               "photon sphere after about ln(1/δ)/(2π) turns (δ = b/b_c − 1); below b_c it falls in; from "
+               "r = 1.58 rg no direction has δ above 3.8e-3. The paper's turning-back angle is this critical "
+               "angle, and the closer to it, the longer the ray winds. We scan δ = 10^(−k/2) and launch the "
+               "smallest δ for which all three methods complete 25,000 steps at both τ with pt = 1 in the figures' "
+               "orbit plane (below it, "
+               "whether the ray turns back is decided by each method's own error: the double-precision knife "
+               "edge): **δ = %.3g**, α = %.6f° from the outward radial.",
+            R->chosen, alpha_deg);
+    const paper_run *a = &R->runs[0][0][0], *b = &R->runs[0][1][0];
+    fprintf(f, " With pt = 1 the ray stays inside 2 rg until step %ld (τ = 0.02) and %ld (τ = 0.05), S4's "
+               "count, and then recedes (r/rg in the lower panels): no light ray can stay near the hole for "
+               "25,000 steps, so the rest of each plot is a ray flying away.\n\n",
+            a->last_near, b->last_near);
+    fprintf(f, "**The normalisation.** pt = 1 is the tracer's: τ = 0.05 is then 0.005 rg of path per step. With "
+               "pt = 100, τ = 0.05 is 0.5 rg per step. H is quadratic in the momenta, so every H error scales "
+               "with pt²: |H|/pt² is the comparable number (the terms of H are ~pt², so rounding alone leaves "
+               "|H| ~ 1e-16 pt²). The pt = 100 panels use a logarithmic step axis: the ray passes the hole in "
+               "its first ~100 steps.\n\n");
+    if (R->plotted)
+        fprintf(f, "![Fig. 2 reproduced](fig2.png)\n\n![Fig. 3 reproduced](fig3.png)\n\n");
+}
+
+/* The table of the Fig. 2/3 runs, and the scan's. */
+static void readme_measured(FILE *f, const paper_report *R)
+{
+    fprintf(f, "## What we measured\n\n");
+    fprintf(f, "| pt | τ | method | steps | end | max \\|H\\| | max \\|H\\|/pt² | H at the end | growth | r_min/rg "
+               "| CPU ms | ns/step | diverges? |\n|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
+    for (int ip = 0; ip < N_PTS; ip++)
+        for (int it = 0; it < N_TAUS; it++)
+            for (int im = 0; im < N_METHODS; im++) {
+                const paper_run *r = &R->runs[ip][it][im];
+                fprintf(f, "| %g | %g | %s | %ld | %s | %.1e | %.1e | %.1e | %.2g | %.4f | %.2f | %.0f | %s |\n",
+                        PTS[ip], TAUS[it], METHOD_NAMES[im], r->steps, step_status_name(r->status), r->h_max,
+                        r->h_max / (PTS[ip] * PTS[ip]), r->h_final, growth(r), r->r_min / PAPER_RG,
+                        1e3 * r->seconds, r->steps ? 1e9 * r->seconds / r->steps : 0.0, verdict(r, PTS[ip]));
+            }
+    fprintf(f, "\n*growth*: max |H| over the run's last quarter / max over its first quarter. *diverges*: the "
+               "stepper broke down (the ray fell to the horizon, or the method failed), or |H| grew more than "
+               "10× over the run to above 1e-6 pt². CPU ms is for the steps the run took.\n\n");
+    if (!R->n_rows)
+        return;
+    fprintf(f, "**Which rays turn back, by method** (the scan; every cell lists the runs that did not complete "
+               "25,000 steps, τ = 0.02 and 0.05; above δ = 1e-9 only every decade is shown, the counts below are of "
+               "every δ scanned, all in paper_scan.csv):\n\n| δ | pt = 1, %g° | pt = 1, %g° | pt = 100, %g° | "
+               "pt = 100, %g° |\n|---:|---|---|---|---|\n",
+            R->incl_deg[0], R->incl_deg[1], R->incl_deg[0], R->incl_deg[1]);
+    for (int k = 0; k < R->n_rows; k++) {
+        const scan_row *row = &R->rows[k];
+        if (row->delta > 1.5e-9 && k % 2 == 0 && row->delta != R->chosen) /* every decade above 1e-9 */
+            continue;
+        fprintf(f, "| %.3g%s |", row->delta, row->delta == R->chosen ? " **(launched)**" : "");
+        for (int c = 0; c < N_CASES; c++)
+            scan_cell(f, row, c);
+        fprintf(f, "\n");
+    }
+    fprintf(f, "\n");
+}
+
+/* How often each method's ray fell in or broke down over the whole scan. */
+static void scan_failures(FILE *f, const paper_report *R)
+{
+    int broke[N_METHODS] = {0}, total = 0;
+    for (int k = 0; k < R->n_rows; k++)
+        for (int c = 0; c < N_CASES; c++)
+            for (int im = 0; im < N_METHODS; im++)
+                for (int it = 0; it < N_TAUS; it++) {
+                    broke[im] += R->rows[k].status[c][im][it] != SR_STEP_OK;
+                    total += im == 0;
+                }
+    fprintf(f, "  Over the whole scan (%d runs per method) s4 did not complete %d, rk4 %d, gl4 %d%s ", total,
+            broke[0], broke[1], broke[2],
+            broke[0] == 0 && broke[1] > 0
+                ? ": in this form the paper's observation survives — at large steps near the knife edge RK4's "
+                  "ray can fall in where the explicit S4's does not."
+                : ".");
+}
+
+/* The claim "RK4 diverges at tau = 0.05", at each pt and over the whole scan. */
+static void verdict_rk4(FILE *f, const paper_report *R)
+{
+    int rk_div = 0;
+    for (int ip = 0; ip < N_PTS; ip++) {
+        const paper_run *rk = &R->runs[ip][1][1], *s4 = &R->runs[ip][1][0];
+        double p2 = PTS[ip] * PTS[ip];
+        rk_div |= diverges(rk, PTS[ip]);
+        fprintf(f, "- **\"RK4 diverges at τ = 0.05\", pt = %g**: %s. RK4: %s after %ld steps, max |H|/pt² %.1e, "
+                   "growth %.2g; S4: %s, max |H|/pt² %.1e.\n",
+                PTS[ip], diverges(rk, PTS[ip]) ? "**reproduced**" : "**not reproduced**",
+                step_status_name(rk->status), rk->steps, rk->h_max / p2, growth(rk), step_status_name(s4->status),
+                s4->h_max / p2);
+    }
+    if (R->n_rows)
+        scan_failures(f, R);
+    fprintf(f, "%s",
+            rk_div ? "Where RK4's |H| runs away here, its ray fell into the hole: near the knife edge an error in "
+                     "H shifts the ray's effective δ, a ray pushed below b_c plunges, and on the way to the "
+                     "horizon every method's |H| blows up (below: Schwarzschild coordinates are singular there). "
+                     "That is a wrong fate, not an instability of RK4 alone: which method falls in changes with "
+                     "the orbit plane and δ (the scan table), and at pt = 1 in the figures' plane none does down to the "
+                     "launched δ"
+                   : "On a ray that turns back RK4's H error stays bounded at both steps and both normalisations: "
+                     "RK4 is not symplectic, but one pass of a photon past the hole gives its drift no time to "
+                     "grow, and once the ray recedes every method's error per step vanishes");
+    if (rk_div)
+        fprintf(f, " (δ = %.0e)", R->chosen);
+    fprintf(f, ".\n");
+}
+
+/* The claim "S4 fluctuates at about 1e-12 at tau = 0.02". */
+static void verdict_s4(FILE *f, const paper_report *R)
+{
+    const paper_run(*w)[N_METHODS] = R->runs[0]; /* pt = 1: [tau][method] */
+    const paper_run *s4a = &w[0][0], *rka = &w[0][1];
+    fprintf(f, "- **\"S4 fluctuates at about 1e-12 at τ = 0.02\"** (pt = 1): max |H| %.1e: %s. RK4's is %.1e "
+               "(%.0f× %s), gl4's %.1e. At τ = 0.05: S4 %.1e, RK4 %.1e, gl4 %.1e. The explicit S4 has the "
+               "largest H error of the three at pt = 1; its advantage is that the error stays bounded, which "
+               "on a single pass of a photon the others' also do.\n",
+            s4a->h_max, s4a->h_max < 3e-11 ? "the same order, holds" : "larger, does not hold", rka->h_max,
+            rka->h_max < s4a->h_max ? s4a->h_max / rka->h_max : rka->h_max / s4a->h_max,
+            rka->h_max < s4a->h_max ? "smaller" : "larger", w[0][2].h_max, w[1][0].h_max, w[1][1].h_max,
+            w[1][2].h_max);
+}
+
+/* The claim "the implicit method stays near zero", at each pt. */
+static void verdict_implicit(FILE *f, const paper_report *R)
+{
+    for (int ip = 0; ip < N_PTS; ip++) {
+        const paper_run(*w)[N_METHODS] = R->runs[ip];
+        int broke = 0;
+        double g = 0;
+        for (int it = 0; it < N_TAUS; it++) {
+            broke |= w[it][2].status != SR_STEP_OK;
+            g = fmax(g, growth(&w[it][2]));
+        }
+        fprintf(f, "- **\"The implicit method stays near zero\"**, pt = %g: gl4 max |H|/pt² %.1e (τ = 0.02), %.1e "
+                   "(τ = 0.05), growth up to %.2g%s%s\n",
+                PTS[ip], w[0][2].h_max / (PTS[ip] * PTS[ip]), w[1][2].h_max / (PTS[ip] * PTS[ip]), g,
+                g > 10 ? " (an iteration stopped at a tolerance is only nearly symplectic: H drifts by about the "
+                         "iteration's residual per step, consistent with a random walk, far below any accuracy that "
+                         "matters)"
+                       : "",
+                broke ? "; a run ended early (table): at 0.2–0.5 rg per step the fixed-point iteration converges "
+                        "slowly or not at all near the photon sphere (it contracts only while τ·pt·|∂F/∂y| < 1), "
+                        "and the ray it computes can fall in."
+                      : ".");
+    }
+}
+
+/* The timing claims of Fig. 2 and 3: implicit >= 24x and >= 72x explicit. */
+static void verdict_timing(FILE *f, const paper_report *R)
+{
+    for (int fig = 0; fig < N_TAUS; fig++) {
+        const paper_run *e = &R->runs[0][fig][0], *g = &R->runs[0][fig][2], *k = &R->runs[0][fig][1];
+        double ratio = (g->seconds / g->steps) / (e->seconds / e->steps);
+        int need = fig == 0 ? 24 : 72;
+        fprintf(f, "- **Fig. %d timing, implicit ≥ %d× explicit** (pt = 1, per step): gl4 %.0f ns, s4 %.0f ns, "
+                   "rk4 %.0f ns: gl4/s4 = **%.2f×**, %s. gl4 took %.1f fixed-point sweeps (%.1f evaluations of "
+                   "Hamilton's equations) per step.\n",
+                fig + 2, need, 1e9 * g->seconds / g->steps, 1e9 * e->seconds / e->steps,
+                1e9 * k->seconds / k->steps, ratio, ratio >= need ? "holds" : "does not hold here",
+                g->steps ? (double)g->iterations / g->steps : 0.0, g->steps ? (double)g->evaluations / g->steps : 0.0);
+    }
+    fprintf(f, "\n  The ratio is a property of an implementation. Here a Gauss–Legendre step is 1 + 2·(sweeps) "
+               "evaluations of Hamilton's equations, and from a good predictor a few sweeps reach 1e-14 at these "
+               "steps; the paper's S4 in the 8-D frame is 3 × 9 flows with their sines, cosines and cube roots. "
+               "The paper's implicit timings came from Mathematica, which we cannot rerun.\n");
+}
+
+/* The plunging ray: what large |H| looks like, and its table. */
+static void readme_plunge(FILE *f, const paper_report *R)
+{
+    fprintf(f, "\n## Where large |H| does appear: a ray that plunges\n\n"
+               "The same observer, δ = −1e-6, pt = 1: the ray winds about the photon sphere, then falls in. "
+               "Every method's |H| grows by orders of magnitude on the way to r = rg, where Schwarzschild "
+               "coordinates are singular (pt²/(2f) and pr ~ 1/f blow up), until its stepper stops at the "
+               "horizon. A curve that runs away like the paper's RK4 curve is what a plunging ray looks like. "
+               "The sign at the end (the paper's ran away negative):");
+    for (int it = 0; it < N_TAUS; it++)
+        for (int im = 0; im < N_METHODS; im++)
+            fprintf(f, "%s %s τ = %g %s", it || im ? "," : "", METHOD_NAMES[im], TAUS[it],
+                    R->plunge[it][im].h_final < 0 ? "negative" : "positive");
+    fprintf(f, ".\n\n");
+    if (R->plotted)
+        fprintf(f, "![A plunging ray](plunge.png)\n\n");
+    fprintf(f, "| τ | method | steps | end | max \\|H\\| | H at the end | r at the end / rg |\n"
+               "|---:|---|---:|---|---:|---:|---:|\n");
+    for (int it = 0; it < N_TAUS; it++)
+        for (int im = 0; im < N_METHODS; im++) {
+            const paper_run *r = &R->plunge[it][im];
+            fprintf(f, "| %g | %s | %ld | %s | %.1e | %.1e | %.4f |\n", TAUS[it], METHOD_NAMES[im], r->steps,
+                    step_status_name(r->status), r->h_max, r->h_final, r->r_final / PAPER_RG);
+        }
+    fprintf(f, "\nFiles: `paper_runs.csv` (every run), `paper_scan.csv` (the launch scan), `paper_*.dat` (the "
+               "plotted series), `paper.gp` (the gnuplot script: `gnuplot paper.gp` in this directory).\n");
+}
+
+/* README.md: the claims, the runs, the verdicts computed from them, and
+ * (unless --no-figures) the image figures. Returns 0 or -1. */
+static int write_readme(const paper_report *R)
+{
+    FILE *f = bench_open_out(R->out, "README.md");
+    if (!f)
+        return -1;
+    readme_header(f, R);
+    readme_claims(f);
+    readme_what_we_ran(f, R);
+    readme_measured(f, R);
+    fprintf(f, "## Does each claim hold here?\n\n");
+    verdict_rk4(f, R);
+    verdict_s4(f, R);
+    verdict_implicit(f, R);
+    verdict_timing(f, R);
+    readme_plunge(f, R);
+    if (R->figures && bench_paper_figures(R->out, R->quick, f) != 0) {
+        fclose(f);
+        return -1;
+    }
+    if (fclose(f) != 0) {
+        perror("bench_paper: README.md");
+        return -1;
+    }
+    return 0;
+}
+
+/* The report proper: the launch, the runs, the files. Returns a process exit code. */
+static int run_report(paper_report *R, double fixed_delta)
+{
+    int code = choose_launch(R, fixed_delta);
+    if (code != 0)
+        return code;
+    if (run_experiments(R) != 0 || write_runs_csv(R) != 0 || write_scan_csv(R) != 0 || write_plots(R) != 0 ||
+        write_readme(R) != 0)
+        return 1;
+    printf("bench_paper: wrote %s/README.md, paper_runs.csv, paper_scan.csv, paper_*.dat%s%s\n", R->out,
+           R->plotted ? ", fig2.png, fig3.png, plunge.png" : " (no plots: gnuplot failed)",
+           R->figures ? ", fig5.png, fig6.png, fig8.png, fig9.png, fig10_rung*.png" : "");
+    return 0;
+}
 
 /* ------------------------------------------------------------ the options */
 
@@ -455,326 +862,29 @@ int symray_bench_paper_main(int argc, char **argv)
         perror(opt.out);
         return 1;
     }
+    const double other = opt.inclination == 0 ? 30.0 : 0.0; /* the scan's second orbit plane (deg) */
+    paper_report R = {
+        .out = opt.out,
+        .quick = opt.quick,
+        .figures = !opt.no_figures,
+        .reps = opt.quick ? 1 : 5,
+        .inclination = opt.inclination,
+        .incl = {opt.inclination * PI / 180, other * PI / 180},
+        .incl_deg = {opt.inclination, other},
+        .plunge_launch = {-1e-6, opt.inclination * PI / 180, 1.0},
+    };
     /* the work arrays: ~17 kB a run */
-    scan_row *rows = calloc(SCAN_MAX, sizeof *rows);
-    paper_run(*runs)[N_TAUS][N_METHODS] = calloc(N_PTS, sizeof *runs);
-    paper_run(*plunge)[N_METHODS] = calloc(N_TAUS, sizeof *plunge);
-    if (!rows || !runs || !plunge) {
+    R.rows = calloc(SCAN_MAX, sizeof *R.rows);
+    R.runs = calloc(N_PTS, sizeof *R.runs);
+    R.plunge = calloc(N_TAUS, sizeof *R.plunge);
+    if (!R.rows || !R.runs || !R.plunge) {
         fprintf(stderr, "bench_paper: out of memory\n");
-        free(rows), free(runs), free(plunge);
-        return 1;
+        code = 1;
+    } else {
+        bench_machine(R.machine, sizeof R.machine);
+        bench_date(R.date, sizeof R.date);
+        code = run_report(&R, opt.delta);
     }
-    code = paper_report(opt.out, opt.quick, !opt.no_figures, opt.delta, opt.inclination, rows, runs, plunge);
-    free(rows), free(runs), free(plunge);
+    free(R.rows), free(R.runs), free(R.plunge);
     return code;
-}
-
-/* The report proper: scan, runs, files. Returns a process exit code. */
-static int paper_report(const char *out, int quick, int figures, double fixed_delta, double inclination,
-                        scan_row *rows, paper_run (*runs)[N_TAUS][N_METHODS], paper_run (*plunge)[N_METHODS])
-{
-    const int reps = quick ? 1 : 5;
-    char machine[320], date[64];
-    bench_machine(machine, sizeof machine);
-    bench_date(date, sizeof date);
-    const double incl[2] = {inclination * PI / 180, (inclination == 0 ? 30.0 : 0.0) * PI / 180};
-    const double incl_deg[2] = {inclination, inclination == 0 ? 30.0 : 0.0};
-
-    /* 1. the launch direction */
-    int n_rows = 0;
-    double chosen = fixed_delta;
-    if (isnan(fixed_delta) && scan(incl, rows, &n_rows, &chosen, &plunge[0][0]) != 0) {
-        fprintf(stderr, "bench_paper: no launch completes 25,000 steps for every method\n");
-        return 1;
-    }
-    {
-        launch l = {chosen, incl[0], 1.0};
-        double ph[SR_DIM];
-        if (initial_state(&l, ph) != 0) {
-            fprintf(stderr, "bench_paper: delta %g: no direction from r0 = %g has b = b_c (1 + delta)\n", chosen,
-                    PAPER_R0);
-            return 2;
-        }
-    }
-    fprintf(stderr, "bench_paper: launch delta = %.3g, inclination %g deg\n", chosen, inclination);
-
-    /* 2. Fig. 2/3 at pt = 1 and pt = 100, and the plunging ray */
-    const launch plunge_launch = {-1e-6, incl[0], 1.0};
-    for (int ip = 0; ip < N_PTS; ip++)
-        for (int it = 0; it < N_TAUS; it++) {
-            launch l = {chosen, incl[0], PTS[ip]};
-            for (int im = 0; im < N_METHODS; im++)
-                do_run(sr_method_find(METHOD_NAMES[im]), &l, TAUS[it], reps, &runs[ip][it][im]);
-            char name[64];
-            snprintf(name, sizeof name, "paper_tau%g_pt%g.dat", TAUS[it], PTS[ip]);
-            if (write_dat(out, name, runs[ip][it], &l, TAUS[it]) != 0)
-                return 1;
-        }
-    for (int it = 0; it < N_TAUS; it++) {
-        for (int im = 0; im < N_METHODS; im++)
-            do_run(sr_method_find(METHOD_NAMES[im]), &plunge_launch, TAUS[it], reps, &plunge[it][im]);
-        char name[64];
-        snprintf(name, sizeof name, "paper_plunge_tau%g.dat", TAUS[it]);
-        if (write_dat(out, name, plunge[it], &plunge_launch, TAUS[it]) != 0)
-            return 1;
-    }
-
-    /* 3. CSVs */
-    FILE *f = bench_open_out(out, "paper_runs.csv");
-    if (!f)
-        return 1;
-    fprintf(f, "case,delta,inclination_deg,pt,tau,method,steps,status,cpu_ms,ns_per_step,evaluations,iterations,"
-               "h_max,h_max_over_pt2,h_final,growth,r_min_over_rg,r_final_over_rg,last_step_below_2rg,diverges\n");
-    for (int c = 0; c < N_PTS + 1; c++)
-        for (int it = 0; it < N_TAUS; it++)
-            for (int im = 0; im < N_METHODS; im++) {
-                const paper_run *r = c < N_PTS ? &runs[c][it][im] : &plunge[it][im];
-                double pt = c < N_PTS ? PTS[c] : 1.0;
-                fprintf(f, "%s,%.3g,%g,%g,%g,%s,%ld,%s,%.3f,%.1f,%ld,%ld,%.3e,%.3e,%.3e,%.3g,%.4f,%.4f,%ld,%d\n",
-                        c < N_PTS ? "winding" : "plunging", c < N_PTS ? chosen : plunge_launch.delta, inclination, pt,
-                        TAUS[it], METHOD_NAMES[im], r->steps, step_status_name(r->status), 1e3 * r->seconds,
-                        r->steps ? 1e9 * r->seconds / r->steps : 0.0, r->evaluations, r->iterations, r->h_max,
-                        r->h_max / (pt * pt), r->h_final, growth(r), r->r_min / PAPER_RG, r->r_final / PAPER_RG,
-                        r->last_near, diverges(r, pt));
-            }
-    fclose(f);
-    if (n_rows) {
-        f = bench_open_out(out, "paper_scan.csv");
-        if (!f)
-            return 1;
-        fprintf(f, "delta,pt,inclination_deg,method,tau,steps,status\n");
-        for (int k = 0; k < n_rows; k++)
-            for (int c = 0; c < N_CASES; c++)
-                for (int im = 0; im < N_METHODS; im++)
-                    for (int it = 0; it < N_TAUS; it++)
-                        fprintf(f, "%.3g,%g,%g,%s,%g,%ld,%s\n", rows[k].delta, c < 2 ? PTS[0] : PTS[1],
-                                incl_deg[c % 2], METHOD_NAMES[im], TAUS[it], rows[k].steps[c][im][it],
-                                step_status_name(rows[k].status[c][im][it]));
-        fclose(f);
-    }
-
-    /* 4. plots */
-    f = bench_open_out(out, "paper.gp");
-    if (!f)
-        return 1;
-    write_gnuplot(f, machine, inclination, chosen);
-    fclose(f);
-    int plotted = bench_gnuplot(out, "paper.gp") == 0;
-
-    /* 5. README.md: the claims, the runs, and verdicts computed from them */
-    f = bench_open_out(out, "README.md");
-    if (!f)
-        return 1;
-    const double alpha_deg = 180 - asin(SR_CRITICAL_B * (1 + chosen) * sqrt(1 - 1 / 1.58) / 1.58) * 180 / PI;
-    fprintf(f, "# The paper reproduced: Fig. 2/3 (H over 25,000 steps)%s\n\n",
-            figures ? ", Fig. 5/6 (render times), Fig. 8/9 and Fig. 10" : "");
-    char build[320], load[64];
-    bench_build(build, sizeof build);
-    bench_load(load, sizeof load);
-    fprintf(f, "Generated by `build/bench_paper` (`symray bench paper`) on %s: %s, single thread, %s; times are "
-               "thread CPU time, the median of %d runs (%s at the start; the run's own thread counts about 1 of it). Regenerate "
-               "with `build/bench_paper` from the repository root (`--no-figures`: Fig. 2/3 only).%s\n\n",
-            date, machine, build, reps, load,
-            figures ? " Sections: [Fig. 2/3](#what-the-paper-claims), [Fig. 5/6](#fig-5-and-6-the-sky-without-"
-                      "and-with-the-hole), [Fig. 8/9](#fig-8-and-9-the-four-colour-sky), [Fig. 10](#fig-10-the-"
-                      "nested-spacetime-zoomed)."
-                    : "");
-    fprintf(f, "## What the paper claims\n\n"
-               "Satoh et al. (2001), §3.3, Fig. 2 and 3: a ray launched from r = 15.8 (rg = 10) \"at the angle "
-               "called the turning-back angle\" (跳ね返り角), its Hamiltonian (which must stay 0) plotted over "
-               "25,000 steps. At τ = 0.02 the implicit symplectic method and RK4 stay near zero and the explicit "
-               "symplectic S4 fluctuates at about 1e-12; at τ = 0.05 \"only the Runge–Kutta computation's "
-               "Hamiltonian diverges in the minus direction\", so RK4 \"can become unstable depending on the "
-               "step\". Explicit S4 and RK4 took under 20 min (Fig. 2) and under 5 min (Fig. 3), the implicit "
-               "method over 8 h and over 6 h (Mathematica at 16 digits, one R10000 CPU, timings the authors call "
-               "imprecise): implicit ≥ 24× and ≥ 72× slower. The paper states neither its momentum normalisation "
-               "nor the ray's orbit plane.\n\n");
-    fprintf(f, "## What we ran\n\n"
-               "The registry's own steppers — `s4` (the paper's method), `rk4` (on the geodesic equation), `gl4` "
-               "(2-stage Gauss–Legendre, fixed-point iteration to 1e-14, at most 50 sweeps) — in the global frame "
-               "(the paper's 8-D state), driven directly for 25,000 fixed steps: no sky sphere and no capture "
-               "test, because the paper's plot runs all 25,000 steps whatever the ray does. A run stops early "
-               "only when its stepper breaks down (the horizon, a non-converged iteration). H is evaluated after "
-               "every step; the plots show it at every step up to step %d, then the max |H| over each %d steps, "
-               "so no spike is lost. Orbit plane: inclined %g° to the equator.\n\n",
-            DENSE, BUCKET, inclination);
-    fprintf(f, "**The launch direction.** An ingoing ray with b just above b_c = (3√3/2) rg turns back near the "
-               "photon sphere after about ln(1/δ)/(2π) turns (δ = b/b_c − 1); below b_c it falls in; from "
-               "r = 1.58 rg no direction has δ above 3.8e-3. The paper's turning-back angle is this critical "
-               "angle, and the closer to it, the longer the ray winds. We scan δ = 10^(−k/2) and launch the "
-               "smallest δ for which all three methods complete 25,000 steps at both τ with pt = 1 in the figures' "
-               "orbit plane (below it, "
-               "whether the ray turns back is decided by each method's own error: the double-precision knife "
-               "edge): **δ = %.3g**, α = %.6f° from the outward radial.",
-            chosen, alpha_deg);
-    {
-        const paper_run *a = &runs[0][0][0], *b = &runs[0][1][0];
-        fprintf(f, " With pt = 1 the ray stays inside 2 rg until step %ld (τ = 0.02) and %ld (τ = 0.05), S4's "
-                   "count, and then recedes (r/rg in the lower panels): no light ray can stay near the hole for "
-                   "25,000 steps, so the rest of each plot is a ray flying away.\n\n",
-                a->last_near, b->last_near);
-    }
-    fprintf(f, "**The normalisation.** pt = 1 is the tracer's: τ = 0.05 is then 0.005 rg of path per step. With "
-               "pt = 100, τ = 0.05 is 0.5 rg per step. H is quadratic in the momenta, so every H error scales "
-               "with pt²: |H|/pt² is the comparable number (the terms of H are ~pt², so rounding alone leaves "
-               "|H| ~ 1e-16 pt²). The pt = 100 panels use a logarithmic step axis: the ray passes the hole in "
-               "its first ~100 steps.\n\n");
-    if (plotted)
-        fprintf(f, "![Fig. 2 reproduced](fig2.png)\n\n![Fig. 3 reproduced](fig3.png)\n\n");
-    fprintf(f, "## What we measured\n\n");
-    fprintf(f, "| pt | τ | method | steps | end | max \\|H\\| | max \\|H\\|/pt² | H at the end | growth | r_min/rg "
-               "| CPU ms | ns/step | diverges? |\n|---:|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|\n");
-    for (int ip = 0; ip < N_PTS; ip++)
-        for (int it = 0; it < N_TAUS; it++)
-            for (int im = 0; im < N_METHODS; im++) {
-                const paper_run *r = &runs[ip][it][im];
-                fprintf(f, "| %g | %g | %s | %ld | %s | %.1e | %.1e | %.1e | %.2g | %.4f | %.2f | %.0f | %s |\n",
-                        PTS[ip], TAUS[it], METHOD_NAMES[im], r->steps, step_status_name(r->status), r->h_max,
-                        r->h_max / (PTS[ip] * PTS[ip]), r->h_final, growth(r), r->r_min / PAPER_RG,
-                        1e3 * r->seconds, r->steps ? 1e9 * r->seconds / r->steps : 0.0, verdict(r, PTS[ip]));
-            }
-    fprintf(f, "\n*growth*: max |H| over the run's last quarter / max over its first quarter. *diverges*: the "
-               "stepper broke down (the ray fell to the horizon, or the method failed), or |H| grew more than "
-               "10× over the run to above 1e-6 pt². CPU ms is for the steps the run took.\n\n");
-    if (n_rows) {
-        fprintf(f, "**Which rays turn back, by method** (the scan; every cell lists the runs that did not complete "
-                   "25,000 steps, τ = 0.02 and 0.05; above δ = 1e-9 only every decade is shown, the counts below are of "
-                   "every δ scanned, all in paper_scan.csv):\n\n| δ | pt = 1, %g° | pt = 1, %g° | pt = 100, %g° | "
-                   "pt = 100, %g° |\n|---:|---|---|---|---|\n",
-                incl_deg[0], incl_deg[1], incl_deg[0], incl_deg[1]);
-        for (int k = 0; k < n_rows; k++) {
-            if (rows[k].delta > 1.5e-9 && k % 2 == 0 && rows[k].delta != chosen) /* every decade above 1e-9 */
-                continue;
-            fprintf(f, "| %.3g%s |", rows[k].delta, rows[k].delta == chosen ? " **(launched)**" : "");
-            for (int c = 0; c < N_CASES; c++)
-                scan_cell(f, &rows[k], c);
-            fprintf(f, "\n");
-        }
-        fprintf(f, "\n");
-    }
-
-    /* verdicts, computed from the runs above */
-    fprintf(f, "## Does each claim hold here?\n\n");
-    int rk_div = 0;
-    for (int ip = 0; ip < N_PTS; ip++) {
-        const paper_run *rk = &runs[ip][1][1], *s4 = &runs[ip][1][0];
-        double p2 = PTS[ip] * PTS[ip];
-        rk_div |= diverges(rk, PTS[ip]);
-        fprintf(f, "- **\"RK4 diverges at τ = 0.05\", pt = %g**: %s. RK4: %s after %ld steps, max |H|/pt² %.1e, "
-                   "growth %.2g; S4: %s, max |H|/pt² %.1e.\n",
-                PTS[ip], diverges(rk, PTS[ip]) ? "**reproduced**" : "**not reproduced**",
-                step_status_name(rk->status), rk->steps, rk->h_max / p2, growth(rk), step_status_name(s4->status),
-                s4->h_max / p2);
-    }
-    if (n_rows) {
-        /* how often each method's ray fell in or broke down over the whole scan */
-        int broke[N_METHODS] = {0}, total = 0;
-        for (int k = 0; k < n_rows; k++)
-            for (int c = 0; c < N_CASES; c++)
-                for (int im = 0; im < N_METHODS; im++)
-                    for (int it = 0; it < N_TAUS; it++) {
-                        broke[im] += rows[k].status[c][im][it] != SR_STEP_OK;
-                        total += im == 0;
-                    }
-        fprintf(f, "  Over the whole scan (%d runs per method) s4 did not complete %d, rk4 %d, gl4 %d%s ", total,
-                broke[0], broke[1], broke[2],
-                broke[0] == 0 && broke[1] > 0
-                    ? ": in this form the paper's observation survives — at large steps near the knife edge RK4's "
-                      "ray can fall in where the explicit S4's does not."
-                    : ".");
-    }
-    fprintf(f, "%s",
-            rk_div ? "Where RK4's |H| runs away here, its ray fell into the hole: near the knife edge an error in "
-                     "H shifts the ray's effective δ, a ray pushed below b_c plunges, and on the way to the "
-                     "horizon every method's |H| blows up (below: Schwarzschild coordinates are singular there). "
-                     "That is a wrong fate, not an instability of RK4 alone: which method falls in changes with "
-                     "the orbit plane and δ (the scan table), and at pt = 1 in the figures' plane none does down to the "
-                     "launched δ"
-                   : "On a ray that turns back RK4's H error stays bounded at both steps and both normalisations: "
-                     "RK4 is not symplectic, but one pass of a photon past the hole gives its drift no time to "
-                     "grow, and once the ray recedes every method's error per step vanishes");
-    if (rk_div)
-        fprintf(f, " (δ = %.0e)", chosen);
-    fprintf(f, ".\n");
-    {
-        const paper_run *s4a = &runs[0][0][0], *rka = &runs[0][0][1];
-        fprintf(f, "- **\"S4 fluctuates at about 1e-12 at τ = 0.02\"** (pt = 1): max |H| %.1e: %s. RK4's is %.1e "
-                   "(%.0f× %s), gl4's %.1e. At τ = 0.05: S4 %.1e, RK4 %.1e, gl4 %.1e. The explicit S4 has the "
-                   "largest H error of the three at pt = 1; its advantage is that the error stays bounded, which "
-                   "on a single pass of a photon the others' also do.\n",
-                s4a->h_max, s4a->h_max < 3e-11 ? "the same order, holds" : "larger, does not hold", rka->h_max,
-                rka->h_max < s4a->h_max ? s4a->h_max / rka->h_max : rka->h_max / s4a->h_max,
-                rka->h_max < s4a->h_max ? "smaller" : "larger", runs[0][0][2].h_max, runs[0][1][0].h_max,
-                runs[0][1][1].h_max, runs[0][1][2].h_max);
-    }
-    for (int ip = 0; ip < N_PTS; ip++) {
-        int broke = 0;
-        double g = 0;
-        for (int it = 0; it < N_TAUS; it++) {
-            broke |= runs[ip][it][2].status != SR_STEP_OK;
-            g = fmax(g, growth(&runs[ip][it][2]));
-        }
-        fprintf(f, "- **\"The implicit method stays near zero\"**, pt = %g: gl4 max |H|/pt² %.1e (τ = 0.02), %.1e "
-                   "(τ = 0.05), growth up to %.2g%s%s\n",
-                PTS[ip], runs[ip][0][2].h_max / (PTS[ip] * PTS[ip]), runs[ip][1][2].h_max / (PTS[ip] * PTS[ip]), g,
-                g > 10 ? " (an iteration stopped at a tolerance is only nearly symplectic: H drifts by about the "
-                         "iteration's residual per step, consistent with a random walk, far below any accuracy that "
-                         "matters)"
-                       : "",
-                broke ? "; a run ended early (table): at 0.2–0.5 rg per step the fixed-point iteration converges "
-                        "slowly or not at all near the photon sphere (it contracts only while τ·pt·|∂F/∂y| < 1), "
-                        "and the ray it computes can fall in."
-                      : ".");
-    }
-    for (int fig = 0; fig < N_TAUS; fig++) {
-        const paper_run *e = &runs[0][fig][0], *g = &runs[0][fig][2], *k = &runs[0][fig][1];
-        double ratio = (g->seconds / g->steps) / (e->seconds / e->steps);
-        int need = fig == 0 ? 24 : 72;
-        fprintf(f, "- **Fig. %d timing, implicit ≥ %d× explicit** (pt = 1, per step): gl4 %.0f ns, s4 %.0f ns, "
-                   "rk4 %.0f ns: gl4/s4 = **%.2f×**, %s. gl4 took %.1f fixed-point sweeps (%.1f evaluations of "
-                   "Hamilton's equations) per step.\n",
-                fig + 2, need, 1e9 * g->seconds / g->steps, 1e9 * e->seconds / e->steps,
-                1e9 * k->seconds / k->steps, ratio, ratio >= need ? "holds" : "does not hold here",
-                g->steps ? (double)g->iterations / g->steps : 0.0, g->steps ? (double)g->evaluations / g->steps : 0.0);
-    }
-    fprintf(f, "\n  The ratio is a property of an implementation. Here a Gauss–Legendre step is 1 + 2·(sweeps) "
-               "evaluations of Hamilton's equations, and from a good predictor a few sweeps reach 1e-14 at these "
-               "steps; the paper's S4 in the 8-D frame is 3 × 9 flows with their sines, cosines and cube roots. "
-               "The paper's implicit timings came from Mathematica, which we cannot rerun.\n");
-
-    fprintf(f, "\n## Where large |H| does appear: a ray that plunges\n\n"
-               "The same observer, δ = −1e-6, pt = 1: the ray winds about the photon sphere, then falls in. "
-               "Every method's |H| grows by orders of magnitude on the way to r = rg, where Schwarzschild "
-               "coordinates are singular (pt²/(2f) and pr ~ 1/f blow up), until its stepper stops at the "
-               "horizon. A curve that runs away like the paper's RK4 curve is what a plunging ray looks like. "
-               "The sign at the end (the paper's ran away negative):");
-    for (int it = 0; it < N_TAUS; it++)
-        for (int im = 0; im < N_METHODS; im++)
-            fprintf(f, "%s %s τ = %g %s", it || im ? "," : "", METHOD_NAMES[im], TAUS[it],
-                    plunge[it][im].h_final < 0 ? "negative" : "positive");
-    fprintf(f, ".\n\n");
-    if (plotted)
-        fprintf(f, "![A plunging ray](plunge.png)\n\n");
-    fprintf(f, "| τ | method | steps | end | max \\|H\\| | H at the end | r at the end / rg |\n"
-               "|---:|---|---:|---|---:|---:|---:|\n");
-    for (int it = 0; it < N_TAUS; it++)
-        for (int im = 0; im < N_METHODS; im++) {
-            const paper_run *r = &plunge[it][im];
-            fprintf(f, "| %g | %s | %ld | %s | %.1e | %.1e | %.4f |\n", TAUS[it], METHOD_NAMES[im], r->steps,
-                    step_status_name(r->status), r->h_max, r->h_final, r->r_final / PAPER_RG);
-        }
-    fprintf(f, "\nFiles: `paper_runs.csv` (every run), `paper_scan.csv` (the launch scan), `paper_*.dat` (the "
-               "plotted series), `paper.gp` (the gnuplot script: `gnuplot paper.gp` in this directory).\n");
-    if (figures && bench_paper_figures(out, quick, f) != 0) {
-        fclose(f);
-        return 1;
-    }
-    if (fclose(f) != 0) {
-        perror("bench_paper: README.md");
-        return 1;
-    }
-    printf("bench_paper: wrote %s/README.md, paper_runs.csv, paper_scan.csv, paper_*.dat%s%s\n", out,
-           plotted ? ", fig2.png, fig3.png, plunge.png" : " (no plots: gnuplot failed)",
-           figures ? ", fig5.png, fig6.png, fig8.png, fig9.png, fig10_rung*.png" : "");
-    return 0;
 }
