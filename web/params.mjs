@@ -1,0 +1,105 @@
+/* params.mjs — what the service publishes about a scene, read once at start:
+ * the field table (type, range, choices, default, unit, help) from the query
+ * parameters of GET /v1/render.png in /openapi.json, the sky-name pattern of
+ * PUT /v1/skies/{name}, the server's limits, and the integrator registry of
+ * GET /v1/integrators. Owns `params`, `integrators`, `skyNamePattern` and
+ * `limits`, filled only here.
+ * Must not: hold a copy of any range, default, method name or rule; touch
+ * the DOM (node's test runner imports it).
+ */
+
+/* path -> {path, type ('number' | 'integer' | 'enum' | 'vec3' | 'string'),
+ * unit, min, max, exclusiveMin, nullable, choices, pattern, def (the text
+ * form, as a query spells it), help}; page-only fields carry `page: true`. */
+export const params = new Map();
+
+/* name -> the registry's row as GET /v1/integrators serves it (summary,
+ * order, explicit, implicit, symplectic, adaptive, closed_form, frames). */
+export const integrators = new Map();
+
+/* PUT /v1/skies/{name}'s pattern for a sky's name; null if it names none. */
+export let skyNamePattern = null;
+
+/* The server's limits as it runs (x-symray-limits): name -> value. */
+export const limits = new Map();
+
+/* A field from its query parameter. The service writes one shape: `type` a
+ * string or [type, "null"], numbers with minimum or a numeric
+ * exclusiveMinimum and maximum, the default in its text form, and the unit
+ * at the end of the description ("… Unit: deg."). */
+function fieldOf(param) {
+  const s = param.schema || {};
+  let help = param.description || '';
+  const um = /\s*Unit: ([^.]+)\.\s*/.exec(help);
+  if (um) help = help.replace(um[0], ' ').trim();
+  const types = [].concat(s.type);
+  const type = types.find(t => t !== 'null');
+  const info = { path: param.name, nullable: types.includes('null'), unit: um ? um[1] : '', help,
+                 def: s.default === undefined ? '' : String(s.default) };
+  if (Array.isArray(s.enum)) {
+    info.type = 'enum';
+    info.choices = s.enum.map(String);
+  } else if (type === 'array') {
+    info.type = 'vec3';
+    info.min = s.items && s.items.minimum;
+    info.max = s.items && s.items.maximum;
+  } else if (type === 'integer' || type === 'number') {
+    info.type = type;
+    info.exclusiveMin = typeof s.exclusiveMinimum === 'number';
+    info.min = info.exclusiveMin ? s.exclusiveMinimum : s.minimum;
+    info.max = s.maximum;
+  } else {
+    info.type = 'string';
+    info.max = s.maxLength;
+    info.pattern = s.pattern;
+  }
+  return info;
+}
+
+/* Fills `params` from an /openapi.json document, then adds the page's own
+ * fields (pageFields: rows in the same shape with `page: true`), and reads
+ * the sky-name pattern. Throws if the document names no scene fields. */
+export function loadParams(doc, pageFields = []) {
+  params.clear();
+  const paths = (doc && doc.paths) || {};
+  const render = paths['/v1/render.png'] && paths['/v1/render.png'].get;
+  for (const p of (render && render.parameters) || [])
+    if (p.in === 'query') params.set(p.name, fieldOf(p));
+  if (!params.size) throw new Error('it lists no query parameters for GET /v1/render.png');
+  for (const p of pageFields) params.set(p.path, p);
+  const put = paths['/v1/skies/{name}'] && paths['/v1/skies/{name}'].put;
+  const name = put && (put.parameters || []).find(x => x.in === 'path' && x.name === 'name');
+  skyNamePattern = name && name.schema && name.schema.pattern ? new RegExp(name.schema.pattern) : null;
+  limits.clear();
+  for (const l of doc['x-symray-limits'] || []) if ('value' in l) limits.set(l.name, l.value);
+}
+
+/* Fills `integrators` from GET /v1/integrators: {"integrators": [...], "default": {...}}. */
+export function loadIntegrators(doc) {
+  if (!doc || !Array.isArray(doc.integrators)) throw new Error('its answer has no "integrators" list');
+  integrators.clear();
+  for (const m of doc.integrators) integrators.set(m.name, m);
+}
+
+/* Does method `name` integrate in `frame`? (Unknown methods: let the service say.) */
+export function fitsFrame(name, frame) {
+  const m = integrators.get(name);
+  return !m || !Array.isArray(m.frames) || m.frames.includes(frame);
+}
+
+/* The step the service uses when integrator.tau is not given: the field's
+ * help says it "follows rg". The page mirrors that one rule, from the two
+ * published defaults (tau per rg; the plain default without a hole) and the
+ * field's maximum, so the τ field can show it the moment rg changes. */
+export function followingTau(rg) {
+  const t = params.get('integrator.tau'), r = params.get('rg');
+  const perRg = t && r && Number(r.def) > 0 ? Number(t.def) / Number(r.def) : NaN;
+  if (!Number.isFinite(perRg) || !(Number(rg) >= 0)) return NaN;
+  return Number(rg) > 0 ? Math.min(perRg * Number(rg), t.max ?? Infinity) : Number(t.def);
+}
+
+/* Does values `v` hold the τ that follows rg (so it is not sent)? */
+export function tauFollows(v) {
+  const want = followingTau(v.rg), t = Number(v['integrator.tau']);
+  return Number.isFinite(want) && Math.abs(t - want) <= 1e-9 * want;
+}
