@@ -70,6 +70,15 @@ endif()
 set_tests_properties(web PROPERTIES LABELS web TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIP: "
   ENVIRONMENT "SYMRAY_SERVE=${SYMRAY_WEB_SERVE};SCREENSHOTS=${CMAKE_BINARY_DIR}/web-screenshots")
 
+# The page's view maths (web/view.mjs) under node, no browser: yaw, pitch and
+# roll against camera.forward/up, pixel directions, and the canonical query
+# against a live daemon's Content-Location.
+if(NODE_EXECUTABLE)
+  add_test(NAME web_view COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/view.test.mjs)
+  set_tests_properties(web_view PROPERTIES LABELS web TIMEOUT 120
+    ENVIRONMENT "SYMRAY_SERVE_CMD=$<TARGET_FILE:symray> serve")
+endif()
+
 # deploy/nginx.conf with Debian's nginx in front of two `symray serve`
 # replicas: tiles (crop) through the shared cache, HIT on repeat, failover.
 # Installs nginx with apt-get if missing; if it cannot, prints "SKIP: ..."
