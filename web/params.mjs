@@ -9,7 +9,7 @@
  */
 
 /* path -> {path, type ('number' | 'integer' | 'enum' | 'vec3' | 'string'),
- * unit, min, max, exclusiveMin, nullable, choices, pattern, def (the text
+ * unit, min, max, exclusiveMin, nullable, choices, def (the text
  * form, as a query spells it), help}; page-only fields carry `page: true`. */
 export const params = new Map();
 
@@ -51,7 +51,6 @@ function fieldOf(param) {
   } else {
     info.type = 'string';
     info.max = s.maxLength;
-    info.pattern = s.pattern;
   }
   return info;
 }
