@@ -35,7 +35,7 @@ function fieldOf(param) {
   const types = [].concat(s.type);
   const type = types.find(t => t !== 'null');
   const info = { path: param.name, nullable: types.includes('null'), unit: um ? um[1] : '', help,
-                 def: s.default === undefined ? '' : String(s.default) };
+                 def: s.default === undefined ? '' : String(s.default), follows: s['x-symray-follows'] || null };
   if (Array.isArray(s.enum)) {
     info.type = 'enum';
     info.choices = s.enum.map(String);
@@ -86,15 +86,14 @@ export function fitsFrame(name, frame) {
   return !m || !Array.isArray(m.frames) || m.frames.includes(frame);
 }
 
-/* The step the service uses when integrator.tau is not given: the field's
- * help says it "follows rg". The page mirrors that one rule, from the two
- * published defaults (tau per rg; the plain default without a hole) and the
- * field's maximum, so the τ field can show it the moment rg changes. */
+/* The step the service uses when integrator.tau is not given: the rule the
+ * service publishes on the field (x-symray-follows: per_unit x rg, when_zero
+ * without a hole, at most maximum), applied here so the τ field can show it
+ * the moment rg changes. NaN when the service publishes no such rule. */
 export function followingTau(rg) {
-  const t = params.get('integrator.tau'), r = params.get('rg');
-  const perRg = t && r && Number(r.def) > 0 ? Number(t.def) / Number(r.def) : NaN;
-  if (!Number.isFinite(perRg) || !(Number(rg) >= 0)) return NaN;
-  return Number(rg) > 0 ? Math.min(perRg * Number(rg), t.max ?? Infinity) : Number(t.def);
+  const f = params.get('integrator.tau') && params.get('integrator.tau').follows;
+  if (!f || f.field !== 'rg' || !(Number(rg) >= 0)) return NaN;
+  return Number(rg) > 0 ? Math.min(f.per_unit * Number(rg), f.maximum ?? Infinity) : f.when_zero;
 }
 
 /* Does values `v` hold the τ that follows rg (so it is not sent)? */

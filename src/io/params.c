@@ -106,7 +106,7 @@ static const row rows[] = {
                    "global: the full spherical chart (has poles)."},
      .kind = AT_FRAME, .offset = AT(integrator.frame)},
     {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = SR_MAX_TAU,
-           .min_exclusive = 1,
+           .min_exclusive = 1, .follows = "rg",
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
                    "step, or an adaptive method's first step. Not given, it is 0.04 rg and "
                    "follows rg; given, it is an absolute length."},
@@ -775,6 +775,19 @@ int sr_param_get_text(const sr_param *p, const sr_scene *s, char *buf, size_t n)
     }
     }
     return snprintf(buf, n, "%s", "");
+}
+
+int sr_param_is_default(const sr_param *p, const sr_scene *s)
+{
+    const row *r = row_of(p);
+    if (!r || !s)
+        return 0;
+    if (r->marks_given) /* a following field: its own default is whatever it follows */
+        return !s->tau_given;
+    char text[512], def[512];
+    sr_param_get_text(p, s, text, sizeof text);
+    sr_param_default_text(p, def, sizeof def);
+    return strcmp(text, def) == 0;
 }
 
 int sr_param_default_text(const sr_param *p, char *buf, size_t n)

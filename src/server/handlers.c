@@ -81,12 +81,19 @@ static int admit(srv_request *r, srv_ticket *t, srv_problem *pb)
     return 0;
 }
 
-static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv_png *png, const char *cache)
+/* A rendered image with what made it: ETag, caching, the canonical URL and
+ * the render's own headers (mode, rays, steps, table error, timing). Render
+ * and job images answer alike. */
+static enum MHD_Result reply_image(srv_request *r, const char *etag, const char *canonical_url,
+                                   const char *cache_control_value, srv_png *png, const char *cache)
 {
     const sr_render_stats *st = png_stats(png);
     char cache_control[48], timing[128], rays[24], steps[24], table_error[32] = "";
     const char *mode = NULL, *mode_reason = NULL; /* why the scene's mode was not kept */
-    snprintf(cache_control, sizeof cache_control, "public, max-age=%ld", r->app->cfg.max_age);
+    if (cache_control_value)
+        snprintf(cache_control, sizeof cache_control, "%s", cache_control_value);
+    else
+        snprintf(cache_control, sizeof cache_control, "public, max-age=%ld", r->app->cfg.max_age);
     snprintf(timing, sizeof timing, "render;dur=%.1f, cache;desc=\"%s\"", png_render_ms(png), cache);
     snprintf(rays, sizeof rays, "%ld", st->rays);
     snprintf(steps, sizeof steps, "%ld", st->steps);
@@ -98,9 +105,9 @@ static enum MHD_Result reply_image(srv_request *r, const srv_render_req *rq, srv
         size_t n = strlen(timing);
         snprintf(timing + n, sizeof timing - n, ", table;desc=\"%s\"", st->table_cached ? "cached" : "built");
     }
-    const srv_header h[] = {{MHD_HTTP_HEADER_ETAG, rq->etag},
+    const srv_header h[] = {{MHD_HTTP_HEADER_ETAG, etag},
                             {MHD_HTTP_HEADER_CACHE_CONTROL, cache_control},
-                            {MHD_HTTP_HEADER_CONTENT_LOCATION, rq->canonical_url},
+                            {MHD_HTTP_HEADER_CONTENT_LOCATION, canonical_url},
                             {"Server-Timing", timing},
                             {"X-Cache", cache},
                             {"X-Symray-Rays", rays},
@@ -130,13 +137,13 @@ static enum MHD_Result serve_render(srv_request *r, srv_render_req *rq)
     srv_png *png = cache_get(app->cache, rq->key, rq->key_hash);
     metrics_cache(app->metrics, png != NULL);
     if (png)
-        return reply_image(r, rq, png, "hit");
+        return reply_image(r, rq->etag, rq->canonical_url, NULL, png, "hit");
     srv_ticket t;
     if (admit(r, &t, &pb) != 0)
         return problem(r, &pb);
     int rc = render_run(app, rq, &t, NULL, NULL, &png, &pb);
     admit_leave(app->admit, &t);
-    return rc == 0 ? reply_image(r, rq, png, "miss") : problem(r, &pb);
+    return rc == 0 ? reply_image(r, rq->etag, rq->canonical_url, NULL, png, "miss") : problem(r, &pb);
 }
 
 /* ------------------------------------------------------------- renders */
@@ -276,17 +283,15 @@ enum MHD_Result h_job_image(srv_request *r)
 {
     srv_problem pb;
     srv_png *png;
-    char etag[32];
-    if (jobs_image(r->app->jobs, r->param, &png, etag, &pb) != 0)
+    char etag[32], canonical[SRV_JOB_URL_MAX];
+    if (jobs_image(r->app->jobs, r->param, &png, etag, canonical, sizeof canonical, &pb) != 0)
         return problem(r, &pb);
     if (if_none_match(r, etag)) {
         png_release(png);
         const srv_header h[] = {{MHD_HTTP_HEADER_ETAG, etag}, {NULL, NULL}};
         return reply_empty(r, 304, h);
     }
-    const srv_header h[] = {{MHD_HTTP_HEADER_ETAG, etag}, {MHD_HTTP_HEADER_CACHE_CONTROL, "private, max-age=60"},
-                            {NULL, NULL}};
-    return reply_png(r, 200, png, h);
+    return reply_image(r, etag, canonical, "private, max-age=60", png, "job");
 }
 
 /* --------------------------------------------------------------- skies */

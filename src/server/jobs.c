@@ -327,7 +327,8 @@ json_t *jobs_get(srv_jobs *j, const char *id, srv_problem *pb)
     return o;
 }
 
-int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], srv_problem *pb)
+int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], char *canonical, size_t cap,
+               srv_problem *pb)
 {
     *png = NULL;
     pthread_mutex_lock(&j->lock);
@@ -339,6 +340,7 @@ int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], srv_pr
         png_retain(jb->png);
         *png = jb->png;
         snprintf(etag, 32, "%s", jb->rq.etag);
+        snprintf(canonical, cap, "%s", jb->rq.canonical_url ? jb->rq.canonical_url : "");
     } else if (jb->state == JOB_FAILED) {
         *pb = jb->problem;
         rc = -1;

@@ -21,9 +21,12 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **jo
                 size_t cap, srv_problem *pb);
 /* The job's JSON (a new reference) or NULL with a 404 problem. */
 json_t *jobs_get(srv_jobs *j, const char *id, srv_problem *pb);
-/* A referenced finished image and its ETag, or -1 with 404 / 409 (not
- * finished) / the job's own failure. */
-int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], srv_problem *pb);
+/* The longest canonical URL jobs_image copies out. */
+#define SRV_JOB_URL_MAX 4096
+/* A referenced finished image, its ETag and the canonical URL of its scene
+ * (cap bytes), or -1 with 404 / 409 (not finished) / the job's own failure. */
+int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], char *canonical, size_t cap,
+               srv_problem *pb);
 /* Cancels the job if it runs and forgets it. 0, or -1 with a 404 problem. */
 int jobs_delete(srv_jobs *j, const char *id, srv_problem *pb);
 void jobs_cancel_all(srv_jobs *j);

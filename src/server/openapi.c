@@ -56,6 +56,11 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
         }
         break;
     }
+    if (p->follows) { /* the rule a default follows, as data: value = per_unit x the field (when_zero at 0, at most maximum) */
+        json_object_set_new(s, "x-symray-follows",
+                            json_pack("{s:s, s:f, s:f, s:o}", "field", p->follows, "per_unit", sr_default_tau(1.0),
+                                      "when_zero", sr_default_tau(0.0), "maximum", srv_json_number(p->max)));
+    }
     if (in_query) {
         char text[512];
         sr_param_get_text(p, defaults, text, sizeof text);

@@ -143,16 +143,13 @@ static char *canonical_url(const sr_scene *s)
     for (size_t i = 0; i < n; i++)
         rows[i] = sr_param_at(i);
     qsort(rows, n, sizeof *rows, by_path);
-    sr_scene d;
-    sr_scene_defaults(&d);
     len = (size_t)snprintf(url, cap, "/v1/render.png");
     int first = 1, ok = 1;
     for (size_t i = 0; ok && i < n; i++) {
-        char value[512], def[512];
-        sr_param_get_text(rows[i], s, value, sizeof value);
-        sr_param_get_text(rows[i], &d, def, sizeof def);
-        if (strcmp(value, def) == 0)
+        char value[512];
+        if (sr_param_is_default(rows[i], s))
             continue;
+        sr_param_get_text(rows[i], s, value, sizeof value);
         ok = len + 2 < cap;
         if (ok) {
             url[len++] = first ? '?' : '&';
@@ -264,8 +261,8 @@ static json_t *admission_json(const srv_app *app, const sr_scene *s, srv_budget 
     srv_problem pb;
     if (srv_check_limits(app, s, which, &pb) == 0)
         return json_pack("{s:b, s:n}", "admitted", 1, "limit");
-    return json_pack("{s:b, s:{s:s, s:o}}", "admitted", 0, "limit", "name", pb.limit ? pb.limit : "", "value",
-                     srv_json_number(pb.limit_value));
+    return json_pack("{s:b, s:{s:s, s:o, s:s}}", "admitted", 0, "limit", "name", pb.limit ? pb.limit : "", "value",
+                     srv_json_number(pb.limit_value), "field", pb.field);
 }
 
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb)

@@ -61,7 +61,8 @@ double srv_estimated_seconds(const srv_app *app, double cost, int threads);
 /* What rendering s would cost (sr_estimate_scene) and whether a render or a
  * job of it would be admitted: {"mode", "rays", "steps_per_ray", "ray_steps",
  * "table_steps", "cost", "seconds" (the render's estimated time on this
- * server), "admitted", "limit": {"name", "value"} or null,
+ * server), "admitted", "limit": {"name", "value", "field"} or null (field: the scene
+ * field to change, "" for the cost as a whole),
  * "job": {"admitted", "limit"}}. NULL with a problem when the scene's stored
  * sky does not exist (a render would refuse it too) or memory runs out. */
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);

@@ -26,7 +26,7 @@ async function estimated(extra) {
   assert.equal(body.limit.name, 'max-cost');
   const est = await (await fetch(`${estimator.url}/v1/estimate?${query(extra)}`)).json();
   assert.equal(est.admitted, false);
-  assert.deepEqual(est.limit, { name: 'max-cost', value: 1 });
+  assert.deepEqual(est.limit, { name: 'max-cost', value: 1, field: '' });
   assert.equal(Number(/x (\d+) steps each/.exec(body.detail)[1]), est.steps_per_ray, 'the refusal quotes the estimate');
   return est.ray_steps;
 }

@@ -50,15 +50,15 @@ describe('/v1/estimate', () => {
         assert.equal(render.status, 200, q);
       } else {
         const p = await expectProblem(render, 422, { type: 'limit-exceeded' });
-        assert.deepEqual(e.limit, p.limit, q);
+        assert.deepEqual(e.limit, { ...p.limit, field: p.field ?? '' }, q);
       }
       await render.arrayBuffer().catch(() => {});
     }
     const e = await estimate('camera.width=300&camera.height=300&mode=direct');
-    assert.deepEqual([e.admitted, e.limit], [false, { name: 'max-cost', value: 5e7 }]);
+    assert.deepEqual([e.admitted, e.limit], [false, { name: 'max-cost', value: 5e7, field: '' }]);
     assert.deepEqual(e.job, { admitted: true, limit: null }, 'a job has the larger budget');
     const big = await estimate('camera.width=600&camera.height=600');
-    assert.deepEqual(big.limit, { name: 'max-pixels', value: 300000 });
+    assert.deepEqual(big.limit, { name: 'max-pixels', value: 300000, field: 'camera.width' });
     assert.equal(big.job.admitted, false);
   });
 
@@ -68,7 +68,7 @@ describe('/v1/estimate', () => {
       const q = 'camera.width=100&camera.height=100&mode=direct';
       const e = await (await fetch(`${slow.url}/v1/estimate?${q}`)).json();
       assert.ok(Math.abs(e.seconds - e.cost * 1e-6 / 2) < 1e-9 * e.seconds, `seconds ${e.seconds}, cost ${e.cost}`);
-      assert.deepEqual(e.limit, { name: 'deadline', value: 1 });
+      assert.deepEqual(e.limit, { name: 'deadline', value: 1, field: '' });
       const t0 = Date.now();
       const p = await expectProblem(await fetch(`${slow.url}/v1/render.png?${q}`), 422, { type: 'limit-exceeded' });
       assert.ok(Date.now() - t0 < 1000, 'refused before any work');

@@ -41,6 +41,11 @@ describe('jobs', () => {
     assert.equal(img.status, 200);
     assert.equal(img.headers.get('content-type'), 'image/png');
     assert.equal(img.headers.get('etag'), done.etag);
+    // what made it, as a render's headers say
+    assert.equal(img.headers.get('content-location'), done.canonical_url);
+    assert.ok(['table', 'direct'].includes(img.headers.get('x-symray-mode')));
+    assert.ok(Number(img.headers.get('x-symray-rays')) > 0);
+    assert.match(img.headers.get('server-timing'), /render;dur=[0-9.]+/);
     assert.deepEqual(pngSize(Buffer.from(await img.arrayBuffer())), { width: 80, height: 45 });
     const again = await fetch(d.url + done.image_url, { headers: { 'If-None-Match': done.etag } });
     assert.equal(again.status, 304);

@@ -33,6 +33,8 @@ typedef struct {
     const char *help;
     int nullable;         /* JSON null allowed (sky.radius: infinity; camera.forward: toward the hole) */
     const char *pattern;  /* STRING: the ECMA-262 pattern a non-empty value matches (the core checks it), or NULL */
+    const char *follows;  /* NUMBER: not given, the value follows this field's (integrator.tau follows rg,
+                             sr_default_tau); given, it is the user's. NULL: a plain default. */
 } sr_param;
 
 size_t sr_param_count(void);
@@ -52,6 +54,11 @@ int sr_param_default_text(const sr_param *p, char *buf, size_t n);
 /* "(0, 179.9]", "[1, 16384]"; for ENUM the choices "a, b, c"; for STRING
  * "at most 63 characters". snprintf semantics. */
 int sr_param_range_text(const sr_param *p, char *buf, size_t n);
+
+/* Does the field hold what the scene would hold had it never been given?
+ * (A following field that was not given; else its text equals the
+ * default's.) The canonical URL leaves such fields out. */
+int sr_param_is_default(const sr_param *p, const sr_scene *s);
 
 /* The field's value as a jansson JSON value (a new reference): unset and
  * non-finite values are null, -0 is written as 0. NULL on allocation
