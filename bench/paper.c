@@ -89,7 +89,7 @@ static const char *step_status_name(sr_step_status s)
     return "?";
 }
 
-/* The initial phase state (NOTES.md) of a ray from the eye at (r0, theta =
+/* The initial phase state (docs/physics.md, §3) of a ray from the eye at (r0, theta =
  * pi/2, phi = 0), heading inward at angle alpha from the outward radial with
  * b = b_c (1 + delta), its orbit plane turned about the x axis by the
  * inclination: n = (cos alpha, sin alpha cos i, sin alpha sin i) in the
