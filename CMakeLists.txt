@@ -37,6 +37,7 @@ find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+find_package(ZLIB REQUIRED) # png_io.c bounds a PNG's image data before libpng inflates it
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
 
@@ -73,7 +74,7 @@ add_library(symray_io STATIC
   src/io/integrators_json.c
   src/io/request.c)
 target_include_directories(symray_io PUBLIC src/io/include PRIVATE src/io)
-target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG)
+target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG ZLIB::ZLIB)
 
 # The render service: the only code that includes microhttpd.h.
 add_library(symray_server STATIC

@@ -1,7 +1,7 @@
 # Unit tests: one executable per module, labelled, each with a timeout.
 function(symray_unit name)
   add_executable(${name} unit/${name}.c)
-  target_link_libraries(${name} PRIVATE symray_io)
+  target_link_libraries(${name} PRIVATE symray_io ZLIB::ZLIB)
   # white-box tests: the private headers of the core and the io layer too
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/src/io)
   add_test(NAME ${name} COMMAND ${name})

@@ -21,9 +21,11 @@
  */
 #include <errno.h>
 #include <png.h>
+#include <zlib.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <limits.h>
 #include <sys/stat.h>
 
 #include "symray_io.h"
@@ -45,6 +47,12 @@
 /* Largest chunk libpng may allocate for metadata on decode (its own default
  * is 8,000,000; set here so the bound does not depend on the build). */
 #define DECODE_CHUNK_MAX (8u << 20)
+/* A PNG is bounded by what its pixels need: its image data at most zlib's
+ * compressBound of the raw rows (even stored, uncompressed blocks fit), its
+ * ancillary chunks (text, ICC profile, ...) at most this many bytes in all,
+ * and at most this many chunks. */
+#define DECODE_ANCILLARY_MAX (1u << 20)
+#define DECODE_MAX_CHUNKS 65536
 
 /* One call's state, shared by the libpng callbacks (error and I/O pointer). */
 typedef struct {
@@ -218,6 +226,121 @@ static int read_pixels(png_structp png, png_bytep *rows, int height, int interla
     return 0;
 }
 
+/* Big-endian 32 bits at p. */
+static unsigned long be32(const uint8_t *p)
+{
+    return (unsigned long)p[0] << 24 | (unsigned long)p[1] << 16 | (unsigned long)p[2] << 8 | p[3];
+}
+
+/* The bytes of filtered image data (a filter byte per row, per Adam7 pass
+ * when interlaced) an IHDR implies; 0 if the header is not one. */
+static unsigned long long raw_image_bytes(const uint8_t *ihdr)
+{
+    unsigned long w = be32(ihdr), h = be32(ihdr + 4);
+    int depth = ihdr[8], type = ihdr[9], interlace = ihdr[12];
+    int channels = type == 0 ? 1 : type == 2 ? 3 : type == 3 ? 1 : type == 4 ? 2 : type == 6 ? 4 : 0;
+    if (!channels || !w || !h || (depth != 1 && depth != 2 && depth != 4 && depth != 8 && depth != 16))
+        return 0;
+    unsigned long long bits = (unsigned long long)channels * depth;
+    if (!interlace)
+        return (unsigned long long)h * (1 + ((unsigned long long)w * bits + 7) / 8);
+    /* Adam7: pass p takes columns x0 + k dx and rows y0 + k dy */
+    static const int x0[7] = {0, 4, 0, 2, 0, 1, 0}, dx[7] = {8, 8, 4, 4, 2, 2, 1};
+    static const int y0[7] = {0, 0, 4, 0, 2, 0, 1}, dy[7] = {8, 8, 8, 4, 4, 2, 2};
+    unsigned long long total = 0;
+    for (int p = 0; p < 7; p++) {
+        unsigned long long cols = w > (unsigned long)x0[p] ? (w - x0[p] + dx[p] - 1) / dx[p] : 0;
+        unsigned long long rows = h > (unsigned long)y0[p] ? (h - y0[p] + dy[p] - 1) / dy[p] : 0;
+        if (cols && rows)
+            total += rows * (1 + (cols * bits + 7) / 8);
+    }
+    return total;
+}
+
+/* The checks made before libpng sees the data, all on the bytes as they
+ * are: every chunk's claimed length must fit in what follows it (libpng
+ * would otherwise allocate what a text chunk claims, up to 2 GiB for a
+ * 41-byte file); the chunks are few and their metadata small; the image
+ * data is no larger than its pixels can compress to and inflates to
+ * exactly the size its header implies, never more (libpng inflates past
+ * the last row to check the stream's end: 4 GiB of zeros behind a 64x32
+ * image cost seconds of CPU). Inflating stops one byte past that size. */
+static sr_status check_chunks(const uint8_t *data, size_t len, const char *F, sr_error *err)
+{
+    const uint8_t *ihdr = NULL;
+    unsigned long long idat = 0, ancillary = 0;
+    size_t chunks = 0;
+    for (size_t at = 8; at + 8 <= len; chunks++) {
+        unsigned long n = be32(data + at);
+        if (n > len - at - 8 || len - at - 8 - n < 4)
+            return sr_fail(err, SR_ERR_FORMAT, F,
+                           "not a readable PNG: a chunk at byte %zu claims %lu bytes, %zu remain", at, n,
+                           len - at - 8);
+        const uint8_t *type = data + at + 4;
+        if (chunks >= DECODE_MAX_CHUNKS)
+            return sr_fail(err, SR_ERR_LIMIT, F, "the PNG has more than %d chunks", DECODE_MAX_CHUNKS);
+        if (memcmp(type, "IHDR", 4) == 0 && n == 13)
+            ihdr = data + at + 8;
+        else if (memcmp(type, "IDAT", 4) == 0)
+            idat += n;
+        else if (type[0] & 0x20) /* lower-case first letter: ancillary */
+            ancillary += n;
+        if (memcmp(type, "IEND", 4) == 0)
+            break;
+        at += 12 + n;
+    }
+    if (ancillary > DECODE_ANCILLARY_MAX)
+        return sr_fail(err, SR_ERR_LIMIT, F, "the PNG's ancillary chunks hold %llu bytes; at most %u are kept",
+                       ancillary, DECODE_ANCILLARY_MAX);
+    unsigned long long raw = ihdr ? raw_image_bytes(ihdr) : 0;
+    if (!raw)
+        return SR_OK; /* libpng reports the missing or bad header in its words */
+    if (raw > (unsigned long long)ULONG_MAX / 2)
+        return sr_fail(err, SR_ERR_LIMIT, F, "the PNG's image is too large");
+    unsigned long long bound = compressBound((uLong)raw) + 64;
+    if (idat > bound)
+        return sr_fail(err, SR_ERR_LIMIT, F,
+                       "the PNG's image data is %llu bytes, more than its pixels can take (%llu)", idat, bound);
+
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    if (inflateInit(&z) != Z_OK)
+        return sr_fail(err, SR_ERR_MEMORY, F, "out of memory checking the PNG's image data");
+    unsigned char sink[16384];
+    unsigned long long out = 0;
+    int zr = Z_OK;
+    sr_status st = SR_OK;
+    for (size_t at = 8; at + 8 <= len && zr != Z_STREAM_END && st == SR_OK;) {
+        unsigned long n = be32(data + at);
+        if (memcmp(data + at + 4, "IEND", 4) == 0)
+            break;
+        if (memcmp(data + at + 4, "IDAT", 4) == 0) {
+            z.next_in = (Bytef *)(data + at + 8);
+            z.avail_in = (uInt)n;
+            while (z.avail_in > 0 && zr != Z_STREAM_END) {
+                z.next_out = sink;
+                z.avail_out = sizeof sink;
+                zr = inflate(&z, Z_NO_FLUSH);
+                out += sizeof sink - z.avail_out;
+                if (zr != Z_OK && zr != Z_STREAM_END && zr != Z_BUF_ERROR) {
+                    st = sr_fail(err, SR_ERR_FORMAT, F, "corrupt PNG image data: %s", z.msg ? z.msg : "zlib error");
+                    break;
+                }
+                if (out > raw) {
+                    st = sr_fail(err, SR_ERR_FORMAT, F,
+                                 "the PNG's image data inflates beyond the %llu bytes its header implies", raw);
+                    break;
+                }
+                if (zr == Z_BUF_ERROR && z.avail_out != 0)
+                    break; /* needs the next chunk's input */
+            }
+        }
+        at += 12 + n;
+    }
+    inflateEnd(&z);
+    return st;
+}
+
 sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long max_pixels,
                              float **rgb, int *width, int *height, sr_error *err) {
     const char *F = "sky.image";
@@ -230,21 +353,9 @@ sr_status sr_png_decode_rgbf(const uint8_t *data, size_t len, int max_side, long
     if (!data || len < 8 || png_sig_cmp(data, 0, 8) != 0)
         return sr_fail(err, SR_ERR_FORMAT, F, "the data is not a PNG file (no PNG signature)");
 
-    /* Every chunk's claimed length must fit in the bytes that follow it:
-     * libpng would otherwise allocate (and zero) what a text chunk claims,
-     * up to 2 GiB for a 41-byte file, before it finds the data missing (its
-     * chunk_malloc_max limit is a benign error, a warning when reading). */
-    for (size_t at = 8; at + 8 <= len;) {
-        unsigned long n = (unsigned long)data[at] << 24 | (unsigned long)data[at + 1] << 16 |
-                          (unsigned long)data[at + 2] << 8 | data[at + 3];
-        if (n > len - at - 8 || len - at - 8 - n < 4)
-            return sr_fail(err, SR_ERR_FORMAT, F,
-                                "not a readable PNG: a chunk at byte %zu claims %lu bytes, %zu remain", at, n,
-                                len - at - 8);
-        if (memcmp(data + at + 4, "IEND", 4) == 0)
-            break;
-        at += 12 + n;
-    }
+    sr_status checked = check_chunks(data, len, F, err);
+    if (checked != SR_OK)
+        return checked;
 
     png_ctx ctx = {.data = data, .len = len};
     png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, on_error, on_warning);

@@ -2,6 +2,7 @@
  * Catalogue loader. Reference PNGs are written here with libpng itself; the
  * catalogue test reads Debian's xplanet file when it is installed. */
 #include <png.h>
+#include <zlib.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -298,6 +299,83 @@ TEST(png_truncated_file_is_refused) {
 }
 
 /* 16-bit samples come back as value / 65535: the file's own encoding. */
+/* A hand-built 8-bit RGB PNG: its rows (filter 0, grey 0x40) deflated with
+ * `extra` zero bytes after them, and an ancillary chunk of `note` bytes. */
+static membuf hand_png(int w, int h, size_t extra, size_t note) {
+    size_t raw_len = (size_t)h * (1 + 3 * (size_t)w) + extra;
+    uint8_t *raw = calloc(raw_len, 1);
+    for (int j = 0; j < h; j++) memset(raw + (size_t)j * (1 + 3 * w) + 1, 0x40, 3 * (size_t)w);
+    uLongf zlen = compressBound((uLong)raw_len);
+    uint8_t *z = malloc(zlen);
+    compress2(z, &zlen, raw, (uLong)raw_len, 9);
+    free(raw);
+    membuf b = {.cap = 8 + 25 + (note + 12) + (zlen + 12) + 12};
+    b.p = malloc(b.cap);
+    static const uint8_t sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    memcpy(b.p, sig, 8);
+    b.len = 8;
+    uint8_t ihdr[13] = {0};
+    put32(ihdr, (uint32_t)w);
+    put32(ihdr + 4, (uint32_t)h);
+    ihdr[8] = 8;
+    ihdr[9] = 2;
+    const struct { const char *type; const uint8_t *data; size_t n; } chunks[] = {
+        {"IHDR", ihdr, 13}, {"zzZz", NULL, note}, {"IDAT", z, zlen}, {"IEND", NULL, 0}};
+    for (size_t c = 0; c < 4; c++) {
+        if (c == 1 && note == 0) continue;
+        uint8_t *at = b.p + b.len;
+        put32(at, (uint32_t)chunks[c].n);
+        memcpy(at + 4, chunks[c].type, 4);
+        if (chunks[c].data) memcpy(at + 8, chunks[c].data, chunks[c].n);
+        else memset(at + 8, 'x', chunks[c].n);
+        put32(at + 8 + chunks[c].n, crc32_png(at + 4, 4 + chunks[c].n));
+        b.len += 12 + chunks[c].n;
+    }
+    free(z);
+    return b;
+}
+
+TEST(png_that_inflates_past_its_rows_is_refused_without_inflating_it_all) {
+    membuf ok = hand_png(64, 32, 0, 0);
+    float *rgb = NULL;
+    int w, h;
+    sr_error err;
+    CHECK(sr_png_decode_rgbf(ok.p, ok.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_OK && w == 64 && h == 32);
+    CHECK(rgb && fabsf(rgb[0] - 0x40 / 255.0f) < 1e-6f);
+    free(rgb);
+    free(ok.p);
+    /* 256 MiB of zeros behind 32 rows: a 250 KB file, more image data than
+     * 64 x 32 pixels can ever need, refused on its size alone */
+    membuf bomb = hand_png(64, 32, (size_t)256 << 20, 0);
+    CHECK(bomb.len < 1u << 20);
+    rgb = NULL;
+    CHECK(sr_png_decode_rgbf(bomb.p, bomb.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
+    CHECK(err.kind == SR_ERR_LIMIT && strstr(err.message, "more than its pixels can take") != NULL);
+    CHECK(rgb == NULL);
+    free(bomb.p);
+    /* 4 MiB of zeros: small enough compressed to pass that, refused once
+     * inflating passes the 32 rows' 6176 bytes */
+    membuf small = hand_png(64, 32, (size_t)4 << 20, 0);
+    CHECK(sr_png_decode_rgbf(small.p, small.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
+    CHECK(err.kind == SR_ERR_FORMAT && strstr(err.message, "inflates beyond the 6176 bytes") != NULL);
+    if (err.kind != SR_ERR_FORMAT) fprintf(stderr, "  got %s: %s\n", sr_error_kind_name(err.kind), err.message);
+    free(small.p);
+}
+
+TEST(png_whose_metadata_dwarfs_its_pixels_is_refused) {
+    membuf padded = hand_png(1, 1, 0, (size_t)2 << 20); /* a 1x1 image with 2 MiB of ancillary chunk */
+    float *rgb = NULL;
+    int w, h;
+    sr_error err;
+    CHECK(sr_png_decode_rgbf(padded.p, padded.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_EINVAL);
+    CHECK(err.kind == SR_ERR_LIMIT && strstr(err.message, "ancillary") != NULL);
+    free(padded.p);
+    membuf note = hand_png(1, 1, 0, 1000); /* a small comment is fine */
+    CHECK(sr_png_decode_rgbf(note.p, note.len, 4096, 1 << 24, &rgb, &w, &h, &err) == SR_OK);
+    free(rgb);
+    free(note.p);
+}
+
 TEST(png_16_bit_decodes_to_its_own_values) {
     const uint16_t v[2 * 3 * 3] = {0, 65535, 32768, 1234, 4321, 60000, 1, 2, 3,
                                    65535, 0, 0, 0, 65535, 0, 0, 0, 65535};
@@ -507,6 +585,8 @@ int main(void) {
     RUN(png_too_many_pixels_refused_naming_the_limit);
     RUN(png_garbage_is_refused);
     RUN(png_truncated_file_is_refused);
+    RUN(png_that_inflates_past_its_rows_is_refused_without_inflating_it_all);
+    RUN(png_whose_metadata_dwarfs_its_pixels_is_refused);
     RUN(png_16_bit_decodes_to_its_own_values);
     RUN(png_gamma_chunk_does_not_change_samples);
     RUN(png_gray_expands_to_equal_rgb);
