@@ -79,6 +79,7 @@ target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig:
 # The render service: the only code that includes microhttpd.h.
 add_library(symray_server STATIC
   src/server/config.c
+  src/server/auth.c
   src/server/problem.c
   src/server/util.c
   src/server/cpus.c

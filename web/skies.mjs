@@ -1,14 +1,17 @@
 /* skies.mjs — stored skies: the list GET /v1/skies gives (offered to the
  * sky.image field), and uploading a panorama as a sky (PUT
- * /v1/skies/{name}; JPEG and WebP converted to PNG here first). Owns the
- * upload box and what the service said about its storage.
+ * /v1/skies/{name} with the operator's bearer token; JPEG and WebP
+ * converted to PNG here first). Owns the upload box and what the service
+ * said about its storage. The token is kept for this tab only
+ * (sessionStorage), never in the URL or the page's saved state.
  * Must not: judge a name by any rule but the pattern /openapi.json gives.
  */
 import { $, el, idOf } from './dom.mjs';
 import { params, skyNamePattern } from './params.mjs';
 import { problemOf } from './problems.mjs';
 
-let skies = { storage: false, stored: [] };
+let skies = { storage: false, uploads: false, stored: [] };
+const TOKEN_KEY = 'symray.upload-token';
 
 /* Reads GET /v1/skies: offers the stored names to the sky.image field and
  * turns the upload box off when the service stores none. */
@@ -17,12 +20,13 @@ export async function loadSkies() {
     const res = await fetch('v1/skies');
     if (!res.ok) throw new Error(`HTTP ${res.status}`);
     const j = await res.json();
-    skies = { storage: !!j.storage, stored: j.stored || [] };
-  } catch (e) { skies = { storage: false, stored: [] }; }
+    skies = { storage: !!j.storage, uploads: !!j.uploads, stored: j.stored || [] };
+  } catch (e) { skies = { storage: false, uploads: false, stored: [] }; }
   const box = $('#sky-upload-box');
   if (box) {
-    box.querySelectorAll('input, button').forEach(x => { x.disabled = !skies.storage; });
-    if (!skies.storage) $('#sky-upload-status').textContent = 'This server stores no skies (start it with --data-dir DIR to allow uploads).';
+    box.querySelectorAll('input, button').forEach(x => { x.disabled = !skies.uploads; });
+    if (!skies.uploads)
+      $('#sky-upload-status').textContent = 'Uploads are off on this server (its operator starts it with --data-dir and --admin-token-file to allow them).';
   }
   const input = document.getElementById(idOf('sky.image'));
   if (!input) return;
@@ -47,6 +51,10 @@ export function uploadWidget(stored) {
   const name = el('input', { type: 'text', id: 'sky-name', autocomplete: 'off', spellcheck: 'false',
     pattern: skyNamePattern ? skyNamePattern.source.replace(/^\^|\$$/g, '') : undefined,
     placeholder: 'my-panorama', 'aria-describedby': 'sky-upload-status' });
+  const token = el('input', { type: 'password', id: 'sky-token', autocomplete: 'off', spellcheck: 'false',
+    placeholder: 'the operator\'s upload token', 'aria-describedby': 'sky-upload-status',
+    value: sessionStorage.getItem(TOKEN_KEY) || '' });
+  token.addEventListener('change', () => sessionStorage.setItem(TOKEN_KEY, token.value));
   const btn = el('button', { type: 'button', id: 'sky-upload', text: 'Upload' });
   const status = el('span', { class: 'help', id: 'sky-upload-status', role: 'status',
     text: 'An equirectangular panorama (2:1, longitude across, the +z pole at the top); PNG, or JPEG/WebP converted to PNG here.' });
@@ -54,16 +62,17 @@ export function uploadWidget(stored) {
     const f = file.files && file.files[0];
     if (f && !name.value) name.value = suggestedName(f);
   });
-  btn.addEventListener('click', () => uploadSky(file, name, status, btn, stored));
+  btn.addEventListener('click', () => uploadSky(file, name, token, status, btn, stored));
   box.append(
     el('div', { class: 'field' }, el('label', { for: 'sky-file' }, el('span', { class: 'name', text: 'Upload a panorama' })), file),
+    el('div', { class: 'field' }, el('label', { for: 'sky-token' }, el('span', { class: 'name', text: 'Upload token' })), token),
     el('div', { class: 'field' }, el('label', { for: 'sky-name' }, el('span', { class: 'name', text: 'Store it as' })),
       el('div', { class: 'inputs' }, name, btn)),
     status);
   return box;
 }
 
-async function uploadSky(file, name, status, btn, stored) {
+async function uploadSky(file, name, token, status, btn, stored) {
   const f = file.files && file.files[0];
   if (!f) { status.textContent = 'Choose an image file first.'; return; }
   if (skyNamePattern && !skyNamePattern.test(name.value)) {
@@ -75,10 +84,14 @@ async function uploadSky(file, name, status, btn, stored) {
   status.textContent = 'Uploading…';
   try {
     const body = f.type === 'image/png' ? f : await toPng(f);
-    const res = await fetch('v1/skies/' + encodeURIComponent(name.value), { method: 'PUT', headers: { 'Content-Type': 'image/png' }, body });
+    sessionStorage.setItem(TOKEN_KEY, token.value);
+    const res = await fetch('v1/skies/' + encodeURIComponent(name.value),
+      { method: 'PUT', headers: { 'Content-Type': 'image/png', Authorization: `Bearer ${token.value.trim()}` }, body });
     if (!res.ok) {
       const p = await problemOf(res);
-      status.textContent = `Not stored: ${p.detail || p.title}`;
+      status.textContent = res.status === 401 ? 'Not stored: the upload token is missing or wrong (ask the server\'s operator).'
+        : `Not stored: ${p.detail || p.title}`;
+      if (res.status === 401) token.focus();
       return;
     }
     status.textContent = `Stored as “${name.value}”.`;

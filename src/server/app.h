@@ -29,6 +29,7 @@ typedef struct srv_app {
     srv_skies *skies;
     srv_jobs *jobs;
     srv_metrics *metrics;
+    struct srv_auth *auth;  /* --admin-token-file's credentials; NULL: none, writes are off */
     struct sr_table_cache *tables; /* deflection tables shared by every render (mode table) */
     sem_t uploads;     /* sky uploads being received */
     char *openapi;     /* the generated document, made once at start */

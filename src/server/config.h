@@ -49,6 +49,10 @@ typedef struct {
     long sky_max_side;
     long sky_max_pixels;
     long max_skies;
+    long sky_store_bytes;    /* every stored sky together */
+    long sky_quota_bytes;    /* the skies of one credential; 0: the store's */
+    char admin_token_file[PATH_MAX];
+    long metrics_public;     /* 0 / 1 */
     long uploads;            /* concurrent sky uploads */
     long max_trace_states;
     double drain;            /* seconds to finish in-flight requests on SIGTERM */

@@ -21,6 +21,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "auth.h"
 #include "cpus.h"
 #include "jobs.h"
 #include "openapi.h"
@@ -59,7 +60,16 @@ static int app_start(srv_app *app)
     size_t n_labels = srv_route_labels(&labels);
     srv_problem pb = {0};
     srv_sky_limits lim = {.max_bytes = app->cfg.sky_max_bytes, .max_side = (int)app->cfg.sky_max_side,
-                          .max_pixels = app->cfg.sky_max_pixels, .max_skies = app->cfg.max_skies};
+                          .max_pixels = app->cfg.sky_max_pixels, .max_skies = app->cfg.max_skies,
+                          .store_bytes = app->cfg.sky_store_bytes,
+                          .quota_bytes = app->cfg.sky_quota_bytes > 0 ? app->cfg.sky_quota_bytes
+                                                                      : app->cfg.sky_store_bytes};
+    sr_error err = {0};
+    app->auth = auth_load(app->cfg.admin_token_file, &err);
+    if (!app->auth && app->cfg.admin_token_file[0]) {
+        fprintf(stderr, "symray: %s\n", err.message);
+        return -1;
+    }
     app->metrics = metrics_new(labels, n_labels);
     app->cache = cache_new((size_t)app->cfg.cache_bytes);
     app->skies = skies_open(app->cfg.data_dir, &lim, &pb);
@@ -94,6 +104,7 @@ static void app_stop(srv_app *app)
     metrics_free(app->metrics);
     sr_table_cache_free(app->tables); /* every render has released its table by now */
     free(app->openapi);
+    auth_free(app->auth);
     sem_destroy(&app->uploads);
 }
 
@@ -252,6 +263,11 @@ int symray_serve_main(int argc, char **argv)
     fprintf(stderr, "symray: %d render slots x %d threads (usable CPUs %s); %.0f ns per ray-step (%s); data dir %s\n",
             app->slots, app->threads, app->cpus_why, app->seconds_per_step * 1e9,
             app->cfg.seconds_per_step > 0 ? "--seconds-per-step" : "measured", app->cfg.data_dir[0] ? app->cfg.data_dir : "(none: sky uploads off)");
+    if (app->auth && skies_enabled(app->skies))
+        fprintf(stderr, "symray: sky uploads on for %zu credential%s (--admin-token-file)\n", auth_count(app->auth),
+                auth_count(app->auth) == 1 ? "" : "s");
+    else
+        fprintf(stderr, "symray: sky uploads off (%s)\n", app->auth ? "no --data-dir" : "no --admin-token-file");
     fprintf(stderr, "symray: listening on http://%s%s%s:%u/\n", ipv6 ? "[" : "", app->cfg.bind, ipv6 ? "]" : "",
             port);
 

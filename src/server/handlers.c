@@ -296,7 +296,15 @@ enum MHD_Result h_job_image(srv_request *r)
 
 /* --------------------------------------------------------------- skies */
 
-enum MHD_Result h_skies(srv_request *r) { return reply_json(r, 200, skies_list_json(r->app->skies), NULL); }
+/* The sky list, and whether uploads are on here (a store and credentials):
+ * the page asks for a token, or says they are off. */
+enum MHD_Result h_skies(srv_request *r)
+{
+    json_t *o = skies_list_json(r->app->skies);
+    if (o)
+        json_object_set_new(o, "uploads", json_boolean(r->app->auth && skies_enabled(r->app->skies)));
+    return reply_json(r, 200, o, NULL);
+}
 
 enum MHD_Result h_sky_get(srv_request *r)
 {
@@ -326,8 +334,8 @@ enum MHD_Result h_sky_put(srv_request *r)
     srv_problem pb;
     int created;
     json_t *info;
-    if (skies_put(r->app->skies, r->param, (const uint8_t *)(r->body ? r->body : ""), r->body_len, &created, &info,
-                  &pb) != 0)
+    if (skies_put(r->app->skies, r->param, (const uint8_t *)(r->body ? r->body : ""), r->body_len, r->credential,
+                  &created, &info, &pb) != 0)
         return problem(r, &pb);
     const char *url = json_string_value(json_object_get(info, "url"));
     char location[96];

@@ -16,6 +16,10 @@
 
 typedef enum { BODY_NONE, BODY_JSON, BODY_PNG } srv_body_kind;
 
+/* Who may call a route: anyone; a holder of an --admin-token-file
+ * credential (stored skies change); or the same, unless --metrics-public. */
+typedef enum { ACCESS_ANYONE = 0, ACCESS_ADMIN, ACCESS_METRICS } srv_access;
+
 struct srv_request;
 typedef enum MHD_Result (*srv_handler)(struct srv_request *r);
 
@@ -34,6 +38,7 @@ typedef struct srv_route {
     srv_body_kind body;
     const char *body_schema; /* BODY_JSON: its schema in /openapi.json ("Scene", "TraceRequest") */
     int scene_query;         /* 1: the query parameters are a scene's dotted paths (/openapi.json lists them) */
+    srv_access access;       /* who may call it */
     int (*precheck)(const struct srv_request *r, srv_problem *pb); /* before the body is read; may be NULL */
     const char *summary;  /* one line, for /openapi.json */
     const char *produces; /* success content type */
@@ -52,6 +57,7 @@ typedef struct srv_request {
     char path[512];           /* the URL path (decoded), for the log */
     char param[SRV_PARAM_MAX];/* the {segment} of the pattern */
     char client[64];          /* peer address */
+    char credential[40];      /* the label of the credential the request presented ("" for none) */
     int fd;                   /* peer socket */
     char *body;               /* BODY_JSON / BODY_PNG, NUL-terminated */
     size_t body_len, body_cap, body_max;

@@ -28,6 +28,7 @@ static const char *const reject_names[REJECT_COUNT] = {
     [REJECT_LIMIT] = "limit",         [REJECT_BODY] = "body_too_large",
     [REJECT_DEADLINE] = "deadline",   [REJECT_CLIENT_GONE] = "client_gone",
     [REJECT_DRAINING] = "draining",   [REJECT_JOBS_FULL] = "jobs_full",
+    [REJECT_UNAUTHORIZED] = "unauthorized",
 };
 
 struct srv_metrics {

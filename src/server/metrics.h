@@ -19,6 +19,7 @@ typedef enum {
     REJECT_CLIENT_GONE, /* the client disconnected; the render was cancelled */
     REJECT_DRAINING,    /* 503: shutting down */
     REJECT_JOBS_FULL,   /* 503: job table full */
+    REJECT_UNAUTHORIZED, /* 401: a write or /metrics without a valid credential */
     REJECT_COUNT
 } srv_reject;
 

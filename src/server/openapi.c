@@ -199,7 +199,13 @@ static json_t *limits(const srv_app *app)
     return list;
 }
 
-static json_t *operation(const srv_route *rt, const sr_scene *defaults)
+/* Does the route need a credential on this server (its access rule with --metrics-public)? */
+static int needs_credential(const srv_app *app, const srv_route *rt)
+{
+    return rt->access == ACCESS_ADMIN || (rt->access == ACCESS_METRICS && !app->cfg.metrics_public);
+}
+
+static json_t *operation(const srv_app *app, const srv_route *rt, const sr_scene *defaults)
 {
     json_t *op = json_pack("{s:s}", "summary", rt->summary);
     char code[8];
@@ -218,6 +224,16 @@ static json_t *operation(const srv_route *rt, const sr_scene *defaults)
             json_object_set_new(one, "content", json_pack("{s:{}}", rt->produces));
         snprintf(code, sizeof code, "%u", m->status);
         json_object_set_new(responses, code, one);
+    }
+    if (needs_credential(app, rt)) {
+        json_object_set_new(op, "security", json_pack("[{s:[]}]", "bearer"));
+        json_object_set_new(responses, "401", json_pack("{s:s, s:O}", "description",
+                                                        "no valid bearer token (WWW-Authenticate: Bearer)", "content",
+                                                        json_object_get(problem, "content")));
+        json_object_set_new(responses, "403", json_pack("{s:s, s:O}", "description",
+                                                        "not offered by this server (no --admin-token-file, or no "
+                                                        "--data-dir for skies)",
+                                                        "content", json_object_get(problem, "content")));
     }
     json_object_set_new(op, "responses", responses);
     json_t *params = json_array();
@@ -272,7 +288,7 @@ char *openapi_build(const srv_app *app)
         }
         char method[16];
         lower(rt->method, method, sizeof method);
-        json_t *op = operation(rt, &defaults);
+        json_t *op = operation(app, rt, &defaults);
         if (strcmp(path, "/{file}") == 0) {
             json_object_set_new(op, "parameters", json_pack("[{s:s, s:s, s:b, s:{s:s}}]", "name", "file", "in", "path",
                                                             "required", 1, "schema", "type", "string"));
@@ -282,11 +298,14 @@ char *openapi_build(const srv_app *app)
         json_object_set_new(item, method, op);
     }
     json_t *doc = json_pack(
-        "{s:s, s:{s:s, s:s, s:s}, s:o, s:{s:{s:o, s:o, s:o}}, s:o}", "openapi", "3.1.0", "info", "title",
-        "symray", "version", SYMRAY_VERSION, "description",
+        "{s:s, s:{s:s, s:s, s:s}, s:o, s:{s:{s:o, s:o, s:o}, s:{s:{s:s, s:s, s:s}}}, s:o}", "openapi", "3.1.0",
+        "info", "title", "symray", "version", SYMRAY_VERSION, "description",
         "Renders what an observer sees near a Schwarzschild black hole. Errors are RFC 9457 problems.", "paths",
         paths, "components", "schemas", "Scene", scene_schema(&defaults), "TraceRequest", trace_schema(&defaults),
-        "Problem", problem_schema(), "x-symray-limits", limits(app));
+        "Problem", problem_schema(), "securitySchemes", "bearer", "type", "http", "scheme", "bearer", "description",
+        "a token of the server's --admin-token-file (Authorization: Bearer TOKEN): storing and deleting skies, "
+        "and /metrics unless --metrics-public",
+        "x-symray-limits", limits(app));
     char *text = doc ? json_dumps(doc, JSON_COMPACT | JSON_ENSURE_ASCII | JSON_REAL_PRECISION(15)) : NULL;
     json_decref(doc);
     return text;

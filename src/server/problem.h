@@ -29,6 +29,8 @@ typedef enum {
     PB_INVALID_SKY_NAME,       /* 422: an upload's name breaks the sky-name rule */
     PB_NOT_PNG,                /* 422: an upload that is not a PNG */
     PB_INVALID_PNG,            /* 422: a PNG that does not decode, or is over the sky limits */
+    PB_UNAUTHORIZED,           /* 401 (+ WWW-Authenticate: Bearer): a write or /metrics without a valid credential */
+    PB_FORBIDDEN,              /* 403: uploads (or /metrics) are not configured on this server */
     PB_BODY_TOO_LARGE,         /* 413 */
     PB_UNSUPPORTED_MEDIA_TYPE, /* 415 */
     PB_NOT_FOUND,              /* 404 */
@@ -40,7 +42,6 @@ typedef enum {
     PB_DRAINING,               /* 503: the server is shutting down */
     PB_OUT_OF_MEMORY,          /* 503 */
     PB_DEADLINE,               /* 504: a render ran past --deadline (named in limit) */
-    PB_STORAGE_OFF,            /* 501: sky storage is not configured */
     PB_STORAGE_FULL,           /* 507: --max-skies stored skies */
     PB_IO_ERROR,               /* 500 */
     PB_INTERNAL,               /* 500: a bug; the detail says where */

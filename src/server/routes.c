@@ -14,6 +14,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "auth.h"
 #include "handlers.h"
 #include "util.h"
 
@@ -27,7 +28,7 @@ static const srv_route routes[] = {
      .summary = "Liveness: 200 while the process answers; renders nothing"},
     {.method = "GET", .pattern = "/readyz", .handler = h_readyz, .produces = JSON, .success = 200,
      .summary = "Readiness: 503 while shutting down"},
-    {.method = "GET", .pattern = "/metrics", .handler = h_metrics, .success = 200,
+    {.method = "GET", .pattern = "/metrics", .handler = h_metrics, .success = 200, .access = ACCESS_METRICS,
      .produces = "text/plain; version=0.0.4", .summary = "Prometheus metrics"},
     {.method = "GET", .pattern = "/openapi.json", .handler = h_openapi, .produces = JSON, .success = 200,
      .summary = "This document, generated from the parameter and settings tables"},
@@ -61,10 +62,12 @@ static const srv_route routes[] = {
     {.method = "GET", .pattern = "/v1/skies/{name}", .handler = h_sky_get, .produces = "image/png",
      .success = 200, .summary = "A stored sky image as uploaded", .more = {NOT_MODIFIED}},
     {.method = "PUT", .pattern = "/v1/skies/{name}", .handler = h_sky_put, .body = BODY_PNG, .produces = JSON,
+     .access = ACCESS_ADMIN,
      .precheck = h_sky_put_check,
      .success = 201, .summary = "Store an equirectangular PNG as sky NAME (201 new, 200 replaced)",
      .more = {{200, "an existing sky NAME was replaced", 0}}},
     {.method = "DELETE", .pattern = "/v1/skies/{name}", .handler = h_sky_delete, .success = 204,
+     .access = ACCESS_ADMIN,
      .summary = "Delete stored sky NAME"},
     {.method = "GET", .pattern = "/*", .handler = h_static, .produces = "text/html", .success = 200,
      .summary = "The web page: / is index.html, other paths are files of --web-dir"},
@@ -297,6 +300,44 @@ static enum MHD_Result preflight(srv_request *r, const char *allow)
     return reply_empty(r, 204, h);
 }
 
+/* The route's access rule: 0 to go on, or queues 403 (not offered here:
+ * no credentials, or no sky store) or 401 + WWW-Authenticate (no valid
+ * bearer token), before any body is read. */
+static int check_access(srv_request *r, enum MHD_Result *result)
+{
+    const srv_app *app = r->app;
+    const srv_access need = r->route->access;
+    if (need == ACCESS_ANYONE || (need == ACCESS_METRICS && app->cfg.metrics_public))
+        return 0;
+    srv_problem pb;
+    if (!app->auth || (need == ACCESS_ADMIN && !skies_enabled(app->skies))) {
+        if (need == ACCESS_METRICS)
+            problem_set(&pb, PB_FORBIDDEN, "", "/metrics is off on this server: start it with --admin-token-file "
+                                                 "FILE (then send its token) or --metrics-public 1");
+        else
+            problem_set(&pb, PB_FORBIDDEN, "", "sky uploads are off on this server: it needs --data-dir DIR and "
+                                                 "--admin-token-file FILE");
+        *result = reply_problem(r, &pb, NULL);
+        return -1;
+    }
+    const char *label = NULL;
+    srv_auth_result a = auth_check(app->auth, request_header(r, MHD_HTTP_HEADER_AUTHORIZATION), &label);
+    if (a == AUTH_OK) {
+        snprintf(r->credential, sizeof r->credential, "%s", label);
+        return 0;
+    }
+    metrics_reject(app->metrics, REJECT_UNAUTHORIZED);
+    problem_set(&pb, PB_UNAUTHORIZED, "Authorization",
+                a == AUTH_MISSING ? "%s %s needs a credential: Authorization: Bearer TOKEN (a token of --admin-token-file)"
+                                  : "%s %s: the bearer token matches no credential of this server",
+                r->route->method, r->route->pattern);
+    const srv_header h[] = {{"WWW-Authenticate", a == AUTH_MISSING ? "Bearer realm=\"symray\""
+                                                                   : "Bearer realm=\"symray\", error=\"invalid_token\""},
+                            {NULL, NULL}};
+    *result = reply_problem(r, &pb, h);
+    return -1;
+}
+
 static enum MHD_Result first_call(srv_request *r, const char *url)
 {
     char allow[160];
@@ -321,6 +362,8 @@ static enum MHD_Result first_call(srv_request *r, const char *url)
         return reply_problem(r, &pb, NULL);
     }
     enum MHD_Result result = MHD_YES;
+    if (check_access(r, &result) != 0)
+        return result;
     if (r->route->body != BODY_NONE && check_body_headers(r, &result) != 0)
         return result;
     return MHD_YES;

@@ -24,6 +24,8 @@
 /* Decoded image skies kept for reuse (each can be hundreds of MB of floats). */
 #define SKY_KEEP_DECODED 2
 #define TMP_PREFIX ".tmp-"
+/* NAME.owner beside NAME.png holds the label of the credential that stored it. */
+#define OWNER_SUFFIX ".owner"
 
 struct srv_sky_ref {
     atomic_int refs;
@@ -32,6 +34,7 @@ struct srv_sky_ref {
 
 typedef struct {
     char name[64];
+    char owner[40]; /* the label of the credential that stored it ("" for skies from before credentials) */
     uint64_t hash;
     long bytes;
     int width, height;
@@ -178,6 +181,25 @@ static int read_all(const char *path, uint8_t **data, size_t *len)
     return 0;
 }
 
+/* The owner sidecar's path. */
+static void owner_path(const srv_skies *s, const char *name, char *out, size_t cap)
+{
+    snprintf(out, cap, "%s/%s" OWNER_SUFFIX, s->dir, name);
+}
+
+static void read_owner(const srv_skies *s, const char *name, char *owner, size_t cap)
+{
+    char path[PATH_MAX + 128];
+    owner_path(s, name, path, sizeof path);
+    owner[0] = '\0';
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return;
+    if (fgets(owner, (int)cap, f))
+        owner[strcspn(owner, "\r\n")] = '\0';
+    fclose(f);
+}
+
 /* Hashes every NAME.png in the directory; removes stale temporary files. */
 static int scan(srv_skies *s, srv_problem *pb)
 {
@@ -211,6 +233,7 @@ static int scan(srv_skies *s, srv_problem *pb)
             e->hash = srv_fnv1a(SRV_FNV_SEED, data, len);
             e->bytes = (long)len;
             png_dimensions(data, len, &e->width, &e->height);
+            read_owner(s, name, e->owner, sizeof e->owner);
         }
         free(data);
     }
@@ -396,8 +419,8 @@ int skies_acquire(srv_skies *s, const sr_scene *scene, srv_sky_ref **ref, uint64
 
 static int storage_off(srv_problem *pb)
 {
-    return problem_set(pb, PB_STORAGE_OFF, "",
-                       "this server stores no skies (start it with --data-dir DIR)");
+    return problem_set(pb, PB_FORBIDDEN, "", "sky uploads are off on this server: it stores no skies (start it "
+                                             "with --data-dir DIR and --admin-token-file FILE)");
 }
 
 static int bad_name(const char *name, srv_problem *pb)
@@ -457,31 +480,33 @@ int skies_check_name(const srv_skies *s, const char *name, srv_problem *pb)
     return srv_sky_name_ok(name) ? 0 : bad_name(name, pb);
 }
 
-/* Refuses a PNG whose chunk lengths claim more bytes than the file has.
- * libpng allocates (and zeroes) an ancillary chunk's declared length before
- * it finds the file short — 41 bytes claiming a 2 GiB tEXt cost 15 s and
- * 2 GB of RSS — and treats its own chunk-size limit as a mere warning. */
-static int chunks_fit(const uint8_t *data, size_t len, char *why, size_t cap)
+/* Bytes stored now, in all and by owner (the lock held). */
+static void usage_locked(const srv_skies *s, const char *owner, const char *except, long *all, long *mine)
 {
-    size_t pos = sizeof png_signature;
-    while (pos + 8 <= len) {
-        uint32_t n = (uint32_t)data[pos] << 24 | (uint32_t)data[pos + 1] << 16 | (uint32_t)data[pos + 2] << 8 |
-                     data[pos + 3];
-        size_t left = len - pos - 8;
-        if (n > 0x7fffffffu || (size_t)n + 4 > left) {
-            snprintf(why, cap, "chunk \"%c%c%c%c\" at byte %zu claims %lu bytes; the file has %zu after it",
-                     data[pos + 4] & 0x7f, data[pos + 5] & 0x7f, data[pos + 6] & 0x7f, data[pos + 7] & 0x7f, pos,
-                     (unsigned long)n, left < 4 ? 0 : left - 4);
-            return 0;
-        }
-        if (memcmp(data + pos + 4, "IEND", 4) == 0)
-            return 1;
-        pos += 12 + (size_t)n;
+    *all = *mine = 0;
+    for (size_t i = 0; i < s->n; i++) {
+        if (except && strcmp(s->entries[i].name, except) == 0)
+            continue; /* the sky a PUT replaces */
+        *all += s->entries[i].bytes;
+        if (owner && strcmp(s->entries[i].owner, owner) == 0)
+            *mine += s->entries[i].bytes;
     }
-    return 1; /* short or no IEND: libpng says "truncated" */
 }
 
-int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, int *created,
+static int write_owner(const srv_skies *s, const char *name, const char *owner)
+{
+    char path[PATH_MAX + 128], tmp[PATH_MAX + 160];
+    owner_path(s, name, path, sizeof path);
+    snprintf(tmp, sizeof tmp, "%s/" TMP_PREFIX "%s" OWNER_SUFFIX, s->dir, name);
+    char text[48];
+    int n = snprintf(text, sizeof text, "%s\n", owner ? owner : "");
+    unlink(tmp);
+    if (write_file(tmp, (const uint8_t *)text, (size_t)n) != 0)
+        return -1;
+    return rename(tmp, path);
+}
+
+int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, const char *owner, int *created,
               json_t **info, srv_problem *pb)
 {
     *created = 0;
@@ -495,12 +520,8 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
     if (len < sizeof png_signature || memcmp(data, png_signature, sizeof png_signature) != 0)
         return problem_set(pb, PB_NOT_PNG, "body", "the body does not start with the PNG signature");
 
-    char why[160];
-    if (!chunks_fit(data, len, why, sizeof why))
-        return problem_set(pb, PB_INVALID_PNG, "body", "not a readable PNG: %s", why);
-
-    /* Decode once (limits checked by the io layer before it decodes) so a
-     * stored sky is known to render. */
+    /* Decode once (the io layer bounds the file by what its pixels need and
+     * checks the limits before it decodes) so a stored sky is known to render. */
     float *rgb = NULL;
     int w = 0, h = 0;
     sr_error err = {0};
@@ -517,11 +538,23 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
     pthread_mutex_lock(&s->lock);
     int exists = find(s, name) != NULL;
     size_t count = s->n;
+    long all, mine;
+    usage_locked(s, owner, name, &all, &mine);
     pthread_mutex_unlock(&s->lock);
     if (!exists && (long)count >= s->lim.max_skies)
         return problem_limit(pb, PB_STORAGE_FULL, "name", "max-skies", (double)s->lim.max_skies,
                              "the sky store is full (%zu skies; --max-skies %ld): delete one first", count,
                              s->lim.max_skies);
+    if (all + (long)len > s->lim.store_bytes)
+        return problem_limit(pb, PB_STORAGE_FULL, "body", "sky-store-bytes", (double)s->lim.store_bytes,
+                             "the stored skies hold %ld bytes; with this one (%zu) they would pass the store's "
+                             "%ld (--sky-store-bytes): delete one first",
+                             all, len, s->lim.store_bytes);
+    if (mine + (long)len > s->lim.quota_bytes)
+        return problem_limit(pb, PB_STORAGE_FULL, "body", "sky-quota-bytes", (double)s->lim.quota_bytes,
+                             "the skies credential %s stored hold %ld bytes; with this one (%zu) they would pass its "
+                             "quota of %ld (--sky-quota-bytes)",
+                             owner ? owner : "-", mine, len, s->lim.quota_bytes);
 
     char tmp[PATH_MAX + 128], final[PATH_MAX + 128];
     snprintf(tmp, sizeof tmp, "%s/" TMP_PREFIX "%s-%ld-%u.png", s->dir, name, (long)getpid(),
@@ -536,6 +569,10 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
         rc = problem_set(pb, PB_IO_ERROR, "", "cannot store the sky: %s", strerror(errno));
         unlink(tmp);
     } else {
+        /* after the sky itself: a crash between the two leaves a sky that
+         * counts against the store but no credential's quota, never an owner
+         * without its sky */
+        write_owner(s, name, owner);
         sync_dir(s->dir);
         pthread_mutex_lock(&s->lock);
         entry *e = find(s, name);
@@ -549,6 +586,7 @@ int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, i
             e->bytes = (long)len;
             e->width = w;
             e->height = h;
+            snprintf(e->owner, sizeof e->owner, "%s", owner ? owner : "");
             *info = entry_json(e);
         } else {
             rc = problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
@@ -576,6 +614,9 @@ int skies_delete(srv_skies *s, const char *name, srv_problem *pb)
     } else if (unlink(path) != 0 && errno != ENOENT) {
         rc = problem_set(pb, PB_IO_ERROR, "", "cannot delete the sky: %s", strerror(errno));
     } else {
+        char owner[PATH_MAX + 128];
+        owner_path(s, name, owner, sizeof owner);
+        unlink(owner);
         drop(s, e);
     }
     pthread_mutex_unlock(&s->lock);
@@ -644,5 +685,10 @@ json_t *skies_list_json(srv_skies *s)
             json_array_append_new(stored, items[i]);
         free(items);
     }
-    return json_pack("{s:b, s:o, s:o}", "storage", skies_enabled(s), "builtin", builtin, "stored", stored);
+    pthread_mutex_lock(&s->lock);
+    long all, mine;
+    usage_locked(s, NULL, NULL, &all, &mine);
+    pthread_mutex_unlock(&s->lock);
+    return json_pack("{s:b, s:o, s:o, s:I, s:I}", "storage", skies_enabled(s), "builtin", builtin, "stored", stored,
+                     "store_bytes", (json_int_t)all, "store_limit", (json_int_t)s->lim.store_bytes);
 }

@@ -17,10 +17,12 @@
 #include "symray_io.h"
 
 typedef struct {
-    long max_bytes;  /* upload size */
-    int max_side;    /* width or height, checked before decoding */
-    long max_pixels; /* width x height, checked before decoding */
-    long max_skies;  /* stored skies */
+    long max_bytes;   /* upload size */
+    int max_side;     /* width or height, checked before decoding */
+    long max_pixels;  /* width x height, checked before decoding */
+    long max_skies;   /* stored skies */
+    long store_bytes; /* every stored sky's bytes together */
+    long quota_bytes; /* the stored bytes of the skies one credential stored */
 } srv_sky_limits;
 
 typedef struct srv_skies srv_skies;
@@ -46,8 +48,10 @@ const sr_sky *sky_ref_sky(const srv_sky_ref *r);
 void sky_ref_release(srv_sky_ref *r); /* NULL is a no-op */
 
 /* Stores a PNG under name after checking the name, the PNG signature and
- * the limits (before decoding) and decoding it once. *created = 1 if new. */
-int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, int *created,
+ * the limits (before decoding) and decoding it once, for the credential
+ * owner (its label: the store quota and the owner's quota count it).
+ * *created = 1 if new. */
+int skies_put(srv_skies *s, const char *name, const uint8_t *data, size_t len, const char *owner, int *created,
               json_t **info, srv_problem *pb);
 int skies_delete(srv_skies *s, const char *name, srv_problem *pb);
 /* What skies_put checks first, so an upload can be refused before it is read. */
@@ -57,7 +61,8 @@ int skies_check_name(const srv_skies *s, const char *name, srv_problem *pb);
 int skies_open_file(srv_skies *s, const char *name, int *fd, size_t *size, uint64_t *hash,
                     srv_problem *pb);
 
-/* {"storage": bool, "builtin": [...], "stored": [{name, bytes, width, height, etag, url}]} */
+/* {"storage": bool, "builtin": [...], "stored": [{name, bytes, width, height, etag, url}],
+ * "store_bytes": used, "store_limit": --sky-store-bytes} */
 json_t *skies_list_json(srv_skies *s);
 
 #endif

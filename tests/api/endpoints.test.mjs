@@ -5,7 +5,7 @@ import { mkdirSync, rmSync, symlinkSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { expectProblem, fastQuery, getJson, rawRequest, startDaemon, tempDir } from './helpers.mjs';
+import { ADMIN, expectProblem, fastQuery, getJson, rawRequest, startDaemon, tempDir } from './helpers.mjs';
 
 let d, web;
 
@@ -231,10 +231,18 @@ describe('GET /openapi.json', () => {
 });
 
 describe('GET /metrics', () => {
+  test('needs a credential: 401 with WWW-Authenticate without one or with a wrong one', async () => {
+    const none = await expectProblem(await fetch(d.url + '/metrics'), 401, { type: 'unauthorized' });
+    assert.equal(none.field, 'Authorization');
+    const wrong = await fetch(d.url + '/metrics', { headers: { Authorization: 'Bearer not-the-token-0123456789' } });
+    assert.match(wrong.headers.get('www-authenticate'), /^Bearer realm="symray", error="invalid_token"/);
+    await expectProblem(wrong, 401, { type: 'unauthorized' });
+  });
+
   test('is Prometheus text with requests by route and status', async () => {
     await (await fetch(d.url + '/healthz')).text();
     await (await fetch(d.url + '/v1/nope')).text();
-    const res = await fetch(d.url + '/metrics');
+    const res = await fetch(d.url + '/metrics', { headers: ADMIN });
     assert.equal(res.status, 200);
     assert.match(res.headers.get('content-type'), /^text\/plain; version=0\.0\.4/);
     const text = await res.text();

@@ -11,10 +11,10 @@ import net from 'node:net';
 import path from 'node:path';
 import { describe, test } from 'node:test';
 
-import { getJson, makePng, pngSize, startDaemon, tempDir } from './helpers.mjs';
+import { ADMIN, ADMIN_TOKEN, getJson, makePng, pngSize, startDaemon, tempDir } from './helpers.mjs';
 
 const put = (url, name, body) =>
-  fetch(`${url}/v1/skies/${name}`, { method: 'PUT', headers: { 'Content-Type': 'image/png' }, body });
+  fetch(`${url}/v1/skies/${name}`, { method: 'PUT', headers: { 'Content-Type': 'image/png', ...ADMIN }, body });
 
 // Opens a raw PUT of `body`, sends `fraction` of it, and resolves once that much is written.
 function startUpload(url, name, body, fraction) {
@@ -23,7 +23,7 @@ function startUpload(url, name, body, fraction) {
   sock.on('error', () => {});
   const n = Math.floor(body.length * fraction);
   return new Promise(resolve => sock.on('connect', () => {
-    sock.write(`PUT /v1/skies/${name} HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\nContent-Length: ${body.length}\r\n\r\n`);
+    sock.write(`PUT /v1/skies/${name} HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer ${ADMIN_TOKEN}\r\nContent-Type: image/png\r\nContent-Length: ${body.length}\r\n\r\n`);
     sock.write(body.subarray(0, n), () => resolve(sock));
   }));
 }
@@ -34,6 +34,10 @@ function startUpload(url, name, body, fraction) {
 function checkStore(dataDir, allowed, { allowTmp = false } = {}) {
   const files = readdirSync(path.join(dataDir, 'skies')).filter(f => !(allowTmp && f.startsWith('.tmp-')));
   for (const f of files) {
+    if (f.endsWith('.owner')) { /* who stored a sky: a label line */
+      assert.match(readFileSync(path.join(dataDir, 'skies', f), 'latin1'), /^[A-Za-z0-9_-]*\n$/, f);
+      continue;
+    }
     assert.match(f, /^[A-Za-z0-9][A-Za-z0-9_-]*\.png$/, `unexpected file in the sky store: ${f}`);
     const bytes = readFileSync(path.join(dataDir, 'skies', f));
     pngSize(bytes); // a PNG signature and header
@@ -101,7 +105,8 @@ describe('SIGKILL and the sky store', () => {
       const stale = path.join(dataDir, 'skies', `.tmp-keep-99999-0.png`);
       writeFileSync(stale, newSky.subarray(0, newSky.length >> 1));
       d = await startDaemon([], { dataDir, keepDataDir: true });
-      assert.deepEqual(checkStore(dataDir, { keep: [oldSky] }), ['keep.png'], 'the stale temporary file is removed at start');
+      assert.deepEqual(checkStore(dataDir, { keep: [oldSky] }).filter(f => !f.endsWith('.owner')), ['keep.png'],
+        'the stale temporary file is removed at start');
       assert.deepEqual(await listed(d.url), ['keep']);
       assert.equal((await fetch(`${d.url}/v1/skies/.tmp-keep-99999-0`)).status, 404);
       outcomes.push('stale .tmp-* file: removed at start, never listed');

@@ -5,7 +5,7 @@
 // bodies, read and write small PNGs. Uses only node's standard library.
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
-import { mkdtempSync, rmSync } from 'node:fs';
+import { mkdtempSync, rmSync, writeFileSync } from 'node:fs';
 import net from 'node:net';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
@@ -22,14 +22,26 @@ export function tempDir(prefix = 'symray-api-') {
   return mkdtempSync(path.join(tmpdir(), prefix));
 }
 
+// The credential every daemon started here accepts (--admin-token-file),
+// and the header that presents it: writes and /metrics need it.
+export const ADMIN_TOKEN = 'symray-test-admin-token-0123456789';
+export const ADMIN = { Authorization: `Bearer ${ADMIN_TOKEN}` };
+
 // Starts the daemon; resolves once it prints "symray: listening on http://HOST:PORT/".
+// It gets a token file holding ADMIN_TOKEN unless args name one.
 // Admission's seconds per ray-step is pinned (1e-10 s unless args set it):
 // measured at start it would follow the machine's load, and a test would
 // not know whether a render is refused up front or runs.
 export async function startDaemon(args = [], { dataDir = tempDir(), keepDataDir = false } = {}) {
   const [exe, ...pre] = serveCommand();
   const pin = args.some(a => String(a).startsWith('--seconds-per-step')) ? [] : ['--seconds-per-step', '1e-10'];
-  const child = spawn(exe, [...pre, '--bind', '127.0.0.1', '--port', '0', '--data-dir', dataDir, ...pin, ...args],
+  let tokens = [];
+  if (!args.some(a => String(a).startsWith('--admin-token-file'))) {
+    const file = path.join(mkdtempSync(path.join(tmpdir(), 'symray-token-')), 'tokens');
+    writeFileSync(file, `admin ${ADMIN_TOKEN}\n`, { mode: 0o600 });
+    tokens = ['--admin-token-file', file];
+  }
+  const child = spawn(exe, [...pre, '--bind', '127.0.0.1', '--port', '0', '--data-dir', dataDir, ...pin, ...tokens, ...args],
     { stdio: ['ignore', 'ignore', 'pipe'] });
   let stderr = '';
   child.stderr.setEncoding('utf8');
@@ -90,7 +102,7 @@ export function postJson(url, body, headers = {}) {
 }
 
 export async function metric(url, name) {
-  const text = await (await fetch(url + '/metrics')).text();
+  const text = await (await fetch(url + '/metrics', { headers: ADMIN })).text();
   const line = text.split('\n').find(l => !l.startsWith('#') && l.split(' ')[0] === name);
   return line === undefined ? undefined : Number(line.split(' ').pop());
 }

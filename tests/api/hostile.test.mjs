@@ -13,7 +13,7 @@ import net from 'node:net';
 import { after, before, describe, test } from 'node:test';
 import zlib from 'node:zlib';
 
-import { PROBLEM_PREFIX, makePng, startDaemon } from './helpers.mjs';
+import { ADMIN, PROBLEM_PREFIX, makePng, startDaemon } from './helpers.mjs';
 
 const RSS_BOUND_MB = 64;
 const CONNECTION_TIMEOUT_S = 1; // the slow-client rows dribble slower than this
@@ -41,8 +41,9 @@ function request(method, path, { headers = {}, body, contentLength, chunked = fa
 
 const json = (method, path, body, headers = {}) =>
   request(method, path, { headers: { 'Content-Type': 'application/json', ...headers }, body });
-const png = (name, body, headers = {}) =>
-  request('PUT', `/v1/skies/${name}`, { headers: { 'Content-Type': 'image/png', ...headers }, body });
+// Sky writes present the test credential, so the checks behind it are reached.
+const png = (name, body, headers = {}, contentLength = undefined) =>
+  request('PUT', `/v1/skies/${name}`, { headers: { 'Content-Type': 'image/png', ...ADMIN, ...headers }, body, contentLength });
 const get = path => request('GET', path);
 
 // Sends bytes (all at once, or in `dribble` pieces `everyMs` apart); resolves
@@ -178,10 +179,10 @@ const rows = [
   { name: 'json: 10 MB body (Content-Length)', bytes: json('POST', '/v1/render', bigJson), status: [413, null], field: 'body' },
   { name: 'json: 10 MB body (chunked)', bytes: request('POST', '/v1/trace', { headers: { 'Content-Type': 'application/json' }, body: bigJson, chunked: true }), status: [413, null], field: 'body' },
   { name: 'json: 10 MB announced, Expect: 100-continue', bytes: request('POST', '/v1/render', { headers: { 'Content-Type': 'application/json', Expect: '100-continue' }, contentLength: TEN_MB }), status: 413, field: 'body' },
-  { name: 'sky: 100 MB announced, Expect: 100-continue', bytes: request('PUT', '/v1/skies/huge', { headers: { 'Content-Type': 'image/png', Expect: '100-continue' }, contentLength: 100 * TEN_MB }), status: 413, field: 'body' },
+  { name: 'sky: 100 MB announced, Expect: 100-continue', bytes: png('huge', undefined, { Expect: '100-continue' }, 100 * TEN_MB), status: 413, field: 'body' },
   { name: 'sky: 10 MB of zeros', bytes: png('zeros', Buffer.alloc(TEN_MB)), status: 422, field: 'body' },
   { name: 'json: Content-Length 4096, 20 bytes sent, then close', bytes: request('POST', '/v1/render', { headers: { 'Content-Type': 'application/json' }, body: '{"camera":{"fov":60}', contentLength: 4096 }), closeAfterMs: 300, status: null },
-  { name: 'sky: Content-Length 1 MB, 100 bytes sent, then close', bytes: request('PUT', '/v1/skies/cut', { headers: { 'Content-Type': 'image/png' }, body: okSky.subarray(0, 100), contentLength: 1 << 20 }), closeAfterMs: 300, status: null },
+  { name: 'sky: Content-Length 1 MB, 100 bytes sent, then close', bytes: png('cut', okSky.subarray(0, 100), {}, 1 << 20), closeAfterMs: 300, status: null },
   { name: 'json: body shorter than its JSON (Content-Length 5)', bytes: request('POST', '/v1/render', { headers: { 'Content-Type': 'application/json' }, body: '{"cam', contentLength: 5 }), status: 400 },
   { name: 'json: empty body to /v1/render', bytes: json('POST', '/v1/render', ''), status: 400 },
   { name: 'json: empty body to /v1/trace', bytes: json('POST', '/v1/trace', ''), status: 400 },
@@ -203,7 +204,7 @@ const rows = [
   { name: 'sky: PUT /v1/skies/%2e%2e', bytes: png('%2e%2e', okSky), status: 422, field: 'name' },
   { name: 'sky: PUT /v1/skies/..%2f..%2fetc', bytes: png('..%2f..%2fetc', okSky), status: 404 },
   { name: 'sky: PUT /v1/skies/abc%00evil (NUL)', bytes: png('abc%00evil', okSky), status: 422, field: 'name' },
-  { name: 'sky: DELETE /v1/skies/%2fetc%2fpasswd', bytes: request('DELETE', '/v1/skies/%2fetc%2fpasswd'), status: 404 },
+  { name: 'sky: DELETE /v1/skies/%2fetc%2fpasswd', bytes: request('DELETE', '/v1/skies/%2fetc%2fpasswd', { headers: ADMIN }), status: 404 },
   { name: 'sky: GET /v1/skies/x%00 (NUL)', bytes: get('/v1/skies/x%00'), status: 404 },
   { name: 'scene: sky.image=../../etc/passwd', bytes: get(Q + 'sky.kind=image&sky.image=../../etc/passwd'), status: 422, field: 'sky.image' },
   { name: 'scene: sky.image=/etc/passwd', bytes: get(Q + 'sky.kind=image&sky.image=%2fetc%2fpasswd'), status: 422, field: 'sky.image' },

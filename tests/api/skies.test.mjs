@@ -6,7 +6,7 @@ import { existsSync, readdirSync } from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { expectProblem, getJson, makePng, rawRequest, startDaemon, tempDir, waitFor } from './helpers.mjs';
+import { ADMIN, ADMIN_TOKEN, expectProblem, getJson, makePng, rawRequest, startDaemon, tempDir, waitFor } from './helpers.mjs';
 
 let d, dataDir;
 before(async () => {
@@ -18,7 +18,7 @@ after(async () => { assert.equal((await d.stop()).code, 0); });
 
 const sky = (r, g, b) => makePng(64, 32, (x, y) => [(x * 4 + r) & 255, (y * 8 + g) & 255, b]);
 const put = (name, body, type = 'image/png') =>
-  fetch(`${d.url}/v1/skies/${name}`, { method: 'PUT', headers: { 'Content-Type': type }, body });
+  fetch(`${d.url}/v1/skies/${name}`, { method: 'PUT', headers: { 'Content-Type': type, ...ADMIN }, body });
 const renderWith = (name, extra = {}) =>
   fetch(`${d.url}/v1/render.png?camera.width=32&camera.height=18&integrator.method=exact&sky.kind=image&sky.image=${name}`, extra);
 
@@ -59,7 +59,7 @@ describe('sky images', () => {
     assert.equal(created.status, 201, await created.clone().text());
     assert.ok(existsSync(path.join(dataDir, 'skies', 'm31.v2.png')));
     assert.equal((await renderWith('m31.v2')).status, 200);
-    assert.equal((await fetch(`${d.url}/v1/skies/m31.v2`, { method: 'DELETE' })).status, 204);
+    assert.equal((await fetch(`${d.url}/v1/skies/m31.v2`, { method: 'DELETE', headers: ADMIN })).status, 204);
     const bad = await expectProblem(await put('a..b', sky(0, 0, 0)), 422, { type: 'invalid-sky-name', field: 'name' });
     const { body: api } = await getJson(d.url + '/openapi.json');
     const pattern = api.paths['/v1/skies/{name}'].put.parameters.find(p => p.name === 'name').schema.pattern;
@@ -71,17 +71,17 @@ describe('sky images', () => {
 
   test('DELETE removes a sky (204); then it is unknown to scenes (422) and to GET (404)', async () => {
     assert.equal((await put('gone', sky(1, 2, 3))).status, 201);
-    assert.equal((await fetch(`${d.url}/v1/skies/gone`, { method: 'DELETE' })).status, 204);
+    assert.equal((await fetch(`${d.url}/v1/skies/gone`, { method: 'DELETE', headers: ADMIN })).status, 204);
     assert.ok(!existsSync(path.join(dataDir, 'skies', 'gone.png')));
     await expectProblem(await renderWith('gone'), 422, { type: 'unknown-sky', field: 'sky.image' });
     await expectProblem(await fetch(`${d.url}/v1/skies/gone`), 404);
-    await expectProblem(await fetch(`${d.url}/v1/skies/gone`, { method: 'DELETE' }), 404);
+    await expectProblem(await fetch(`${d.url}/v1/skies/gone`, { method: 'DELETE', headers: ADMIN }), 404);
   });
 
   test('bad uploads: name, content type, signature, size and dimensions are checked', async () => {
     for (const name of ['-dash', '.hidden', 'a..b', 'x'.repeat(64), 'a%20b'])
       await expectProblem(await put(name, sky(0, 0, 0)), 422, { type: 'invalid-sky-name' });
-    const dots = await rawRequest(d.url, 'PUT /v1/skies/.. HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\n' +
+    const dots = await rawRequest(d.url, `PUT /v1/skies/.. HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer ${ADMIN_TOKEN}\r\nContent-Type: image/png\r\n` +
       'Content-Length: 3\r\nConnection: close\r\n\r\nabc');
     assert.match(dots, /^HTTP\/1\.1 422/);
     await expectProblem(await put('..%2Fetc', sky(0, 0, 0)), 404); // two segments: no such route
@@ -100,7 +100,7 @@ describe('sky images', () => {
 
   test('an upload cut off mid-body leaves no file', async () => {
     const png = makePng(200, 100, (x, y) => [x & 255, y & 255, (x * y) & 255]);
-    const head = `PUT /v1/skies/cutoff HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\nContent-Length: ${png.length}\r\n\r\n`;
+    const head = `PUT /v1/skies/cutoff HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer ${ADMIN_TOKEN}\r\nContent-Type: image/png\r\nContent-Length: ${png.length}\r\n\r\n`;
     const reply = await rawRequest(d.url, Buffer.concat([Buffer.from(head), png.subarray(0, png.length >> 1)]),
       { closeAfterMs: 200 });
     assert.equal(reply, '');
@@ -122,13 +122,14 @@ describe('sky images', () => {
     assert.deepEqual(Buffer.from(await res.arrayBuffer()), Buffer.from(before));
   });
 
-  test('without --data-dir there is no storage: PUT is 501, image scenes 422', async () => {
+  test('without --data-dir there is no storage: PUT is 403, image scenes 422', async () => {
     const d2 = await startDaemon(['--data-dir', '']);
     try {
       const { body } = await getJson(d2.url + '/v1/skies');
       assert.equal(body.storage, false);
-      const res = await fetch(`${d2.url}/v1/skies/x`, { method: 'PUT', headers: { 'Content-Type': 'image/png' }, body: sky(0, 0, 0) });
-      await expectProblem(res, 501, { type: 'storage-off' });
+      assert.equal(body.uploads, false);
+      const res = await fetch(`${d2.url}/v1/skies/x`, { method: 'PUT', headers: { 'Content-Type': 'image/png', ...ADMIN }, body: sky(0, 0, 0) });
+      await expectProblem(res, 403, { type: 'forbidden' });
       await expectProblem(await fetch(`${d2.url}/v1/render.png?sky.kind=image&sky.image=x`), 422, { field: 'sky.image' });
     } finally {
       assert.equal((await d2.stop()).code, 0);

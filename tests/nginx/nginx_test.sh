@@ -43,7 +43,7 @@ fail() { echo "FAIL: $*" >&2; for f in "$TMP"/*.err "$TMP"/log/error.log; do [ -
 # A replica on a free port (--port 0); its port comes from its listening line.
 start_replica() { # name
   mkdir -p "$TMP/$1"
-  "$SYMRAY" serve --bind 127.0.0.1 --port 0 --data-dir "$TMP/$1" --web-dir "" --renders-per-client 64 \
+  "$SYMRAY" serve --bind 127.0.0.1 --port 0 --data-dir "$TMP/$1" --web-dir "" --renders-per-client 64 --metrics-public 1 \
     >"$TMP/$1.out" 2>"$TMP/$1.err" &
   PIDS+=($!)
   eval "PID_$1=$!"

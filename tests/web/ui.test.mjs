@@ -37,10 +37,15 @@ const skip = why || false;
 let daemon, base, dataDir, browser, page;
 const consoleErrors = [];
 
+/* The operator's upload token, in the daemon's --admin-token-file. */
+const UPLOAD_TOKEN = 'symray-web-test-token-0123456789';
+
 /* Starts the daemon on a free port and reads its URL from stderr. */
 function startDaemon() {
   dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'symray-web-data-'));
-  const args = ['--bind', '127.0.0.1', '--port', '0', '--web-dir', WEB_DIR, '--data-dir', dataDir];
+  fs.writeFileSync(path.join(dataDir, 'tokens'), `operator ${UPLOAD_TOKEN}\n`);
+  const args = ['--bind', '127.0.0.1', '--port', '0', '--web-dir', WEB_DIR, '--data-dir', dataDir,
+    '--admin-token-file', path.join(dataDir, 'tokens')];
   const serve = path.basename(SERVE) === 'symray' ? [SERVE, 'serve', ...args] : [SERVE, ...args];
   daemon = spawn(serve[0], serve.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
   let log = '';
@@ -338,10 +343,14 @@ test('dragging the image looks around, and the keyboard zooms', { skip }, async 
   assert.equal(Number(await value('#f-view-yaw')), 0);
 });
 
-test('a panorama uploaded from the page becomes the sky', { skip }, async () => {
+test('a panorama uploaded from the page becomes the sky, once the page has the upload token', { skip }, async () => {
   const before = await imageState();
   await page.setInputFiles('#sky-file', { name: 'test-sky.png', mimeType: 'image/png', buffer: makePng(128, 64) });
   await page.fill('#sky-name', 'test-sky');
+  await page.fill('#sky-token', 'not-the-token-0123456789');
+  await page.click('#sky-upload');
+  await page.waitForFunction(() => /token is missing or wrong/.test(document.querySelector('#sky-upload-status').textContent), null, { timeout: 15000 });
+  await page.fill('#sky-token', UPLOAD_TOKEN);
   await page.click('#sky-upload');
   await page.waitForFunction(() => /Stored/.test(document.querySelector('#sky-upload-status').textContent), null, { timeout: 15000 });
   await nextImage(before.src);
@@ -389,8 +398,9 @@ test('a diagnostic output is traced per pixel and the page says why', { skip }, 
 });
 
 test('the page logged no console errors', { skip }, () => {
-  /* The deliberate 422s above are answers the page shows, not errors, but
-   * chromium logs every failed resource load: only those may appear. */
-  const real = consoleErrors.filter(e => !/status of 422/.test(e));
+  /* The deliberate 422s and the upload with a wrong token (401) above are
+   * answers the page shows, not errors, but chromium logs every failed
+   * resource load: only those may appear. */
+  const real = consoleErrors.filter(e => !/status of (422|401)/.test(e));
   assert.deepEqual(real, []);
 });
