@@ -570,6 +570,18 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     }
 }
 
+void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, uint8_t *rgb8)
+{
+    canvas w = {rgb8, scene->camera.width, scene->camera.height, 0, 0, 0, 0};
+    sr_scene_window(scene, &w.ox, &w.oy, &w.cw, &w.ch);
+    if (scene->output == SR_OUTPUT_ORDER)
+        draw_legend(&w, orders);
+    else if (scene->output == SR_OUTPUT_STATUS)
+        draw_status_legend(&w, reasons);
+    else if (scene->output >= SR_OUTPUT_STEPS)
+        draw_scale_legend(&w, scene->output);
+}
+
 sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, const sr_render_control *ctl,
                     sr_render_stats *stats, sr_error *err)
 {
@@ -605,7 +617,6 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
 
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
-    const int order_map = scene->output == SR_OUTPUT_ORDER;
     const int diag = scene->output >= SR_OUTPUT_STEPS; /* mode direct: sr_scene_effective_mode */
     int rows_done = 0, cancelled = 0;
 
@@ -646,13 +657,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
                 cancelled = 1;
             }
     }
-    const canvas cv = {rgb8, c.cam.width, c.cam.height, c.x0, c.y0, c.cw, c.ch};
-    if (order_map)
-        draw_legend(&cv, orders);
-    else if (scene->output == SR_OUTPUT_STATUS)
-        draw_status_legend(&cv, reasons);
-    else if (diag)
-        draw_scale_legend(&cv, scene->output);
+    if (!(ctl && ctl->skip_legend))
+        sr_render_legend(scene, orders, reasons, rgb8);
     if (c.table && built) { /* the rays this render traced are the table's */
         rays += info.rays;
         steps += info.steps;
@@ -671,6 +677,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->table_error = c.mode != SR_MODE_TABLE ? NAN : c.table ? info.error : 0.0;
         stats->table_nodes = c.table ? info.nodes : 0;
         stats->table_cached = c.table != NULL && !built;
+        stats->orders = orders;
+        stats->reasons = reasons;
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))

@@ -1,14 +1,17 @@
-/* admit.c — slots (a POSIX semaphore), the queue count, per-client counts
- * and the watchdog (admit.h). One mutex guards the lists and counts; the
- * semaphore is waited on outside it. Must not: block while holding the
- * mutex, or touch a socket it was not given.
+/* admit.c — the slot scheduler, per-client counts and the watchdog
+ * (admit.h). One mutex guards the free-slot count, the two queues (renders
+ * and traces first, in arrival order; then job pieces, round robin across
+ * clients), the per-client counts and the watched tickets; a waiter sleeps
+ * on a condition until the scheduler grants it a slot. Must not: block while
+ * holding the mutex (except on its conditions), grant a job piece while a
+ * render waits, or touch a socket it was not given.
  */
 #define _GNU_SOURCE
 #include "admit.h"
 
 #include <errno.h>
+#include <math.h>
 #include <pthread.h>
-#include <semaphore.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,20 +26,29 @@
 typedef struct {
     char client[64];
     int count;
+    unsigned long served; /* when a piece of this client's last ran (the scheduler's clock) */
 } client_count;
 
+/* One request or job piece waiting for a slot. */
+typedef struct waiter {
+    struct waiter *next;
+    srv_ticket *t;
+    int granted;
+} waiter;
+
 struct srv_admit {
-    sem_t slots;
-    int n_slots, queue_depth, per_client;
+    int n_slots, free_slots, queue_depth, per_client;
     double queue_wait;
     pthread_mutex_t lock;
     pthread_cond_t wake; /* the watchdog sleeps on it */
-    pthread_cond_t turn; /* queued renders wait on it for their turn */
-    int running, queued, draining, stopping;
+    pthread_cond_t turn; /* waiters sleep on it; broadcast when a slot is granted or a ticket cancelled */
+    int running, queued, queued_pieces, draining, stopping;
+    unsigned long clock; /* counts granted pieces, for round robin */
     client_count *clients;
     size_t n_clients, cap_clients;
     srv_ticket *watched; /* tickets queued or holding a slot */
-    struct waiter *wait_head, *wait_tail; /* the queue, oldest first */
+    waiter *fg_head, *fg_tail; /* renders and traces, oldest first */
+    waiter *bg;                /* job pieces */
     pthread_t watchdog;
 };
 
@@ -59,6 +71,8 @@ static void cancel_locked(srv_ticket *t, srv_cancel_reason why)
     __atomic_store_n(&t->cancel, 1, __ATOMIC_RELEASE);
 }
 
+static void wake_waiters(srv_admit *a) { pthread_cond_broadcast(&a->turn); }
+
 static void *watchdog_main(void *arg)
 {
     srv_admit *a = arg;
@@ -68,7 +82,7 @@ static void *watchdog_main(void *arg)
         for (srv_ticket *t = a->watched; t; t = t->next) {
             if (t->cancel)
                 continue;
-            if (t->has_slot && now > t->deadline)
+            if (t->deadline > 0 && now > t->deadline) /* since it first ran: job pieces between slots too */
                 cancel_locked(t, CANCEL_DEADLINE);
             else if (t->fd >= 0 && peer_gone(t->fd))
                 cancel_locked(t, CANCEL_CLIENT_GONE);
@@ -91,19 +105,14 @@ srv_admit *admit_new(int slots, int queue_depth, double queue_wait, int per_clie
     srv_admit *a = calloc(1, sizeof *a);
     if (!a)
         return NULL;
-    a->n_slots = slots;
+    a->n_slots = a->free_slots = slots;
     a->queue_depth = queue_depth;
     a->queue_wait = queue_wait;
     a->per_client = per_client;
-    if (sem_init(&a->slots, 0, (unsigned)slots) != 0) {
-        free(a);
-        return NULL;
-    }
     pthread_mutex_init(&a->lock, NULL);
     pthread_cond_init(&a->wake, NULL);
     pthread_cond_init(&a->turn, NULL);
     if (pthread_create(&a->watchdog, NULL, watchdog_main, a) != 0) {
-        sem_destroy(&a->slots);
         pthread_mutex_destroy(&a->lock);
         pthread_cond_destroy(&a->wake);
         pthread_cond_destroy(&a->turn);
@@ -122,7 +131,6 @@ void admit_free(srv_admit *a)
     pthread_cond_signal(&a->wake);
     pthread_mutex_unlock(&a->lock);
     pthread_join(a->watchdog, NULL);
-    sem_destroy(&a->slots);
     pthread_mutex_destroy(&a->lock);
     pthread_cond_destroy(&a->wake);
     pthread_cond_destroy(&a->turn);
@@ -185,6 +193,8 @@ int admit_client(srv_admit *a, srv_ticket *t, srv_problem *pb)
 
 static void watch_locked(srv_admit *a, srv_ticket *t)
 {
+    if (t->watched)
+        return;
     t->prev = NULL;
     t->next = a->watched;
     if (a->watched)
@@ -209,12 +219,10 @@ static void unwatch_locked(srv_admit *a, srv_ticket *t)
 
 static int busy(srv_admit *a, srv_problem *pb, const char *why)
 {
-    problem_set(pb, PB_BUSY, "", "%s (%d slots, queue of %d)", why, a->n_slots,
-                a->queue_depth);
-    return -1;
+    return problem_set(pb, PB_BUSY, "", "%s (%d slots, queue of %d)", why, a->n_slots, a->queue_depth);
 }
 
-/* Realtime now + seconds (seconds <= a few slices), for sem_timedwait. */
+/* Realtime now + seconds, for pthread_cond_timedwait. */
 static void slice_deadline(struct timespec *ts, double seconds)
 {
     clock_gettime(CLOCK_REALTIME, ts);
@@ -223,58 +231,85 @@ static void slice_deadline(struct timespec *ts, double seconds)
     ts->tv_nsec = ns % 1000000000L;
 }
 
-/* One render waiting for a slot: the queue is FIFO and only its head waits
- * on the semaphore, so a client that just finished cannot barge ahead of
- * the renders that were already waiting. */
-typedef struct waiter {
-    struct waiter *next;
-} waiter;
-
-static void unqueue_locked(srv_admit *a, waiter *me)
+static void unlink_waiter(waiter **head, waiter **tail, waiter *w)
 {
-    waiter **pp = &a->wait_head;
-    while (*pp && *pp != me)
-        pp = &(*pp)->next;
-    if (*pp)
-        *pp = me->next;
-    a->wait_tail = NULL;
-    for (waiter *w = a->wait_head; w; w = w->next)
-        a->wait_tail = w;
-    a->queued--;
-    pthread_cond_broadcast(&a->turn); /* the next one may be head now */
+    waiter *prev = NULL;
+    for (waiter *x = *head; x; prev = x, x = x->next)
+        if (x == w) {
+            if (prev)
+                prev->next = w->next;
+            else
+                *head = w->next;
+            if (tail && *tail == w)
+                *tail = prev;
+            return;
+        }
 }
 
-/* Waits in the queue (lock held, released while blocked); 1 if it got a slot. */
-static int wait_in_queue(srv_admit *a, srv_ticket *t, double until)
+/* The job piece to run next: the one whose client's last piece ran longest
+ * ago (a client's several jobs share its turns), first come among equals. */
+static waiter *next_piece(srv_admit *a)
 {
-    waiter me = {NULL};
-    if (a->wait_tail)
-        a->wait_tail->next = &me;
-    else
-        a->wait_head = &me;
-    a->wait_tail = &me;
-    a->queued++;
-    watch_locked(a, t); /* a queued client that hangs up is dropped too */
-    int got = 0;
-    while (!got && !t->cancel && srv_now() < until) {
+    waiter *best = NULL;
+    unsigned long best_served = 0;
+    for (waiter *w = a->bg; w; w = w->next) {
+        if (w->t->cancel)
+            continue;
+        client_count *c = client_find(a, w->t->client);
+        unsigned long served = c ? c->served : 0;
+        if (!best || served < best_served) {
+            best = w;
+            best_served = served;
+        }
+    }
+    return best;
+}
+
+/* Hands free slots out: renders and traces first, in arrival order; job
+ * pieces only when none waits, round robin across clients. */
+static void grant_locked(srv_admit *a)
+{
+    while (a->free_slots > 0) {
+        waiter *w = a->fg_head;
+        while (w && w->t->cancel)
+            w = w->next;
+        if (w) {
+            unlink_waiter(&a->fg_head, &a->fg_tail, w);
+        } else if ((w = next_piece(a)) != NULL) {
+            unlink_waiter(&a->bg, NULL, w);
+            client_count *c = client_find(a, w->t->client);
+            if (c)
+                c->served = ++a->clock;
+        } else {
+            return;
+        }
+        w->granted = 1;
+        a->free_slots--;
+        wake_waiters(a);
+    }
+}
+
+/* Waits (lock held, released while asleep) until w is granted, its ticket
+ * cancelled or until passes; 1 if granted. Leaves w off every queue. */
+static int wait_for_grant(srv_admit *a, waiter *w, int piece, double until)
+{
+    while (!w->granted && !w->t->cancel && srv_now() < until) {
         double left = until - srv_now(), slice = WAIT_SLICE_MS / 1000.0;
         struct timespec ts;
-        slice_deadline(&ts, left < 0 ? 0 : left < slice ? left : slice);
-        if (a->wait_head != &me) {
-            pthread_cond_timedwait(&a->turn, &a->lock, &ts);
-            continue;
-        }
-        pthread_mutex_unlock(&a->lock);
-        got = sem_timedwait(&a->slots, &ts) == 0;
-        pthread_mutex_lock(&a->lock);
+        slice_deadline(&ts, left < slice ? left : slice);
+        pthread_cond_timedwait(&a->turn, &a->lock, &ts);
     }
-    unqueue_locked(a, &me);
-    unwatch_locked(a, t);
-    if (got && t->cancel) { /* too late: give it back */
-        sem_post(&a->slots);
-        got = 0;
+    if (!w->granted) {
+        if (piece)
+            unlink_waiter(&a->bg, NULL, w);
+        else
+            unlink_waiter(&a->fg_head, &a->fg_tail, w);
+    } else if (w->t->cancel) { /* granted as it was cancelled: give it back */
+        w->granted = 0;
+        a->free_slots++;
+        grant_locked(a);
     }
-    return got;
+    return w->granted;
 }
 
 int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb)
@@ -282,27 +317,60 @@ int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb
     pthread_mutex_lock(&a->lock);
     if (a->draining) {
         pthread_mutex_unlock(&a->lock);
-        problem_set(pb, PB_DRAINING, "", "the server is shutting down");
-        return -1;
+        return problem_set(pb, PB_DRAINING, "", "the server is shutting down");
     }
-    int got = !a->wait_head && sem_trywait(&a->slots) == 0;
-    if (!got && mode == ADMIT_QUEUE && (a->queued >= a->queue_depth || a->queue_wait <= 0)) {
+    const int piece = mode == ADMIT_PIECE;
+    if (!piece && (a->free_slots == 0 || a->fg_head) && (a->queued >= a->queue_depth || a->queue_wait <= 0)) {
         pthread_mutex_unlock(&a->lock);
         return busy(a, pb, "no render slot is free and the queue is full");
     }
-    if (!got && !wait_in_queue(a, t, srv_now() + (mode == ADMIT_QUEUE ? a->queue_wait : 1e18))) {
+    waiter me = {.t = t};
+    if (piece) {
+        me.next = a->bg;
+        a->bg = &me;
+        a->queued_pieces++;
+    } else {
+        if (a->fg_tail)
+            a->fg_tail->next = &me;
+        else
+            a->fg_head = &me;
+        a->fg_tail = &me;
+        a->queued++;
+    }
+    watch_locked(a, t); /* a queued client that hangs up is dropped too */
+    grant_locked(a);
+    int got = wait_for_grant(a, &me, piece, piece ? INFINITY : srv_now() + a->queue_wait);
+    if (piece)
+        a->queued_pieces--;
+    else
+        a->queued--;
+    wake_waiters(a);
+    if (!got) {
+        unwatch_locked(a, t);
         int cancelled = t->cancel;
         pthread_mutex_unlock(&a->lock);
-        if (cancelled)
-            return problem_set(pb, PB_CANCELLED, "", "cancelled while waiting for a slot");
+        if (cancelled) /* the caller answers by the ticket's reason */
+            return problem_set(pb, PB_DRAINING, "", "cancelled while waiting for a slot");
         return busy(a, pb, "no render slot became free in time");
     }
     t->has_slot = 1;
-    t->deadline = srv_now() + t->run_seconds;
+    if (t->deadline == 0)
+        t->deadline = srv_now() + t->run_seconds; /* from its first slot: a job's pieces share it */
     a->running++;
-    watch_locked(a, t);
     pthread_mutex_unlock(&a->lock);
     return 0;
+}
+
+void admit_release_slot(srv_admit *a, srv_ticket *t)
+{
+    pthread_mutex_lock(&a->lock);
+    if (t->has_slot) {
+        t->has_slot = 0;
+        a->running--;
+        a->free_slots++;
+        grant_locked(a);
+    }
+    pthread_mutex_unlock(&a->lock);
 }
 
 void admit_leave(srv_admit *a, srv_ticket *t)
@@ -312,7 +380,8 @@ void admit_leave(srv_admit *a, srv_ticket *t)
     if (t->has_slot) {
         t->has_slot = 0;
         a->running--;
-        sem_post(&a->slots);
+        a->free_slots++;
+        grant_locked(a);
     }
     if (t->counted) {
         client_count *c = client_find(a, t->client);
@@ -327,6 +396,7 @@ void admit_cancel(srv_admit *a, srv_ticket *t, srv_cancel_reason why)
 {
     pthread_mutex_lock(&a->lock);
     cancel_locked(t, why);
+    wake_waiters(a);
     pthread_mutex_unlock(&a->lock);
 }
 
@@ -335,6 +405,7 @@ void admit_cancel_all(srv_admit *a, srv_cancel_reason why)
     pthread_mutex_lock(&a->lock);
     for (srv_ticket *t = a->watched; t; t = t->next)
         cancel_locked(t, why);
+    wake_waiters(a);
     pthread_mutex_unlock(&a->lock);
 }
 
@@ -349,6 +420,6 @@ void admit_usage(srv_admit *a, long *running, long *queued)
 {
     pthread_mutex_lock(&a->lock);
     *running = a->running;
-    *queued = a->queued;
+    *queued = a->queued + a->queued_pieces;
     pthread_mutex_unlock(&a->lock);
 }

@@ -1,8 +1,11 @@
-/* admit.h — admission for CPU-heavy work: a counting semaphore of render
- * slots with a short bounded queue, a per-client (IP) cap, and a watchdog
- * thread that raises a ticket's cancel flag when its deadline passes or its
- * client hangs up (the socket polled with MSG_PEEK). Knows nothing of HTTP
- * beyond a socket descriptor; refusals are problems (429, 503).
+/* admit.h — admission for CPU-heavy work: render slots handed out by a
+ * scheduler (renders and traces first, from a short bounded queue; job
+ * pieces after them, round robin across clients, so a long job yields the
+ * slot between pieces and cannot starve the interactive requests), a
+ * per-client (IP) cap, and a watchdog thread that raises a ticket's cancel
+ * flag when its deadline passes or its client hangs up (the socket polled
+ * with MSG_PEEK). Knows nothing of HTTP beyond a socket descriptor;
+ * refusals are problems (429, 503).
  */
 #ifndef SR_SERVER_ADMIT_H
 #define SR_SERVER_ADMIT_H
@@ -22,7 +25,7 @@ typedef struct srv_ticket {
     volatile int cancel; /* sr_render_control.cancel points here */
     volatile int reason; /* srv_cancel_reason, set before cancel */
     int fd;              /* client socket watched for hang-up, or -1 */
-    double deadline;     /* monotonic seconds; set when the slot is taken */
+    double deadline;     /* monotonic seconds; set when it first gets a slot (0: not yet) */
     double run_seconds;  /* how long it may run once it has a slot */
     char client[64];     /* client address, "" for none */
     int counted;         /* holds one of its client's places */
@@ -32,8 +35,9 @@ typedef struct srv_ticket {
 } srv_ticket;
 
 typedef enum {
-    ADMIT_QUEUE, /* no free slot: wait in the bounded queue up to queue_wait, else 503 */
-    ADMIT_WAIT   /* wait until a slot frees or the ticket is cancelled (jobs) */
+    ADMIT_QUEUE, /* a render or trace: no free slot, wait in the bounded queue up to queue_wait, else 503 */
+    ADMIT_PIECE  /* a piece of a job: wait, behind every render and trace, until a slot is granted or the
+                    ticket is cancelled */
 } srv_admit_mode;
 
 typedef struct srv_admit srv_admit;
@@ -47,8 +51,11 @@ void ticket_init(srv_ticket *t, const char *client, int fd, double run_seconds);
 /* Takes one of the client's places: 0, or -1 with a 429 problem. */
 int admit_client(srv_admit *a, srv_ticket *t, srv_problem *pb);
 /* Takes a slot: 0, or -1 with a 503 problem (busy, draining) or, for a
- * cancelled ticket, 503 with slug "cancelled". */
+ * cancelled ticket, a problem the caller replaces by the ticket's reason. */
 int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb);
+/* Gives the slot back and keeps the rest (client place, watch, deadline):
+ * between a job's pieces. */
+void admit_release_slot(srv_admit *a, srv_ticket *t);
 /* Gives back whatever the ticket holds (slot, client place, watch). */
 void admit_leave(srv_admit *a, srv_ticket *t);
 

@@ -39,6 +39,8 @@ typedef struct {
     double deadline;         /* seconds per render */
     double seconds_per_step; /* admission's time per ray-step on one thread; 0: calibrated at start */
     long max_jobs;
+    long jobs_per_client;    /* unfinished jobs per client IP */
+    double client_job_cost;  /* estimated cost of one client's unfinished jobs together */
     double job_max_cost;
     double job_deadline;
     double job_ttl;
@@ -57,6 +59,7 @@ typedef struct {
     long max_trace_states;
     double drain;            /* seconds to finish in-flight requests on SIGTERM */
     long access_log;         /* 0 / 1 */
+    char cors_origins[1024]; /* origins (comma-separated) whose pages may POST; "" none */
 } srv_config;
 
 typedef enum { SET_INT, SET_SECONDS, SET_NUMBER, SET_TEXT } srv_setting_type;

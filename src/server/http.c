@@ -18,12 +18,42 @@ const char *request_header(const srv_request *r, const char *name)
     return MHD_lookup_connection_value(r->conn, MHD_HEADER_KIND, name);
 }
 
-/* CORS applies to what a page may read: GET, HEAD and POST (PUT and DELETE
- * are not offered to other origins, so a foreign page cannot change skies). */
-static int cors_method(const char *method)
+int srv_cors_origin_allowed(const srv_app *app, const char *origin)
 {
-    return strcmp(method, "GET") == 0 || strcmp(method, "HEAD") == 0 || strcmp(method, "POST") == 0 ||
-           strcmp(method, "OPTIONS") == 0;
+    if (!origin || !origin[0])
+        return 0;
+    size_t n = strlen(origin);
+    for (const char *p = app->cfg.cors_origins; *p;) {
+        while (*p == ' ' || *p == ',')
+            p++;
+        size_t k = strcspn(p, ", ");
+        if (k == n && strncmp(p, origin, n) == 0)
+            return 1;
+        p += k;
+    }
+    return 0;
+}
+
+/* CORS: any origin may read what GET and HEAD answer (an <img>, a fetch of
+ * an image or the docs); POST only the origins of --cors-origins (a page
+ * elsewhere cannot start jobs or traces in its visitors' names); PUT and
+ * DELETE no other origin at all. */
+static void add_cors(srv_request *r, struct MHD_Response *resp)
+{
+    const char *m = r->method;
+    if (strcmp(m, "GET") == 0 || strcmp(m, "HEAD") == 0 || strcmp(m, "OPTIONS") == 0) {
+        MHD_add_response_header(resp, "Access-Control-Allow-Origin", "*");
+    } else if (strcmp(m, "POST") == 0) {
+        const char *origin = request_header(r, "Origin");
+        if (!srv_cors_origin_allowed(r->app, origin))
+            return;
+        MHD_add_response_header(resp, "Access-Control-Allow-Origin", origin);
+        MHD_add_response_header(resp, "Vary", "Origin");
+    } else {
+        return;
+    }
+    MHD_add_response_header(resp, "Access-Control-Expose-Headers", EXPOSED_HEADERS);
+    MHD_add_response_header(resp, "Timing-Allow-Origin", "*");
 }
 
 static enum MHD_Result send_response(srv_request *r, unsigned status, struct MHD_Response *resp,
@@ -32,11 +62,7 @@ static enum MHD_Result send_response(srv_request *r, unsigned status, struct MHD
     if (!resp)
         return MHD_NO; /* out of memory: close the connection */
     MHD_add_response_header(resp, "X-Content-Type-Options", "nosniff");
-    if (cors_method(r->method)) {
-        MHD_add_response_header(resp, "Access-Control-Allow-Origin", "*");
-        MHD_add_response_header(resp, "Access-Control-Expose-Headers", EXPOSED_HEADERS);
-        MHD_add_response_header(resp, "Timing-Allow-Origin", "*");
-    }
+    add_cors(r, resp);
     if (status >= 400)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     if (atomic_load(&r->app->draining))

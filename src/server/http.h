@@ -89,4 +89,7 @@ enum MHD_Result reply_empty(srv_request *r, unsigned status, const srv_header *h
 
 const char *request_header(const srv_request *r, const char *name);
 
+/* Is origin one of --cors-origins (those whose pages may POST)? */
+int srv_cors_origin_allowed(const srv_app *app, const char *origin);
+
 #endif

@@ -25,6 +25,7 @@ static const char *const state_names[] = {"queued", "running", "done", "failed"}
 
 typedef struct job {
     char id[33];
+    double cost; /* the scene's estimated cost, for its client's budget */
     job_state state;
     atomic_long progress_ppm; /* millionths */
     srv_render_req rq;
@@ -150,17 +151,17 @@ static void *worker_main(void *arg)
     int rc = 0;
     if (png) {
         metrics_cache(app->metrics, 1);
-    } else if ((rc = admit_slot(app->admit, &jb->ticket, ADMIT_WAIT, &pb)) == 0) {
+    } else {
         metrics_cache(app->metrics, 0);
         pthread_mutex_lock(&j->lock);
         jb->state = JOB_RUNNING;
         pthread_mutex_unlock(&j->lock);
-        /* render_run may re-key (a stored sky changed): work on a copy that
+        /* the render may re-key (a stored sky changed): work on a copy that
          * readers of the job do not see, and publish the key under the lock. */
         srv_render_req rq = jb->rq;
         rq.key = strdup(jb->rq.key);
         rq.canonical_url = NULL;
-        rc = rq.key ? render_run(app, &rq, &jb->ticket, job_progress, jb, &png, &pb)
+        rc = rq.key ? render_run_pieces(app, &rq, &jb->ticket, job_progress, jb, &png, &pb)
                     : problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory");
         pthread_mutex_lock(&j->lock);
         char *old = jb->rq.key;
@@ -276,8 +277,35 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **ou
         return -1;
     }
 
+    sr_estimate e;
+    sr_estimate_scene(&jb->rq.scene, &e);
+    jb->cost = e.cost;
     pthread_mutex_lock(&j->lock);
     make_room_locked(j);
+    long mine = 0;
+    double mine_cost = 0;
+    for (size_t i = 0; i < j->n; i++)
+        if (j->table[i]->state < JOB_DONE && strcmp(j->table[i]->ticket.client, jb->ticket.client) == 0) {
+            mine++;
+            mine_cost += j->table[i]->cost;
+        }
+    const srv_config *cfg = &j->app->cfg;
+    if (mine >= cfg->jobs_per_client || mine_cost + jb->cost > cfg->client_job_cost) {
+        pthread_mutex_unlock(&j->lock);
+        admit_leave(j->app->admit, &jb->ticket);
+        render_req_free(&jb->rq);
+        free(jb);
+        metrics_reject(j->app->metrics, REJECT_CLIENT);
+        if (mine >= cfg->jobs_per_client)
+            return problem_limit(pb, PB_TOO_MANY_REQUESTS, "", "jobs-per-client", (double)cfg->jobs_per_client,
+                                 "this client already has %ld unfinished jobs (--jobs-per-client %ld): wait for one, "
+                                 "or DELETE it",
+                                 mine, cfg->jobs_per_client);
+        return problem_limit(pb, PB_TOO_MANY_REQUESTS, "", "client-job-cost", cfg->client_job_cost,
+                             "this client's unfinished jobs would cost %.3g ray-steps with this one; at most %.3g "
+                             "(--client-job-cost)",
+                             mine_cost + e.cost, cfg->client_job_cost);
+    }
     if (j->n >= j->max) {
         pthread_mutex_unlock(&j->lock);
         admit_leave(j->app->admit, &jb->ticket);

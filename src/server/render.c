@@ -316,24 +316,47 @@ static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
     return -1;
 }
 
+/* The sky the render of rq uses, re-keying rq when the stored sky changed
+ * since its ETag was made. */
+static int acquire_sky(srv_app *app, srv_render_req *rq, srv_sky_ref **sky, srv_problem *pb)
+{
+    uint64_t hash = 0;
+    if (skies_acquire(app->skies, &rq->scene, sky, &hash, pb) != 0)
+        return -1;
+    if (hash != rq->sky_hash) {
+        rq->sky_hash = hash;
+        if (make_key(rq) != 0) {
+            sky_ref_release(*sky);
+            *sky = NULL;
+            return out_of_memory(pb);
+        }
+    }
+    return 0;
+}
+
+/* A finished render's PNG into the cache and *out (metrics recorded). */
+static int publish(srv_app *app, srv_render_req *rq, srv_ticket *t, sr_bytes *png, double seconds,
+                   const sr_render_stats *stats, srv_png **out, srv_problem *pb)
+{
+    metrics_render(app->metrics, seconds, stats);
+    *out = cache_put(app->cache, rq->key, rq->key_hash, png, seconds * 1e3, stats);
+    if (*out && t->cancel && t->reason == CANCEL_CLIENT_GONE) { /* finished as they left: keep it cached */
+        png_release(*out);
+        *out = NULL;
+        return cancelled(app, t, pb);
+    }
+    return *out ? 0 : out_of_memory(pb);
+}
+
 int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                void *progress_ctx, srv_png **out, srv_problem *pb)
 {
     *out = NULL;
     srv_sky_ref *sky = NULL;
-    uint64_t hash = 0;
-    if (skies_acquire(app->skies, &rq->scene, &sky, &hash, pb) != 0)
+    if (acquire_sky(app, rq, &sky, pb) != 0)
         return -1;
-    if (hash != rq->sky_hash) { /* the stored sky changed since the ETag was made */
-        rq->sky_hash = hash;
-        if (make_key(rq) != 0) {
-            sky_ref_release(sky);
-            return out_of_memory(pb);
-        }
-    }
     sr_render_control ctl = {.progress = progress, .ctx = progress_ctx, .cancel = &t->cancel,
-                             .threads = app->threads};
-    ctl.tables = app->tables;
+                             .threads = app->threads, .tables = app->tables};
     sr_render_stats stats = {0};
     sr_bytes png = {0};
     sr_error err = {0};
@@ -341,20 +364,122 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
     sr_status st = sr_render_png(&rq->scene, sky_ref_sky(sky), &ctl, &png, &stats, &err);
     double seconds = srv_now() - started;
     sky_ref_release(sky);
-    if (st == SR_ECANCELLED) {
-        free(png.data);
-        return cancelled(app, t, pb);
-    }
     if (st != SR_OK) {
         free(png.data);
-        return problem_from_sr(pb, st, &err);
+        return st == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, st, &err);
     }
-    metrics_render(app->metrics, seconds, &stats);
-    *out = cache_put(app->cache, rq->key, rq->key_hash, &png, seconds * 1e3, &stats);
-    if (*out && t->cancel && t->reason == CANCEL_CLIENT_GONE) { /* finished as they left: keep it cached */
-        png_release(*out);
-        *out = NULL;
-        return cancelled(app, t, pb);
+    return publish(app, rq, t, &png, seconds, &stats, out, pb);
+}
+
+/* ------------------------------------------------------- jobs, in pieces */
+
+/* A job's piece aims at about this long, so a render that arrives waits at
+ * most about this for the slot a job holds. */
+#define PIECE_SECONDS 0.2
+
+typedef struct {
+    int (*progress)(void *, double);
+    void *ctx;
+    double done, share; /* the fraction of the image before this piece, and the piece's */
+} piece_progress;
+
+static int progress_of_piece(void *ctx, double fraction)
+{
+    piece_progress *p = ctx;
+    return p->progress ? p->progress(p->ctx, p->done + p->share * fraction) : 0;
+}
+
+static void add_stats(sr_render_stats *sum, const sr_render_stats *s)
+{
+    sum->rays += s->rays;
+    sum->steps += s->steps;
+    sum->escaped += s->escaped;
+    sum->captured += s->captured;
+    sum->failed += s->failed;
+    sum->undecided += s->undecided;
+    sum->max_steps += s->max_steps;
+    sum->samples += s->samples;
+    sum->orders |= s->orders;
+    sum->reasons |= s->reasons;
+    sum->mode = s->mode;
+    sum->mode_reason = s->mode_reason;
+    if (s->table_nodes) { /* the first piece built or found the table */
+        sum->table_error = s->table_error;
+        sum->table_nodes = s->table_nodes;
+        sum->table_cached |= s->table_cached;
     }
-    return *out ? 0 : out_of_memory(pb);
+}
+
+int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
+                      void *progress_ctx, srv_png **out, srv_problem *pb)
+{
+    *out = NULL;
+    const sr_scene *scene = &rq->scene;
+    int x0, y0, w, h;
+    sr_scene_window(scene, &x0, &y0, &w, &h);
+    sr_estimate e;
+    sr_estimate_scene(scene, &e);
+    double seconds = srv_estimated_seconds(app, e.cost, app->threads);
+    int rows = seconds > 0 ? (int)ceil(h * PIECE_SECONDS / seconds) : h;
+    rows = rows < 1 ? 1 : rows > h ? h : rows;
+
+    srv_sky_ref *sky = NULL;
+    if (acquire_sky(app, rq, &sky, pb) != 0)
+        return -1;
+    uint8_t *rgb8 = malloc((size_t)w * h * 3); /* w x h within --max-pixels */
+    if (!rgb8) {
+        sky_ref_release(sky);
+        return out_of_memory(pb);
+    }
+    piece_progress pp = {.progress = progress, .ctx = progress_ctx};
+    sr_render_control ctl = {.progress = progress_of_piece, .ctx = &pp, .cancel = &t->cancel,
+                             .threads = app->threads, .tables = app->tables, .skip_legend = 1};
+    sr_render_stats sum = {.table_error = NAN};
+    double rendering = 0;
+    int rc = 0;
+    for (int y = 0; rc == 0 && y < h; y += rows) {
+        if (admit_slot(app->admit, t, ADMIT_PIECE, pb) != 0) {
+            rc = t->cancel ? cancelled(app, t, pb) : -1;
+            break;
+        }
+        sr_scene band = *scene;
+        band.crop.x = x0;
+        band.crop.y = y0 + y;
+        band.crop.width = w;
+        band.crop.height = y + rows <= h ? rows : h - y;
+        pp.done = (double)y / h;
+        pp.share = (double)band.crop.height / h;
+        sr_render_stats st = {0};
+        sr_error err = {0};
+        double started = srv_now();
+        sr_status s = sr_render(&band, sky_ref_sky(sky), rgb8 + (size_t)y * w * 3, &ctl, &st, &err);
+        rendering += srv_now() - started;
+        admit_release_slot(app->admit, t);
+        if (s != SR_OK)
+            rc = s == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, s, &err);
+        else
+            add_stats(&sum, &st);
+    }
+    sky_ref_release(sky);
+    sr_bytes png = {0};
+    if (rc == 0 && (rc = admit_slot(app->admit, t, ADMIT_PIECE, pb)) != 0) /* the encoding is a piece too */
+        rc = t->cancel ? cancelled(app, t, pb) : -1;
+    if (rc == 0) {
+        sr_render_legend(scene, sum.orders, sum.reasons, rgb8);
+        char *json = sr_scene_to_json(scene);
+        sr_error err = {0};
+        double started = srv_now();
+        sr_status s = json ? sr_png_encode_rgb8(rgb8, w, h, json, &png, &err) : SR_ENOMEM;
+        rendering += srv_now() - started;
+        free(json);
+        admit_release_slot(app->admit, t);
+        if (s != SR_OK)
+            rc = s == SR_ENOMEM ? out_of_memory(pb) : problem_from_sr(pb, s, &err);
+    }
+    free(rgb8);
+    if (rc != 0) {
+        free(png.data);
+        return -1;
+    }
+    return publish(app, rq, t, &png, rendering, &sum, out, pb);
 }

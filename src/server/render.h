@@ -73,4 +73,12 @@ json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);
 int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                void *progress_ctx, srv_png **out, srv_problem *pb);
 
+/* The same for a job: in row bands of about 0.2 s each, each band taking a
+ * slot as a job piece (behind every waiting render and trace, round robin
+ * with other clients' jobs) and giving it back, then the legend over the
+ * whole and the encoding as a last piece. The bytes are the one-piece
+ * render's. The ticket holds its client place but no slot. */
+int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
+                      void *progress_ctx, srv_png **out, srv_problem *pb);
+
 #endif

@@ -283,13 +283,15 @@ static void peer_of(struct MHD_Connection *c, srv_request *r)
 
 static enum MHD_Result preflight(srv_request *r, const char *allow)
 {
-    /* Other origins may read (GET, HEAD) and POST; PUT and DELETE are not offered. */
+    /* Other origins may read (GET, HEAD); POST only those of --cors-origins;
+     * PUT and DELETE none (http.c, add_cors). */
     char methods[128];
     size_t used = 0;
     methods[0] = '\0';
     static const char *const offered[] = {"GET", "HEAD", "POST"};
+    const int post = srv_cors_origin_allowed(r->app, request_header(r, "Origin"));
     for (size_t k = 0; k < 3; k++)
-        if (strstr(allow, offered[k]))
+        if (strstr(allow, offered[k]) && (k < 2 || post))
             used += (size_t)snprintf(methods + used, sizeof methods - used, "%s, ", offered[k]);
     snprintf(methods + used, sizeof methods - used, "OPTIONS");
     const srv_header h[] = {{"Allow", allow},

@@ -107,15 +107,16 @@ describe('CORS', () => {
     await res.arrayBuffer();
   });
 
-  test('OPTIONS preflight is 204 with methods, headers and max-age', async () => {
-    const res = await fetch(d.url + '/v1/render', {
+  test('OPTIONS preflight is 204 with methods, headers and max-age; POST is not offered to other origins', async () => {
+    const res = await fetch(d.url + '/v1/estimate', {
       method: 'OPTIONS',
       headers: { Origin: 'https://example.org', 'Access-Control-Request-Method': 'POST',
         'Access-Control-Request-Headers': 'content-type' },
     });
     assert.equal(res.status, 204);
     assert.equal(res.headers.get('access-control-allow-origin'), '*');
-    assert.match(res.headers.get('access-control-allow-methods'), /POST/);
+    assert.doesNotMatch(res.headers.get('access-control-allow-methods'), /POST/);
+    assert.match(res.headers.get('access-control-allow-methods'), /GET/);
     assert.match(res.headers.get('access-control-allow-headers'), /Content-Type/);
     assert.equal(res.headers.get('access-control-max-age'), '86400');
   });

@@ -7,7 +7,7 @@ import { expectProblem, getJson, metric, pngSize, postJson, sceneHasMode, slowSc
 
 let d, hasMode;
 before(async () => {
-  d = await startDaemon(['--slots', '1', '--threads', '1', '--max-cost', '4e6', '--max-jobs', '3']);
+  d = await startDaemon(['--slots', '1', '--threads', '1', '--max-cost', '4e6', '--max-jobs', '3', '--jobs-per-client', '8']);
   hasMode = await sceneHasMode(d.url);
 });
 after(async () => { assert.equal((await d.stop()).code, 0); });

@@ -109,6 +109,49 @@ TEST(tiles_stitch_with_a_legend_bar)
     check_tiles_stitch(SR_MODE_DIRECT, SR_OUTPUT_STEPS, 1, "steps"); /* the bar is laid out on the whole image */
 }
 
+/* Renders the scene whole and again in row bands of `band` rows (each a
+ * crop, without its legend), the legend drawn once over the whole from the
+ * bands' stats: the same bytes. (How the service renders a job in pieces.) */
+static void check_bands(sr_mode mode, sr_output output, int band, const char *what)
+{
+    sr_sky *sky = sr_sky_new_grid();
+    sr_scene whole = base_scene(mode, output, 1);
+    size_t bytes = (size_t)W * H * 3;
+    uint8_t *a = malloc(bytes), *b = malloc(bytes);
+    sr_error err = {0};
+    sr_render_control ctl = {.threads = 2};
+    CHECK(sr_render(&whole, sky, a, &ctl, NULL, &err) == SR_OK);
+    sr_render_control piece = {.threads = 2, .skip_legend = 1};
+    uint64_t orders = 0, reasons = 0;
+    for (int y0 = 0; y0 < H; y0 += band) {
+        sr_scene s = whole;
+        s.crop.x = 0;
+        s.crop.y = y0;
+        s.crop.width = W;
+        s.crop.height = y0 + band <= H ? band : H - y0;
+        sr_render_stats st;
+        CHECK(sr_render(&s, sky, b + (size_t)y0 * W * 3, &piece, &st, &err) == SR_OK);
+        orders |= st.orders;
+        reasons |= st.reasons;
+    }
+    sr_render_legend(&whole, orders, reasons, b);
+    int same = memcmp(a, b, bytes) == 0;
+    if (!same)
+        fprintf(stderr, "  %s: bands of %d rows differ from the whole\n", what, band);
+    CHECK(same);
+    free(a);
+    free(b);
+    sr_sky_free(sky);
+}
+
+TEST(an_image_rendered_in_row_bands_is_the_whole_image_legend_included)
+{
+    check_bands(SR_MODE_TABLE, SR_OUTPUT_IMAGE, 4, "table image");
+    check_bands(SR_MODE_TABLE, SR_OUTPUT_ORDER, 3, "table order map");
+    check_bands(SR_MODE_DIRECT, SR_OUTPUT_STATUS, 5, "direct status map");
+    check_bands(SR_MODE_DIRECT, SR_OUTPUT_STEPS, 7, "direct steps map");
+}
+
 TEST(traced_rays_are_proportional_to_the_crop_area)
 {
     sr_scene s = base_scene(SR_MODE_DIRECT, SR_OUTPUT_IMAGE, 2);
@@ -200,6 +243,7 @@ int main(void)
     RUN(tiles_stitch_in_mode_table);
     RUN(tiles_stitch_in_mode_direct);
     RUN(tiles_stitch_with_a_legend_bar);
+    RUN(an_image_rendered_in_row_bands_is_the_whole_image_legend_included);
     RUN(traced_rays_are_proportional_to_the_crop_area);
     RUN(the_window_must_lie_inside_the_image);
     RUN(a_crop_of_a_huge_image_is_one_small_render);

@@ -399,6 +399,11 @@ typedef struct {
      * by concurrent renders; see sr_table_cache_new). NULL: each render
      * builds its own table and frees it. */
     struct sr_table_cache *tables;
+    /* 1: draw no legend. A caller that renders an image in pieces (row
+     * bands as crops) draws the legend once, over the whole, with
+     * sr_render_legend and the pieces' stats: a legend lists what the whole
+     * image shows, which no piece alone knows. */
+    int skip_legend;
 } sr_render_control;
 
 typedef struct {
@@ -412,6 +417,8 @@ typedef struct {
     double table_error;      /* mode table: the table's error estimate (rad, see sr_table_info); else NaN */
     long table_nodes;        /* mode table: nodes in the table (0: none was needed) */
     int table_cached;        /* mode table: 1 if the table came from the cache, not built */
+    uint64_t orders;         /* output order: bit k, some sample has order k (63: 63 or more) */
+    uint64_t reasons;        /* output status: bit k, some pixel shows sr_ray_reason k */
 } sr_render_stats;
 
 /* Renders scene into rgb8 (width*height*3 bytes, rows top first; with a
@@ -419,6 +426,13 @@ typedef struct {
 sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8,
                     const sr_render_control *ctl, sr_render_stats *stats,
                     sr_error *err);
+
+/* Draws the legend of scene's output (order: the orders present; status:
+ * the reasons present; the diagnostics: their fixed scale; image: none)
+ * into rgb8, which holds the window sr_scene_window gives: what sr_render
+ * draws at its end unless skip_legend. orders and reasons: the union of the
+ * pieces' sr_render_stats. */
+void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, uint8_t *rgb8);
 
 /* The colour output "order" gives order k (sRGB bytes); k >= SR_ORDER_COLOURS
  * share the last colour. Black is the shadow, magenta a failed ray. */
