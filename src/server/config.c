@@ -59,6 +59,12 @@ static const srv_setting settings[] = {
      .offset = AT(connection_memory)},
     {.name = "max-body", .type = SET_INT, .metavar = "BYTES", .min = 256, .max = 16777216, .def = 65536,
      .help = "largest JSON request body; beyond: 413", .offset = AT(max_body)},
+    {.name = "body-min-rate", .type = SET_INT, .metavar = "BYTES", .min = 1, .max = 1073741824, .def = 16384,
+     .help = "bytes per second a request body must average once --body-grace has passed; slower: 408, and "
+             "its upload place is freed",
+     .offset = AT(body_min_rate)},
+    {.name = "body-grace", .type = SET_SECONDS, .metavar = "S", .min = 0, .max = 3600, .def = 10,
+     .help = "seconds a request body may take before --body-min-rate applies", .offset = AT(body_grace)},
     {.name = "max-pixels", .type = SET_INT, .metavar = "N", .min = 1, .max = 16777216, .def = 4194304,
      .help = "largest camera.width x camera.height (or crop.width x crop.height) per render; beyond: 422",
      .offset = AT(max_pixels)},

@@ -32,6 +32,8 @@ typedef struct {
     long connection_timeout; /* seconds idle */
     long connection_memory;  /* bytes: request line + headers */
     long max_body;           /* bytes of a JSON body */
+    long body_min_rate;      /* bytes per second a body must average after body_grace */
+    double body_grace;       /* seconds before the rate counts */
     long max_pixels;
     long max_samples;
     long max_steps;

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/socket.h>
 #include <unistd.h>
 
 #define EXPOSED_HEADERS                                                                      \
@@ -153,6 +154,25 @@ enum MHD_Result reply_problem(srv_request *r, const srv_problem *pb, const srv_h
     if (pb->accept)
         MHD_add_response_header(resp, "Accept-Post", pb->accept);
     return send_response(r, (unsigned)pb->status, resp, len, headers);
+}
+
+enum MHD_Result reply_problem_now(srv_request *r, const srv_problem *pb)
+{
+    char *body = problem_json(pb, r->path);
+    if (body && r->fd >= 0) {
+        char head[512];
+        size_t n = strlen(body);
+        int k = snprintf(head, sizeof head,
+                         "HTTP/1.1 %d %s\r\nContent-Type: application/problem+json\r\nContent-Length: %zu\r\n"
+                         "Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n",
+                         pb->status, pb->title ? pb->title : "Error", n);
+        if (k > 0 && (size_t)k < sizeof head && send(r->fd, head, (size_t)k, MSG_NOSIGNAL | MSG_DONTWAIT) == k)
+            send(r->fd, body, n, MSG_NOSIGNAL | MSG_DONTWAIT);
+        r->status = (unsigned)pb->status;
+        r->bytes = n;
+    }
+    free(body);
+    return MHD_NO; /* MHD closes the connection */
 }
 
 static void release_png(void *cls) { png_release(cls); }

@@ -61,6 +61,7 @@ typedef struct srv_request {
     int fd;                   /* peer socket */
     char *body;               /* BODY_JSON / BODY_PNG, NUL-terminated */
     size_t body_len, body_cap, body_max;
+    size_t body_seen;         /* body bytes received, kept or not */
     int body_too_large;
     int holds_upload;         /* took an app->uploads place */
     unsigned status;          /* 0 until answered */
@@ -82,6 +83,11 @@ enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, con
 enum MHD_Result reply_text(srv_request *r, unsigned status, const char *type, char *text,
                            const srv_header *headers); /* takes text (malloc'd) */
 enum MHD_Result reply_problem(srv_request *r, const srv_problem *pb, const srv_header *headers);
+/* A problem written on the socket at once and the connection closed: for
+ * a request whose body is still arriving (libmicrohttpd sends a queued
+ * reply only once the whole body is in, which a stalled client never
+ * sends). Best effort: the client may be gone. */
+enum MHD_Result reply_problem_now(srv_request *r, const srv_problem *pb);
 enum MHD_Result reply_png(srv_request *r, unsigned status, srv_png *png, const srv_header *headers); /* takes png */
 enum MHD_Result reply_fd(srv_request *r, unsigned status, int fd, size_t size, const char *type,
                          const srv_header *headers); /* takes fd */

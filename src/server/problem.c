@@ -32,6 +32,7 @@ static const srv_problem_type TYPES[PB_KINDS] = {
     [PB_INVALID_PNG] = {422, "invalid-png", "Invalid sky image"},
     [PB_UNAUTHORIZED] = {401, "unauthorized", "A valid credential is needed"},
     [PB_FORBIDDEN] = {403, "forbidden", "Not offered by this server"},
+    [PB_BODY_TOO_SLOW] = {408, "body-too-slow", "Request body too slow"},
     [PB_BODY_TOO_LARGE] = {413, "body-too-large", "Request body too large"},
     [PB_UNSUPPORTED_MEDIA_TYPE] = {415, "unsupported-media-type", "Unsupported media type"},
     [PB_NOT_FOUND] = {404, "not-found", "Not found"},

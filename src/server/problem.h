@@ -31,6 +31,7 @@ typedef enum {
     PB_INVALID_PNG,            /* 422: a PNG that does not decode, or is over the sky limits */
     PB_UNAUTHORIZED,           /* 401 (+ WWW-Authenticate: Bearer): a write or /metrics without a valid credential */
     PB_FORBIDDEN,              /* 403: uploads (or /metrics) are not configured on this server */
+    PB_BODY_TOO_SLOW,          /* 408: a body that arrives slower than --body-min-rate */
     PB_BODY_TOO_LARGE,         /* 413 */
     PB_UNSUPPORTED_MEDIA_TYPE, /* 415 */
     PB_NOT_FOUND,              /* 404 */

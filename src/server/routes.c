@@ -256,6 +256,36 @@ static int check_body_headers(srv_request *r, enum MHD_Result *result)
     return 0;
 }
 
+static void release_upload(srv_request *r);
+
+/* A body must keep up: after --body-grace it averages --body-min-rate or
+ * more since the request began, else 408 and its upload place is freed.
+ * Checked as data arrives, and for a client that sends nothing more the
+ * connection's idle timeout is set to the moment the rate would fail, so a
+ * trickle or a stall cannot hold a place (or a thread) for long. */
+static enum MHD_Result body_on_time(srv_request *r)
+{
+    const srv_config *c = &r->app->cfg;
+    double elapsed = srv_now() - r->started;
+    double due = c->body_grace + (double)r->body_seen / (double)c->body_min_rate; /* the latest the rate allows */
+    if (elapsed <= due) {
+        double left = due - elapsed;
+        unsigned secs = left < 1 ? 1 : left > (double)c->connection_timeout ? (unsigned)c->connection_timeout
+                                                                             : (unsigned)left;
+        MHD_set_connection_option(r->conn, MHD_CONNECTION_OPTION_TIMEOUT, secs);
+        return MHD_YES;
+    }
+    srv_problem pb;
+    problem_set(&pb, PB_BODY_TOO_SLOW, "body",
+                "the request body arrived at %.0f bytes/s; this server needs %ld bytes/s once %g s have passed "
+                "(--body-min-rate, --body-grace)",
+                (double)r->body_seen / elapsed, c->body_min_rate, c->body_grace);
+    pb.limit = "body-min-rate";
+    pb.limit_value = (double)c->body_min_rate;
+    release_upload(r);
+    return reply_problem_now(r, &pb);
+}
+
 static void release_upload(srv_request *r)
 {
     if (r->holds_upload) {
@@ -408,8 +438,9 @@ enum MHD_Result srv_dispatch(void *cls, struct MHD_Connection *c, const char *ur
         } else if (body_append(r, upload_data, *upload_data_size) != 0) {
             return MHD_NO;
         }
+        r->body_seen += *upload_data_size;
         *upload_data_size = 0;
-        return MHD_YES;
+        return body_on_time(r);
     }
     enum MHD_Result result =
         r->body_too_large && r->route->body != BODY_NONE ? too_large(r) : r->route->handler(r);

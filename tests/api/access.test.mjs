@@ -6,6 +6,7 @@
 import assert from 'node:assert/strict';
 import { writeFileSync } from 'node:fs';
 import http from 'node:http';
+import net from 'node:net';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 import zlib from 'node:zlib';
@@ -139,5 +140,31 @@ describe('the sky store is bounded', () => {
       assert.equal(body.store_bytes, [1, 4, 5, 6].reduce((n, k) => n + sky(k, k, k).length, 0));
       assert.equal(body.store_limit, 5 * one + 100);
     } finally { assert.equal((await q.stop()).code, 0); }
+  });
+});
+
+describe('a slow upload holds no place for long', () => {
+  test('a trickled upload gets 408 once it falls behind --body-min-rate, and the upload place is free again', async () => {
+    const s = await startDaemon(['--body-grace', '1', '--body-min-rate', '1000', '--uploads', '1']);
+    try {
+      const { port } = new URL(s.url);
+      const sock = net.connect(Number(port), '127.0.0.1');
+      let reply = '';
+      sock.on('data', c => { reply += c; });
+      const closed = new Promise(r => sock.on('close', r));
+      sock.on('error', () => {});
+      await new Promise(r => sock.on('connect', r));
+      sock.write(`PUT /v1/skies/hold HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer ${ADMIN_TOKEN}\r\n` +
+        'Content-Type: image/png\r\nContent-Length: 33554432\r\n\r\n\x89PNG');
+      const t0 = Date.now();
+      const drip = setInterval(() => { if (!sock.destroyed) sock.write('x'); }, 400);
+      await closed;
+      clearInterval(drip);
+      assert.match(reply, /^HTTP\/1\.1 408 /);
+      assert.match(reply, /body-too-slow/);
+      assert.ok(Date.now() - t0 < 5000, `408 after ${Date.now() - t0} ms`);
+      const res = await fetch(`${s.url}/v1/skies/next`, { method: 'PUT', headers: { ...PNG, ...ADMIN }, body: sky(3, 3, 3) });
+      assert.equal(res.status, 201, 'the only upload place is free');
+    } finally { assert.equal((await s.stop()).code, 0); }
   });
 });
