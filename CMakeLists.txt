@@ -57,7 +57,8 @@ add_library(symray_core STATIC
   src/core/sky.c
   src/core/table.c
   src/core/render.c
-  src/core/estimate.c)
+  src/core/estimate.c
+  src/core/colour.c)
 # Each library's public header is the only one its include directory holds;
 # its other headers are private, so a layer that reaches past another's
 # contract fails to compile.

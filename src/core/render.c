@@ -578,7 +578,7 @@ void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, 
         draw_legend(&w, orders);
     else if (scene->output == SR_OUTPUT_STATUS)
         draw_status_legend(&w, reasons);
-    else if (scene->output >= SR_OUTPUT_STEPS)
+    else if (sr_output_is_diagnostic(scene->output))
         draw_scale_legend(&w, scene->output);
 }
 
@@ -617,7 +617,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
 
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
-    const int diag = scene->output >= SR_OUTPUT_STEPS; /* mode direct: sr_scene_effective_mode */
+    const int diag = sr_output_is_diagnostic(scene->output); /* mode direct: sr_scene_effective_mode */
     int rows_done = 0, cancelled = 0;
 
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) \

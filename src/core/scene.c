@@ -26,22 +26,71 @@ void sr_scene_defaults(sr_scene *s)
     s->camera.width = 640;
     s->camera.height = 360;
     s->camera.samples = 1;
+    s->camera.exposure = 0.0;
     s->sky.kind = SR_SKY_STARS;
     s->sky.radius = INFINITY;
     s->sky.image[0] = '\0';
+    s->disk.kind = SR_DISK_NONE;
+    s->disk.emission = SR_EMISSION_PAGE_THORNE;
+    s->disk.temperature = 9000.0;
+    s->disk.opacity = SR_OPACITY_OPAQUE;
     sr_integration_defaults(&s->integrator);
     s->tau_given = 0;
-    sr_scene_sync_tau(s);
+    sr_scene_sync_follows(s);
     s->mode = SR_MODE_TABLE;
     s->output = SR_OUTPUT_IMAGE;
     /* a tenth of the accuracy bar (1e-8 rad), leaving the rest to the integrator */
     s->table_tolerance = 1e-9;
 }
 
-void sr_scene_sync_tau(sr_scene *s)
+/* In units of rg (of 1 without a hole, as the default step: a disk needs a
+ * hole, but the field keeps a valid value). */
+double sr_default_disk_inner(double rg) { return SR_DISK_INNER_RG * (rg > 0 ? rg : 1.0); }
+double sr_default_disk_outer(double rg) { return SR_DISK_OUTER_RG * (rg > 0 ? rg : 1.0); }
+
+void sr_scene_sync_follows(sr_scene *s)
 {
     if (!s->tau_given)
         s->integrator.tau = sr_default_tau(s->rg);
+    if (!s->disk.inner_given)
+        s->disk.inner = sr_default_disk_inner(s->rg);
+    if (!s->disk.outer_given)
+        s->disk.outer = sr_default_disk_outer(s->rg);
+}
+
+int sr_output_is_diagnostic(sr_output o) { return o >= SR_OUTPUT_STEPS && o <= SR_OUTPUT_STATUS; }
+
+/* The disk's rules: an annulus outside the photon sphere (circular orbits
+ * exist there), Page-Thorne from the ISCO, a hole to orbit, an eye not
+ * inside the disk, a disk inside the sky. */
+static sr_status validate_disk(const sr_scene *s, sr_error *err)
+{
+    char rule[160];
+    if (s->disk.kind == SR_DISK_NONE)
+        return SR_OK;
+    if (!(s->rg > 0))
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.kind", "a disk orbits a hole: disk.kind thin needs rg > 0",
+                            " (got rg = %.15g)", s->rg);
+    if (!(s->disk.inner < s->disk.outer))
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", "disk.inner must be less than disk.outer",
+                            " (got %.15g and %.15g)", s->disk.inner, s->disk.outer);
+    snprintf(rule, sizeof rule, "disk.inner must be greater than 1.5 rg = %.15g (no circular orbit inside the "
+                                "photon sphere)", SR_PHOTON_SPHERE * s->rg);
+    if (!(s->disk.inner > SR_PHOTON_SPHERE * s->rg))
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, " (got %.15g)", s->disk.inner);
+    snprintf(rule, sizeof rule, "disk.emission page-thorne starts at the ISCO: disk.inner must be at least "
+                                "3 rg = %.15g", SR_DISK_INNER_RG * s->rg);
+    if (s->disk.emission == SR_EMISSION_PAGE_THORNE && !(s->disk.inner >= SR_DISK_INNER_RG * s->rg * (1 - 1e-12)))
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, " (got %.15g)", s->disk.inner);
+    if (!(s->disk.outer < s->sky.radius))
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.outer", "disk.outer must be less than sky.radius",
+                            " (got %.15g and %.15g)", s->disk.outer, s->sky.radius);
+    if (s->observer.theta == 90.0 && s->observer.r >= s->disk.inner && s->observer.r <= s->disk.outer)
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r",
+                            "an eye in the disk's plane must be outside the annulus [disk.inner, disk.outer]",
+                            " (got observer.r = %.15g in [%.15g, %.15g])", s->observer.r, s->disk.inner,
+                            s->disk.outer);
+    return SR_OK;
 }
 
 /* Non-zero and finite: some component is non-zero and none is NaN or infinite.
@@ -171,8 +220,15 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
     }
     if (s->mode != SR_MODE_TABLE && s->mode != SR_MODE_DIRECT)
         return sr_fail(err, SR_ERR_TYPE, "mode", "mode must be table or direct");
-    if (!(s->output >= SR_OUTPUT_IMAGE && s->output <= SR_OUTPUT_STATUS))
-        return sr_fail(err, SR_ERR_TYPE, "output", "output must be image, order, steps, hamiltonian, error or status");
+    if (!(s->output >= SR_OUTPUT_IMAGE && s->output <= SR_OUTPUT_REDSHIFT))
+        return sr_fail(err, SR_ERR_TYPE, "output",
+                       "output must be image, order, steps, hamiltonian, error, status or redshift");
+    if (s->output == SR_OUTPUT_REDSHIFT && s->disk.kind == SR_DISK_NONE)
+        return sr_fail_rule(err, SR_ERR_RULE, "output", "output redshift shows a disk: it needs disk.kind thin",
+                            "%s", "");
+    sr_status dst = validate_disk(s, err);
+    if (dst != SR_OK)
+        return dst;
     if (!(s->table_tolerance > 0 && isfinite(s->table_tolerance)))
         return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1,
                              "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
@@ -201,7 +257,7 @@ sr_mode sr_scene_effective_mode(const sr_scene *s, const char **reason)
             *reason = "integrator.frame global is traced per pixel: a deflection table lives in one orbit plane";
         return SR_MODE_DIRECT;
     }
-    if (s->mode == SR_MODE_TABLE && s->output >= SR_OUTPUT_STEPS) {
+    if (s->mode == SR_MODE_TABLE && sr_output_is_diagnostic(s->output)) {
         if (reason)
             *reason = "output steps, hamiltonian, error and status are per traced ray: rendered direct";
         return SR_MODE_DIRECT;
@@ -213,8 +269,8 @@ const char *sr_mode_name(sr_mode m) { return m == SR_MODE_DIRECT ? "direct" : "t
 
 const char *sr_output_name(sr_output o)
 {
-    static const char *const names[] = {"image", "order", "steps", "hamiltonian", "error", "status"};
-    return o >= SR_OUTPUT_IMAGE && o <= SR_OUTPUT_STATUS ? names[o] : "image";
+    static const char *const names[] = {"image", "order", "steps", "hamiltonian", "error", "status", "redshift"};
+    return o >= SR_OUTPUT_IMAGE && o <= SR_OUTPUT_REDSHIFT ? names[o] : "image";
 }
 
 /* ------------------------------------------------------------ the ladder */

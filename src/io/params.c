@@ -20,12 +20,8 @@ typedef enum {
     AT_LONG,
     AT_VEC3,     /* double[3]; set_offset names the "is set" flag if nullable */
     AT_CHARS,    /* char[size], NUL-terminated */
-    AT_SKY_KIND, /* sr_sky_kind */
-    AT_FRAME,    /* sr_frame */
-    AT_STEP,     /* sr_step_policy */
-    AT_METHOD,   /* const sr_method *, from the registry */
-    AT_MODE,     /* sr_mode */
-    AT_OUTPUT    /* sr_output */
+    AT_ENUM,     /* a C enum of the core (an int): sr_sky_kind, sr_frame, sr_mode, ... */
+    AT_METHOD    /* const sr_method *, from the registry */
 } slot_kind;
 
 typedef struct {
@@ -34,7 +30,10 @@ typedef struct {
     size_t offset;     /* offsetof(sr_scene, member) */
     size_t size;       /* AT_CHARS: capacity */
     size_t set_offset; /* nullable AT_VEC3: offsetof the int flag */
-    int marks_given;   /* integrator.tau: storing a value sets tau_given */
+    /* A field that follows another when not given (p.follows): storing a
+     * value sets the int at given_offset; follow(rg) is its value otherwise. */
+    size_t given_offset;
+    double (*follow)(double rg);
 } row;
 
 #define AT(member) offsetof(sr_scene, member)
@@ -44,7 +43,10 @@ static const char *const sky_kinds[] = {"stars", "bsc", "four-color", "grid", "i
 static const char *const frames[] = {"planar", "global", NULL};
 static const char *const step_policies[] = {"fixed", "hybrid", NULL};
 static const char *const modes[] = {"table", "direct", NULL};
-static const char *const outputs[] = {"image", "order", "steps", "hamiltonian", "error", "status", NULL};
+static const char *const outputs[] = {"image", "order", "steps", "hamiltonian", "error", "status", "redshift", NULL};
+static const char *const disk_kinds[] = {"none", "thin", NULL};
+static const char *const emissions[] = {"page-thorne", "uniform", "checker", NULL};
+static const char *const opacities[] = {"opaque", "transparent", NULL};
 
 /* One row per field, one line per row where it fits. */
 /* clang-format off */
@@ -84,10 +86,15 @@ static const row rows[] = {
     {.p = {.path = "camera.samples", .type = SR_PARAM_INT, .unit = "", .min = 1, .max = SR_MAX_SAMPLES,
            .help = "Antialiasing: n x n rays per pixel, averaged."},
      .kind = AT_INT, .offset = AT(camera.samples)},
+    {.p = {.path = "camera.exposure", .type = SR_PARAM_NUMBER, .unit = "stops", .min = -SR_EXPOSURE_MAX,
+           .max = SR_EXPOSURE_MAX,
+           .help = "Exposure for emitted light (the disk), in stops: at 0 a blackbody at disk.temperature "
+                   "seen unshifted has luminance 1 before the tone curve. Never automatic."},
+     .kind = AT_DOUBLE, .offset = AT(camera.exposure)},
     {.p = {.path = "sky.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = sky_kinds,
            .help = "Background: embedded star field, Yale Bright Star Catalogue, "
                    "the paper's four-colour sky, a 15-degree grid, or a stored image."},
-     .kind = AT_SKY_KIND, .offset = AT(sky.kind)},
+     .kind = AT_ENUM, .offset = AT(sky.kind)},
     {.p = {.path = "sky.radius", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 1e12,
            .min_exclusive = 1, .nullable = 1,
            .help = "Radius of the sky sphere where escaping rays are read; must be greater "
@@ -98,23 +105,53 @@ static const row rows[] = {
            .help = "Name of a stored equirectangular sky for kind image: a letter or digit, "
                    "then letters, digits, '_', '.' or '-'."},
      .kind = AT_CHARS, .offset = AT(sky.image), .size = SIZE_OF(sky.image)},
+    {.p = {.path = "disk.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = disk_kinds,
+           .help = "none: no disk (nothing computed); thin: a geometrically thin disk in the hole's "
+                   "equatorial plane z = 0, matter on prograde circular orbits about +z."},
+     .kind = AT_ENUM, .offset = AT(disk.kind)},
+    {.p = {.path = "disk.inner", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 1e9,
+           .min_exclusive = 1, .follows = "rg",
+           .help = "Inner radius of the disk's annulus. Not given, it is 3 rg (the innermost stable "
+                   "circular orbit) and follows rg; given, it is an absolute length."},
+     .kind = AT_DOUBLE, .offset = AT(disk.inner), .given_offset = AT(disk.inner_given),
+     .follow = sr_default_disk_inner},
+    {.p = {.path = "disk.outer", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 1e9,
+           .min_exclusive = 1, .follows = "rg",
+           .help = "Outer radius of the disk's annulus. Not given, it is 15 rg and follows rg; given, it "
+                   "is an absolute length."},
+     .kind = AT_DOUBLE, .offset = AT(disk.outer), .given_offset = AT(disk.outer_given),
+     .follow = sr_default_disk_outer},
+    {.p = {.path = "disk.emission", .type = SR_PARAM_ENUM, .unit = "", .choices = emissions,
+           .help = "page-thorne: the Page-Thorne flux, each point a blackbody at T(r) ~ F(r)^(1/4); "
+                   "uniform: every point a blackbody at disk.temperature in its own frame (the picture "
+                   "shows only the redshift); checker: painted bands every 1 rg in r and 15 deg in phi."},
+     .kind = AT_ENUM, .offset = AT(disk.emission)},
+    {.p = {.path = "disk.temperature", .type = SR_PARAM_NUMBER, .unit = "K", .min = SR_DISK_T_MIN,
+           .max = SR_DISK_T_MAX,
+           .help = "The hottest emitter-frame temperature of the Page-Thorne profile (over r >= the "
+                   "ISCO, whatever disk.inner), or the temperature everywhere for uniform."},
+     .kind = AT_DOUBLE, .offset = AT(disk.temperature)},
+    {.p = {.path = "disk.opacity", .type = SR_PARAM_ENUM, .unit = "", .choices = opacities,
+           .help = "opaque: a ray ends at its first crossing inside the annulus; transparent: optically "
+                   "thin, every crossing inside adds its light and the ray goes on to the sky."},
+     .kind = AT_ENUM, .offset = AT(disk.opacity)},
     {.p = {.path = "integrator.method", .type = SR_PARAM_ENUM, .unit = "", .choices = NULL,
            .help = "Integrator from the registry (`symray integrators` describes each)."},
      .kind = AT_METHOD, .offset = AT(integrator.method)},
     {.p = {.path = "integrator.frame", .type = SR_PARAM_ENUM, .unit = "", .choices = frames,
            .help = "planar: integrate in each ray's own orbit plane; "
                    "global: the full spherical chart (has poles)."},
-     .kind = AT_FRAME, .offset = AT(integrator.frame)},
+     .kind = AT_ENUM, .offset = AT(integrator.frame)},
     {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = SR_MAX_TAU,
            .min_exclusive = 1, .follows = "rg",
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
                    "step, or an adaptive method's first step. Not given, it is 0.04 rg and "
                    "follows rg; given, it is an absolute length."},
-     .kind = AT_DOUBLE, .offset = AT(integrator.tau), .marks_given = 1},
+     .kind = AT_DOUBLE, .offset = AT(integrator.tau), .given_offset = AT(tau_given), .follow = sr_default_tau},
     {.p = {.path = "integrator.step", .type = SR_PARAM_ENUM, .unit = "", .choices = step_policies,
            .help = "fixed: every step is tau (symplectic); hybrid: tau near the hole, "
                    "growing with r far out."},
-     .kind = AT_STEP, .offset = AT(integrator.step)},
+     .kind = AT_ENUM, .offset = AT(integrator.step)},
     {.p = {.path = "integrator.tolerance", .type = SR_PARAM_NUMBER, .unit = "", .min = SR_TOLERANCE_MIN,
            .max = SR_TOLERANCE_MAX,
            .help = "Local error tolerance of adaptive methods."},
@@ -135,7 +172,7 @@ static const row rows[] = {
            .help = "table: trace one deflection table per observer, then look every pixel up "
                    "(fast, exact to table_tolerance); direct: trace every pixel's ray (the paper's way; "
                    "frame global always renders direct)."},
-     .kind = AT_MODE, .offset = AT(mode)},
+     .kind = AT_ENUM, .offset = AT(mode)},
     {.p = {.path = "output", .type = SR_PARAM_ENUM, .unit = "", .choices = outputs,
            .help = "image: the sky as seen; order: each pixel coloured by how many half-turns "
                    "floor(swept / 180 deg) its light made around the hole, with a legend. Diagnostics, "
@@ -147,8 +184,9 @@ static const row rows[] = {
                    "undecided; status: a colour per fate and reason (the worst sample's), legend of "
                    "sr_ray_reason codes (1 sky, 2 tail, 3 photon-sphere, 4-9 failures: horizon, pole, "
                    "step-too-large, non-finite, no-convergence, step-underflow; 10 knife-edge, "
-                   "11 step-limit)."},
-     .kind = AT_OUTPUT, .offset = AT(output)},
+                   "11 step-limit). redshift: disk pixels by g = nu_obs / nu_emit on a fixed log scale "
+                   "0.25 to 2, with a legend (needs a disk)."},
+     .kind = AT_ENUM, .offset = AT(output)},
     {.p = {.path = "table_tolerance", .type = SR_PARAM_NUMBER, .unit = "rad", .min = 1e-13, .max = 1e-2,
            .help = "Mode table: refine until the interpolation error at traced mid-points is below "
                    "this, in radians for rays with b/b_c - 1 >= 1e-5, growing like 1e-5/(b/b_c - 1) "
@@ -261,11 +299,7 @@ const char *sr_param_choice_at(const sr_param *p, size_t i)
 static size_t stored_choice(const row *r, const sr_scene *s)
 {
     switch (r->kind) {
-    case AT_SKY_KIND: return (size_t) * (const sr_sky_kind *)cslot(r, s);
-    case AT_FRAME: return (size_t) * (const sr_frame *)cslot(r, s);
-    case AT_STEP: return (size_t) * (const sr_step_policy *)cslot(r, s);
-    case AT_MODE: return (size_t) * (const sr_mode *)cslot(r, s);
-    case AT_OUTPUT: return (size_t) * (const sr_output *)cslot(r, s);
+    case AT_ENUM: return (size_t) * (const int *)cslot(r, s);
     case AT_METHOD: {
         const sr_method *m = *(const sr_method *const *)cslot(r, s);
         for (size_t i = 0; m && i < sr_method_count(); i++)
@@ -280,11 +314,7 @@ static size_t stored_choice(const row *r, const sr_scene *s)
 static void store_choice(const row *r, sr_scene *s, size_t i)
 {
     switch (r->kind) {
-    case AT_SKY_KIND: *(sr_sky_kind *)slot(r, s) = (sr_sky_kind)i; break;
-    case AT_FRAME: *(sr_frame *)slot(r, s) = (sr_frame)i; break;
-    case AT_STEP: *(sr_step_policy *)slot(r, s) = (sr_step_policy)i; break;
-    case AT_MODE: *(sr_mode *)slot(r, s) = (sr_mode)i; break;
-    case AT_OUTPUT: *(sr_output *)slot(r, s) = (sr_output)i; break;
+    case AT_ENUM: *(int *)slot(r, s) = (int)i; break;
     case AT_METHOD: *(const sr_method **)slot(r, s) = sr_method_at(i); break;
     default: break;
     }
@@ -424,9 +454,9 @@ static sr_status check_and_store(const row *r, const value *v, sr_scene *s, sr_e
 {
     sr_status st = check_and_store_value(r, v, s, err);
     if (st == SR_OK) {
-        if (r->marks_given)
-            s->tau_given = 1;
-        sr_scene_sync_tau(s);
+        if (r->p.follows)
+            *(int *)((char *)s + r->given_offset) = 1;
+        sr_scene_sync_follows(s);
     }
     return st;
 }
@@ -782,12 +812,18 @@ int sr_param_is_default(const sr_param *p, const sr_scene *s)
     const row *r = row_of(p);
     if (!r || !s)
         return 0;
-    if (r->marks_given) /* a following field: its own default is whatever it follows */
-        return !s->tau_given;
+    if (r->p.follows) /* a following field: its own default is whatever it follows */
+        return !*(const int *)((const char *)s + r->given_offset);
     char text[512], def[512];
     sr_param_get_text(p, s, text, sizeof text);
     sr_param_default_text(p, def, sizeof def);
     return strcmp(text, def) == 0;
+}
+
+double sr_param_follow_value(const sr_param *p, double x)
+{
+    const row *r = row_of(p);
+    return r && r->follow ? r->follow(x) : NAN;
 }
 
 int sr_param_default_text(const sr_param *p, char *buf, size_t n)

@@ -58,8 +58,9 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
     }
     if (p->follows) { /* the rule a default follows, as data: value = per_unit x the field (when_zero at 0, at most maximum) */
         json_object_set_new(s, "x-symray-follows",
-                            json_pack("{s:s, s:f, s:f, s:o}", "field", p->follows, "per_unit", sr_default_tau(1.0),
-                                      "when_zero", sr_default_tau(0.0), "maximum", srv_json_number(p->max)));
+                            json_pack("{s:s, s:f, s:f, s:o}", "field", p->follows, "per_unit",
+                                      sr_param_follow_value(p, 1.0), "when_zero", sr_param_follow_value(p, 0.0),
+                                      "maximum", srv_json_number(p->max)));
     }
     if (in_query) {
         char text[512];

@@ -573,7 +573,7 @@ TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
         sr_scene sc;
         sr_scene_defaults(&sc);
         sc.rg = k ? 0.1 : 1;
-        sr_scene_sync_tau(&sc);
+        sr_scene_sync_follows(&sc);
         CHECK(fabs(sc.integrator.tau - 0.04 * sc.rg) < 1e-15);
         sr_ray_setup rays[FAN];
         fan(sc.rg, 20 * sc.rg, INFINITY, rays);

@@ -676,7 +676,7 @@ TEST(canonical_json_is_compact_sorted_and_complete)
     CHECK(strcmp(json_string_value(json_object_get(json_object_get(doc, "integrator"), "method")),
                  "yoshida6-grouped") == 0);
     json_decref(doc);
-    CHECK(strncmp(text, "{\"camera\":{\"forward\":null,\"fov\":60.0,", 37) == 0);
+    CHECK(strncmp(text, "{\"camera\":{\"exposure\":0.0,\"forward\":null,\"fov\":60.0,", 52) == 0);
     free(text);
 }
 
@@ -684,7 +684,7 @@ TEST(canonical_json_is_compact_sorted_and_complete)
 
 TEST(every_row_has_a_path_help_and_a_sane_range)
 {
-    CHECK(sr_param_count() == 28);
+    CHECK(sr_param_count() == 35);
     for (size_t i = 0; i < sr_param_count(); i++) {
         const sr_param *p = sr_param_at(i);
         CHECK(p && p->path && p->path[0] && p->help && strlen(p->help) > 10 && p->unit);

@@ -241,6 +241,19 @@ typedef enum {
 
 const char *sr_sky_kind_name(sr_sky_kind k);
 
+/* A geometrically thin accretion disk in the hole's equatorial plane z = 0
+ * (src/core/disk.c; docs/physics.md, "The thin disk"). */
+typedef enum { SR_DISK_NONE = 0, SR_DISK_THIN = 1 } sr_disk_kind;
+typedef enum {
+    SR_EMISSION_PAGE_THORNE = 0, /* the Page-Thorne flux: a blackbody at T(r) proportional to F(r)^(1/4) */
+    SR_EMISSION_UNIFORM = 1,     /* every point a blackbody at disk.temperature in its own frame */
+    SR_EMISSION_CHECKER = 2      /* painted bands every 1 rg in r and 15 deg in phi: geometry, not light */
+} sr_disk_emission;
+typedef enum {
+    SR_OPACITY_OPAQUE = 0,      /* a ray ends at its first crossing inside the annulus */
+    SR_OPACITY_TRANSPARENT = 1  /* optically thin: every crossing inside adds its light, the ray goes on */
+} sr_disk_opacity;
+
 /* How a render finds each pixel's sky point. */
 typedef enum {
     SR_MODE_TABLE = 0, /* one deflection table per observer, then a lookup and a rotation per pixel */
@@ -257,8 +270,12 @@ typedef enum {
     SR_OUTPUT_STEPS = 2,       /* steps per pixel (max over its samples) */
     SR_OUTPUT_HAMILTONIAN = 3, /* max |H| along the ray (max over samples) */
     SR_OUTPUT_ERROR = 4,       /* angle (rad) between the sky point and `exact`'s (max over samples) */
-    SR_OUTPUT_STATUS = 5       /* a colour per fate and reason (the worst of its samples) */
+    SR_OUTPUT_STATUS = 5,      /* a colour per fate and reason (the worst of its samples) */
+    SR_OUTPUT_REDSHIFT = 6     /* disk pixels by g = nu_obs / nu_emit on a fixed log scale 0.25-2 */
 } sr_output;
+
+/* 1 for the outputs that need every ray traced (steps, hamiltonian, error, status). */
+int sr_output_is_diagnostic(sr_output o);
 
 const char *sr_mode_name(sr_mode m);
 const char *sr_output_name(sr_output o);
@@ -278,15 +295,24 @@ typedef struct {
         double up[3];
         double fov;      /* horizontal, degrees */
         int width, height, samples;
+        double exposure; /* stops, for emitted light (the disk): never automatic */
     } camera;
     struct {
         sr_sky_kind kind;
         double radius;   /* INFINITY: at infinity */
         char image[64];  /* name of a stored sky (kind image) */
     } sky;
+    struct {
+        sr_disk_kind kind;
+        double inner, outer; /* the annulus, lengths; not given they follow rg (sr_scene_sync_follows) */
+        int inner_given, outer_given;
+        sr_disk_emission emission;
+        double temperature;  /* K: the hottest emitter-frame temperature (page-thorne), or everywhere (uniform) */
+        sr_disk_opacity opacity;
+    } disk;
     sr_integration integrator;
     /* 0: integrator.tau follows rg (sr_default_tau, kept by
-     * sr_scene_sync_tau); 1: the user gave it, an absolute length. */
+     * sr_scene_sync_follows); 1: the user gave it, an absolute length. */
     int tau_given;
     sr_mode mode;
     sr_output output;
@@ -305,9 +331,19 @@ typedef struct {
 } sr_scene;
 
 void sr_scene_defaults(sr_scene *s);
-/* Sets integrator.tau to sr_default_tau(rg) unless tau_given: call after
- * changing rg (the io layer does after every field it stores). */
-void sr_scene_sync_tau(sr_scene *s);
+/* Sets the fields that follow rg and were not given (integrator.tau:
+ * sr_default_tau; disk.inner, disk.outer: sr_default_disk_inner/outer):
+ * call after changing rg (the io layer does after every field it stores). */
+void sr_scene_sync_follows(sr_scene *s);
+/* The disk's annulus when not given: the ISCO (3 rg) to 15 rg. */
+#define SR_DISK_INNER_RG 3.0
+#define SR_DISK_OUTER_RG 15.0
+double sr_default_disk_inner(double rg);
+double sr_default_disk_outer(double rg);
+/* disk.temperature and camera.exposure bounds (the parameter table reads them). */
+#define SR_DISK_T_MIN 500.0
+#define SR_DISK_T_MAX 100000.0
+#define SR_EXPOSURE_MAX 20.0
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
 /* 1 if name may be sky.image, the name of a stored sky:
@@ -347,6 +383,18 @@ typedef struct {
  * integrated). */
 double sr_estimate_ray_steps(const sr_scene *s);
 void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
+
+/* ------------------------------------------------------------- colour
+ * Light with a spectrum (src/core/colour.c; docs/physics.md, "Light and
+ * colour"). A blackbody at temperature T seen with a frequency shift s is
+ * exactly a blackbody at s T, brightness included. */
+
+/* CIE 1931 XYZ of a blackbody at T kelvin, Planck's law integrated against
+ * the 2-degree colour-matching functions (360-830 nm, 10 nm), up to one
+ * constant factor (ratios of Y are luminance ratios). */
+void sr_blackbody_xyz(double T, double xyz[3]);
+/* XYZ (D65) to linear sRGB. */
+void sr_xyz_to_linear_srgb(const double xyz[3], double rgb[3]);
 
 /* ---------------------------------------------------------------- camera */
 

@@ -59,6 +59,9 @@ int sr_param_range_text(const sr_param *p, char *buf, size_t n);
  * (A following field that was not given; else its text equals the
  * default's.) The canonical URL leaves such fields out. */
 int sr_param_is_default(const sr_param *p, const sr_scene *s);
+/* A following field's value (p->follows set) when the field it follows
+ * holds x: integrator.tau at rg = x, say. NaN for other fields. */
+double sr_param_follow_value(const sr_param *p, double x);
 
 /* The field's value as a jansson JSON value (a new reference): unset and
  * non-finite values are null, -0 is written as 0. NULL on allocation

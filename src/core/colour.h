@@ -1,0 +1,37 @@
+/* colour.h — private to src/core: the blackbody colour table and the tone
+ * curve (colour.c) that the disk and the sky shading read per sample. The
+ * public part (what a caller or a test may ask) is in symray.h.
+ */
+#ifndef SR_COLOUR_H
+#define SR_COLOUR_H
+
+#include "symray.h"
+
+/* The table spans these temperatures (K) in log steps; colder light is the
+ * coldest colour at its own luminance, hotter the hottest colour's. */
+#define SR_COLOUR_T_MIN 100.0
+#define SR_COLOUR_T_MAX 1.0e6
+#define SR_COLOUR_ENTRIES 1024
+#define SR_SRGB_ENTRIES 4096
+
+typedef struct {
+    double log_t0, inv_dlog;
+    double log_y[SR_COLOUR_ENTRIES];     /* ln Y(T), Planck's radiance up to one constant */
+    double chroma[SR_COLOUR_ENTRIES][3]; /* linear sRGB per unit Y */
+    float oetf[SR_SRGB_ENTRIES];         /* the sRGB transfer on [0, 1] */
+} sr_colour_table;
+
+/* Built on first use, shared, never freed (constant). */
+const sr_colour_table *sr_colour_table_get(void);
+
+/* Linear sRGB of a blackbody at T, scale x its luminance Y(T) (Y(T)
+ * comes from Planck's law up to one constant; divide by Y(T_ref) to measure
+ * against a reference). */
+void sr_colour_blackbody(const sr_colour_table *t, double T, double scale, double rgb[3]);
+double sr_colour_luminance(const sr_colour_table *t, double T);
+
+/* The one tone curve: linear light to a display value in [0, 1], 1 - e^-x
+ * then the sRGB transfer. */
+float sr_tone(const sr_colour_table *t, double linear);
+
+#endif
