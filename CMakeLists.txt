@@ -58,7 +58,8 @@ add_library(symray_core STATIC
   src/core/table.c
   src/core/render.c
   src/core/estimate.c
-  src/core/colour.c)
+  src/core/colour.c
+  src/core/disk.c)
 # Each library's public header is the only one its include directory holds;
 # its other headers are private, so a layer that reaches past another's
 # contract fails to compile.

@@ -11,7 +11,7 @@
  * coldest colour at its own luminance, hotter the hottest colour's. */
 #define SR_COLOUR_T_MIN 100.0
 #define SR_COLOUR_T_MAX 1.0e6
-#define SR_COLOUR_ENTRIES 1024
+#define SR_COLOUR_ENTRIES 4096
 #define SR_SRGB_ENTRIES 4096
 
 typedef struct {

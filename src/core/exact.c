@@ -12,6 +12,7 @@
 #include "symray.h"
 
 #include <math.h>
+#include <string.h>
 
 /* |b/b_c - 1| at or below this leaves the fate to rounding wherever the fate
  * hangs on the sign of b - b_c. b - b_c itself is formed exactly here, but a
@@ -28,6 +29,7 @@
 #define RF_STOP 0.008
 
 #define SQRT3 1.7320508075688772935
+#define PI_EXACT 3.14159265358979323846
 
 /* ------------------------------------------------------------------ R_F */
 
@@ -327,4 +329,164 @@ sr_ray_status sr_exact_swept(double rg, double r0, double R, double b, int outgo
     if (swept)
         *swept = out;
     return SR_RAY_ESCAPED;
+}
+
+/* ------------------------------------------------------- along the path
+ * Where a ray is at a given swept angle: the inverse of the sweep, for the
+ * crossings of a plane (a disk). The path from the eye runs in up to two
+ * legs, each monotone in x = rg / r: the first in the launch direction, to
+ * the periapsis (ingoing, b > b_c), the capture radius 1.5 rg (ingoing,
+ * b < b_c) or the sky (outgoing); then, after a periapsis, out to the sky.
+ * (From inside the photon sphere, an outgoing ray with b > b_c turns at an
+ * apoapsis inside it and falls back: its first leg runs to the apoapsis, its
+ * second back to x0, below which it is captured.) */
+
+typedef struct {
+    double rg, x0, s0, xr, sr; /* the eye's and the sky's x = rg / r and 2/3 - x */
+    int kind;                  /* 3: three real roots (b > b_c), 1: one (b < b_c) */
+    cubic_real3 k3;
+    cubic_real1 k1;
+    double xa;                 /* apoapsis (kind 3, inside the photon sphere) */
+    /* leg l (0, 1): x runs from x_from[l] to x_to[l], swept from psi_from[l] to psi_to[l] */
+    int legs;
+    double x_from[2], x_to[2], psi_from[2], psi_to[2];
+    int up[2];                 /* 1: x grows along the leg (inward), 0: x falls */
+} exact_path;
+
+/* The integral of dx / sqrt(Q) between two points of one leg, xlo < xhi. */
+static double path_integral(const exact_path *p, int leg, double xlo, double xhi)
+{
+    if (!(xhi > xlo))
+        return 0.0;
+    const double slo = 2.0 / 3.0 - xlo, shi = 2.0 / 3.0 - xhi;
+    if (p->kind == 1)
+        return real1_between(&p->k1, xhi, shi, xlo, slo, xhi - xlo);
+    if (p->xa > 0 && leg == 0 && !p->up[0]) /* above the apoapsis inside the photon sphere */
+        return real3_above_apoapsis(&p->k3, p->xa, xhi, xlo);
+    /* below the periapsis: the integral up to x_b of each end, as a difference when far from x_b */
+    return real3_between(&p->k3, xhi, shi, xlo, slo, xhi - xlo);
+}
+
+/* The swept angle at x on leg l. */
+static double path_angle(const exact_path *p, int leg, double x)
+{
+    double a = p->up[leg] ? path_integral(p, leg, p->x_from[leg], x) : path_integral(p, leg, x, p->x_from[leg]);
+    return p->psi_from[leg] + a;
+}
+
+/* Builds the legs; 0, or -1 when the ray is undecided or outside the contract. */
+static int path_init(exact_path *p, double rg, double r0, double R, double b, int outgoing)
+{
+    memset(p, 0, sizeof *p);
+    p->rg = rg;
+    p->x0 = rg / r0;
+    p->s0 = photon_offset(rg, r0, p->x0);
+    p->xr = isinf(R) ? 0.0 : rg / R;
+    p->sr = isinf(R) ? 2.0 / 3.0 : photon_offset(rg, R, p->xr);
+    const int e = ilogb(rg);
+    const double bs = ldexp(b, -e), gs = ldexp(rg, -e);
+    const double excess = critical_excess(bs, gs);
+    const double bcs = SR_CRITICAL_B * gs;
+    if (fabs(excess / (bcs * (bs + bcs))) <= EXACT_KNIFE_EDGE)
+        return -1;
+    const double x_capture = 2.0 / 3.0; /* r = 1.5 rg: the tracer's capture radius, inward */
+    if (excess > 0.0) {
+        p->kind = 3;
+        cubic_real3_init(&p->k3, excess, bs, bcs / bs);
+    } else {
+        p->kind = 1;
+        cubic_real1_init(&p->k1, -excess, bs);
+    }
+    const int inside = fma(-3.0, rg, 2.0 * r0) <= 0.0;
+    if (outgoing) {
+        p->up[0] = 0;
+        p->x_from[0] = p->x0;
+        if (inside && p->kind == 3) { /* to the apoapsis, then back in */
+            p->xa = p->k3.xb + p->k3.gap;
+            p->x_to[0] = fmax(p->xa, p->xr);
+            p->legs = 1;
+            p->psi_to[0] = path_angle(p, 0, p->x_to[0]);
+            return 0;
+        }
+        p->x_to[0] = p->xr;
+        p->legs = 1;
+    } else {
+        p->up[0] = 1;
+        p->x_from[0] = p->x0;
+        if (p->kind == 1 || inside) {
+            p->x_to[0] = fmax(p->x0, x_capture);
+            p->legs = 1;
+        } else {
+            p->x_to[0] = p->k3.xb;
+            p->legs = 2;
+            p->up[1] = 0;
+            p->x_from[1] = p->k3.xb;
+            p->x_to[1] = p->xr;
+        }
+    }
+    p->psi_to[0] = p->up[0] ? p->psi_from[0] + (p->kind == 3 && p->legs == 2
+                                                     ? real3_to_periapsis(&p->k3, p->x0, p->s0)
+                                                     : path_integral(p, 0, p->x0, p->x_to[0]))
+                            : path_angle(p, 0, p->x_to[0]);
+    if (p->legs == 2) {
+        p->psi_from[1] = p->psi_to[0];
+        p->psi_to[1] = p->psi_from[1] + real3_to_periapsis(&p->k3, p->xr, p->sr);
+    }
+    return 0;
+}
+
+/* For the second leg (after a periapsis) the angle at x is psi_peri plus the
+ * integral from x up to x_b, formed without the difference of two. */
+static double leg_angle(const exact_path *p, int leg, double x)
+{
+    if (leg == 1)
+        return p->psi_from[1] + real3_to_periapsis(&p->k3, x, 2.0 / 3.0 - x);
+    if (p->kind == 3 && p->legs == 2) /* the first leg of a ray with a periapsis: psi_peri - int_x^{x_b} */
+        return p->psi_to[0] - real3_to_periapsis(&p->k3, x, 2.0 / 3.0 - x);
+    return path_angle(p, 0, x);
+}
+
+/* The x on leg l where the swept angle is psi (psi within the leg's span):
+ * bisection on x down to rounding (the angle is monotone along a leg; near
+ * a turning point r hardly changes with the angle, so x is what converges). */
+static double leg_solve(const exact_path *p, int leg, double psi)
+{
+    double lo = fmin(p->x_from[leg], p->x_to[leg]), hi = fmax(p->x_from[leg], p->x_to[leg]);
+    const int up = p->up[leg];
+    for (int it = 0; it < 200 && hi - lo > 2e-16 * hi; it++) {
+        double x = 0.5 * (lo + hi);
+        if ((leg_angle(p, leg, x) < psi) == up)
+            lo = x;
+        else
+            hi = x;
+    }
+    return 0.5 * (lo + hi);
+}
+
+int sr_exact_crossings(double rg, double r0, double R, double b, int outgoing, double psi0, int max,
+                       double *psi, double *r)
+{
+    if (!(rg > 0) || !(r0 > rg) || !(R > r0) || !(b >= 0) || !isfinite(b) || max <= 0)
+        return -1;
+    const double br = b / r0;
+    if (br * br * (1.0 - rg / r0) > 1.0 + EXACT_B_SLACK) /* b beyond its largest value at r0 */
+        return -1;
+    exact_path p;
+    if (path_init(&p, rg, r0, R, b, outgoing) != 0)
+        return -1;
+    const double end = p.psi_to[p.legs - 1];
+    int n = 0;
+    for (int k = 0; n < max; k++) {
+        double a = psi0 + PI_EXACT * k;
+        if (!(a > 0))
+            continue;
+        if (!(a < end))
+            break;
+        int leg = p.legs == 2 && a > p.psi_to[0] ? 1 : 0;
+        double x = leg_solve(&p, leg, a);
+        psi[n] = a;
+        r[n] = rg / x;
+        n++;
+    }
+    return n;
 }

@@ -802,6 +802,89 @@ TEST(cost_per_call)
     (void)sink;
 }
 
+/* ------------------------------------------------------ crossings */
+
+/* The orbit equation in its second-order form, u'' = -u + (3/2) rg u^2
+ * (u = 1/r, ' = d/dpsi), has no square root and no turning-point trouble:
+ * integrated in long double by classical RK4 at a fine step from the eye
+ * (u' = -+ sqrt(1/b^2 - u^2 + rg u^3)), it gives r(psi) independently of
+ * the elliptic integrals. Returns r at psi_target, or NaN once u passes
+ * 2/(3 rg) moving inward (captured) or 1/R. */
+static double orbit_radius_at(double rg, double r0, double b, int outgoing, double R, double psi_target)
+{
+    ld u = 1.0L / r0, du = sqrtl(fmaxl(0.0L, 1.0L / ((ld)b * b) - u * u + (ld)rg * u * u * u));
+    if (outgoing)
+        du = -du;
+    const ld h = 2e-5L;
+    ld psi = 0;
+    while (psi < psi_target) {
+        ld step = psi_target - psi < h ? psi_target - psi : h;
+#define ACC(uu) (-(uu) + 1.5L * (ld)rg * (uu) * (uu))
+        ld k1u = du, k1v = ACC(u);
+        ld k2u = du + 0.5L * step * k1v, k2v = ACC(u + 0.5L * step * k1u);
+        ld k3u = du + 0.5L * step * k2v, k3v = ACC(u + 0.5L * step * k2u);
+        ld k4u = du + step * k3v, k4v = ACC(u + step * k3u);
+#undef ACC
+        u += step / 6 * (k1u + 2 * k2u + 2 * k3u + k4u);
+        du += step / 6 * (k1v + 2 * k2v + 2 * k3v + k4v);
+        psi += step;
+        if ((u * rg > 2.0L / 3.0L && du > 0) || (isfinite(R) && u < 1.0L / R) || u <= 0)
+            return NAN;
+    }
+    return (double)(1.0L / u);
+}
+
+TEST(plane_crossings_match_the_orbit_equation_integrated_in_long_double)
+{
+    const double rg = 1.0;
+    /* eyes at 2, 6, 20 rg; rays out and in, below and above b_c, some winding */
+    const struct { double r0, b; int outgoing; double psi0; } rays[] = {
+        {20, 6.0, 0, 0.7},   {20, 3.0, 0, 0.2},   {20, 2.62, 0, 1.3},  {20, 2.5, 0, 0.4},
+        {6, 4.5, 1, 0.3},    {6, 2.7, 0, 0.1},    {6, 2.2, 0, 0.3},    {2, 2.75, 0, 0.5},
+        {2, 1.5, 1, 0.3},    {20, 2.598177, 0, 0.05},
+    };
+    double worst = 0;
+    int checked = 0;
+    for (size_t i = 0; i < sizeof rays / sizeof rays[0]; i++) {
+        double psi[8], r[8];
+        int n = sr_exact_crossings(rg, rays[i].r0, 1000, rays[i].b, rays[i].outgoing, rays[i].psi0, 8, psi, r);
+        CHECK(n >= 1);
+        CHECK(sr_exact_crossings(rg, rays[i].r0, 1000, rays[i].r0 / sqrt(1 - rg / rays[i].r0) * 1.01,
+                                 rays[i].outgoing, rays[i].psi0, 4, psi + 4, r + 4) == -1); /* b too large there */
+        for (int k = 0; k < n; k++) {
+            CHECK_NEAR(psi[k], rays[i].psi0 + k * 3.14159265358979323846, 1e-15);
+            double want = orbit_radius_at(rg, rays[i].r0, rays[i].b, rays[i].outgoing, 1000, psi[k]);
+            if (isnan(want) || want < 1.5 * rg)
+                continue;
+            worst = fmax(worst, fabs(r[k] / want - 1));
+            checked++;
+        }
+    }
+    if (worst > 1e-11)
+        fprintf(stderr, "  worst relative difference %.3g over %d crossings\n", worst, checked);
+    CHECK(checked >= 12);
+    CHECK(worst < 1e-11);
+}
+
+TEST(crossings_end_where_the_ray_ends)
+{
+    const double rg = 1.0, R = 100;
+    double swept, psi[16], r[16];
+    /* an escaping ray: the last crossing lies before its swept angle */
+    CHECK(sr_exact_swept(rg, 20, R, 5.0, 0, &swept) == SR_RAY_ESCAPED);
+    int n = sr_exact_crossings(rg, 20, R, 5.0, 0, 0.3, 16, psi, r);
+    CHECK(n >= 1 && psi[n - 1] < swept && psi[n - 1] + 3.14159265358979323846 > swept);
+    for (int k = 0; k < n; k++)
+        CHECK(r[k] > 0 && r[k] <= R);
+    /* a captured ray: none at or inside the capture radius */
+    n = sr_exact_crossings(rg, 20, R, 2.0, 0, 0.3, 16, psi, r);
+    CHECK(n >= 0);
+    for (int k = 0; k < n; k++)
+        CHECK(r[k] >= 1.5 * rg * (1 - 1e-12));
+    /* knife edge: undecided */
+    CHECK(sr_exact_crossings(rg, 20, R, SR_CRITICAL_B * rg, 0, 0.3, 16, psi, r) == -1);
+}
+
 int main(void)
 {
     RUN(matches_quadrature_on_a_broad_grid);
@@ -815,6 +898,8 @@ int main(void)
     RUN(broken_inputs_fail);
     RUN(scales_with_rg);
     RUN(extreme_inputs_stay_finite);
+    RUN(plane_crossings_match_the_orbit_equation_integrated_in_long_double);
+    RUN(crossings_end_where_the_ray_ends);
     RUN(cost_per_call);
     return CHECK_EXIT();
 }

@@ -229,6 +229,16 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup,
 sr_ray_status sr_exact_swept(double rg, double r0, double R, double b,
                              int outgoing, double *swept);
 
+/* Where the exact ray crosses a plane through the hole: the crossings at
+ * the in-plane angles psi0 + k pi (k = 0, 1, ...; those > 0 and before the
+ * ray ends: at the sky sphere R, or captured at r = 1.5 rg moving inward),
+ * at most max of them, into psi[] and r[] in order. Returns how many, or -1
+ * for an undecided ray (|b/b_c - 1| at the knife edge) or arguments outside
+ * the contract (rg > 0 here). Each radius is found by bisection on the exact
+ * swept angle to rounding. */
+int sr_exact_crossings(double rg, double r0, double R, double b, int outgoing, double psi0, int max,
+                       double *psi, double *r);
+
 /* ---------------------------------------------------------------- scenes */
 
 typedef enum {
@@ -395,6 +405,23 @@ void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
 void sr_blackbody_xyz(double T, double xyz[3]);
 /* XYZ (D65) to linear sRGB. */
 void sr_xyz_to_linear_srgb(const double xyz[3], double rgb[3]);
+
+/* ------------------------------------------------------------ the disk
+ * The thin disk's light (src/core/disk.c; docs/physics.md, "The thin
+ * disk"). Matter on prograde circular geodesics about +z (Omega =
+ * sqrt(M / r^3), M = rg / 2). */
+
+/* The Page-Thorne flux of a Schwarzschild disk at r (in units of M),
+ * divided by its largest value (near r = 9.55 M): 0 at and inside the ISCO
+ * (r = 6 M), at most 1. */
+double sr_page_thorne_flux(double r_over_m);
+/* The emitter-frame temperature at radius r of the scene's disk:
+ * disk.temperature x F(r)^(1/4) (page-thorne), or disk.temperature (uniform). */
+double sr_disk_emitter_temperature(const sr_scene *s, double r);
+/* g = nu_obs / nu_emit of light from the disk at radius r reaching a static
+ * eye at r_obs, lz = L_z / E of the photon as it travels from the disk to
+ * the eye: sqrt(1 - 3M/r) / (sqrt(1 - rg/r_obs) (1 - Omega lz)). */
+double sr_disk_redshift(double rg, double r, double r_obs, double lz);
 
 /* ---------------------------------------------------------------- camera */
 
