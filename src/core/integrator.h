@@ -2,8 +2,9 @@
  *
  * Owns: the phase-space layout, the per-ray system constants, the stepper
  * function table and the Hamiltonian helpers every stepper shares. A stepper
- * advances one state by one step and reports what went wrong as a value; the
- * loop (tracer.c) owns stop conditions, step policy and counters.
+ * advances one state by one step and reports what went wrong as a value;
+ * step_control.h sizes the steps, the loop (tracer.c) owns stop conditions
+ * and counters.
  */
 #ifndef SR_INTEGRATOR_H
 #define SR_INTEGRATOR_H
@@ -59,6 +60,15 @@ struct sr_method_ops {
                            double y[SR_DIM], double *h, double *h_next,
                            sr_step_counts *counts);
 };
+
+/* One method bound to one ray: its steps, its system, its parameters and
+ * what its steps cost. */
+typedef struct {
+    const struct sr_method_ops *ops;
+    sr_system sys;
+    sr_step_params par;
+    sr_step_counts counts;
+} sr_stepper;
 
 /* H at a canonical state (either frame; planar uses th = pi/2, pth = 0). */
 double sr_hamiltonian(const sr_system *sys, const double y[SR_DIM]);

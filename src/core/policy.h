@@ -1,7 +1,8 @@
 /* policy.h — private to src/core: the constants of the hybrid step rule and
- * of the weak-field tail, shared by the ray loop (tracer.c), which applies
- * them, and the cost estimate (estimate.c), which predicts from them. One
- * owner: change a zone here and both follow. docs/physics.md, "The ray loop".
+ * of the weak-field tail, shared by the code that applies them
+ * (step_control.h: the hybrid zone; tracer.c: the tail) and the cost
+ * estimate (estimate.c), which predicts from them. One owner: change a
+ * zone here and both follow. docs/physics.md, "The ray loop".
  */
 #ifndef SR_POLICY_H
 #define SR_POLICY_H

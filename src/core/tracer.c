@@ -1,9 +1,12 @@
 /* tracer.c — the ray loop: one ray from the eye to its fate.
  *
- * Owns the initial state (NOTES.md: static observer, pt = 1), the orbit-plane
- * rotation of the planar frame, the step policy, the stop conditions (capture,
- * exact landing on r = R, the weak-field tail for a sky at infinity, step
- * budget, breakdowns) and the counters. Steppers only step (integrator.h).
+ * Owns the initial state (a static observer, pt = 1), the orbit-plane
+ * rotation of the planar frame, the stop conditions (capture, exact landing
+ * on r = R, the weak-field tail for a sky at infinity, step budget,
+ * breakdowns), what a ray observes on its way and the counters. Steppers
+ * only step (integrator.h); step sizes are step_control.h's. The loop is
+ * read in sr_trace_ray: start, then step with control, observe, until a
+ * fate; then classify it (docs/physics.md, §7 The ray loop).
  * Never allocates, never prints.
  */
 #include <math.h>
@@ -11,6 +14,7 @@
 
 #include "integrator.h"
 #include "policy.h"
+#include "step_control.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -22,8 +26,6 @@ static const double PI = 3.14159265358979323846;
  * ray) is reported failed/pole rather than escaped with a wrong sky point. */
 #define POLE_NEAR 0.1
 #define POLE_MAX_TILT 1e-6
-/* H3-domain failures away from capture: halve the step at most this often. */
-#define MAX_SHRINKS 12
 /* |H| beyond this (H = 0 exactly, pt = 1) means the ray broke down. */
 #define H_BREAKDOWN 1.0
 /* Rays decide between capture and escape inside this radius (r / rg). */
@@ -67,30 +69,7 @@ static double weak_field_tail(double rg, double r, double b)
     return asin(w) - first + second;
 }
 
-/* Base step for the current radius. hybrid: constant inside 4 rg, growing
- * with r outside (not symplectic where it varies: far out, rays do not wind),
- * shrinking inside the photon sphere with f^2, f = 1 - rg/r: there pr ~ 1/f
- * and the split flows H2, H3 each move r by ~ tau/f while r - rg ~ f, so a
- * step shrinking only with f would still be too coarse (measured: 1e-2 rad
- * errors from r = 1.01 rg). */
-static double policy_step(const sr_integration *in, double rg, double r)
-{
-    if (in->step == SR_STEP_FIXED)
-        return in->tau;
-    double g = r > SR_HYBRID_NEAR * rg ? r / (SR_HYBRID_NEAR * rg) : 1.0;
-    double f3 = 3.0 * (1.0 - rg / r); /* 1 on the photon sphere */
-    return in->tau * g * (f3 < 1.0 ? f3 * f3 : 1.0);
-}
-
-typedef struct {
-    const sr_integration *in;
-    const struct sr_method_ops *ops;
-    sr_system sys;
-    sr_step_params par;
-    sr_step_counts counts;
-} loop_ctx;
-
-static void phase_of(const loop_ctx *c, const double y[SR_DIM], double ph[SR_DIM])
+static void phase_of(const sr_stepper *c, const double y[SR_DIM], double ph[SR_DIM])
 {
     if (c->ops->to_phase)
         c->ops->to_phase(&c->sys, y, ph);
@@ -166,7 +145,7 @@ static int state_finite(const double y[SR_DIM])
 }
 
 /* Steps from y0 by exactly h (adaptive methods without error control). */
-static sr_step_status exact_step(loop_ctx *c, const double y0[SR_DIM], double h, double y[SR_DIM])
+static sr_step_status exact_step(sr_stepper *c, const double y0[SR_DIM], double h, double y[SR_DIM])
 {
     memcpy(y, y0, sizeof(double) * SR_DIM);
     double hh = h;
@@ -209,7 +188,7 @@ static double radial_speed(double rg, const double ph[SR_DIM]) { return -(1.0 - 
  * the step length (dr/ds from the end state), bracketed by [lo, hi], from
  * the Hermite guess. The step map is smooth in h, so this converges in a
  * step or two. ph0, ph1: the phase states at the step's start and end. */
-static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], const double ph0[SR_DIM], double h,
+static sr_step_status land(sr_stepper *c, const double y0[SR_DIM], const double ph0[SR_DIM], double h,
                            const double ph1[SR_DIM], double R, double y[SR_DIM])
 {
     double rg = c->sys.rg;
@@ -248,7 +227,7 @@ static sr_step_status land(loop_ctx *c, const double y0[SR_DIM], const double ph
  * large. Rays within the knife edge of b_c (the method's own H and L errors,
  * and at least TURN_DELTA_SLACK) are left to the knife-edge test. */
 #define TURN_DELTA_SLACK 1e-6
-static int impossible_turn(const loop_ctx *c, const double y[SR_DIM], int was_inward, double delta,
+static int impossible_turn(const sr_stepper *c, const double y[SR_DIM], int was_inward, double delta,
                            double slack)
 {
     double ph[SR_DIM];
@@ -273,13 +252,49 @@ static void finish_sky(sr_ray_result *out, double swept, const double e1[3], con
         out->sky[i] = c * e1[i] + s * e2[i];
 }
 
-sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_ray_result *out,
-                       sr_state_fn on_state, void *ctx, sr_error *err)
+/* The knife edge's half-width in delta: the floor plus what an H error h
+ * and an L drift l make of it (near b_c, H = eps at r = 1.5 rg shifts delta
+ * by about eps/3, and dL/L by about as much). */
+static double knife_width(double h, double l)
 {
-    memset(out, 0, sizeof *out);
-    out->delta = NAN;
-    out->swept = NAN;
-    out->sky[0] = out->sky[1] = out->sky[2] = NAN;
+    return KNIFE_FLOOR + KNIFE_SAFETY * (h + l);
+}
+
+/* One ray in flight: what the steps of the loop share. */
+typedef struct {
+    const sr_integration *in;
+    sr_stepper stepper; /* the method bound to this ray, and its counts */
+    sr_step_control control;
+    sr_ray_result *out;   /* b, delta and r_min as it goes; sky and swept of an escape */
+    sr_state_fn on_state; /* NULL: nothing (more) to record */
+    void *ctx;
+    /* the eye and the orbit plane: e1 along the eye's position, e2 along the
+     * direction's part perpendicular to it; the ray moves from e1 toward e2 */
+    double r0, R, d[3], n_r, n_perp, e1[3], e2[3];
+    double L0, normal0[3]; /* |L| and the orbit normal at the start */
+    /* the state: in the method's variables, canonical, the unit position
+     * (kept up to date when track_pos: frame global or states recorded) */
+    double y[SR_DIM], ph[SR_DIM], pos[3];
+    int track_pos;
+    long steps;
+    double s, swept, H; /* affine length, swept angle, H now */
+    /* observed: max |H|; inside DECISION_R, max |H| and max |dL|/L; global
+     * frame: the orbit plane's largest tilt and the least |sin th| */
+    double h_max, h_near, l_drift, tilt, sin_min;
+    sr_ray_status status; /* the fate, once end_ray gave it */
+    sr_ray_reason reason;
+} ray;
+
+/* Ends the ray with a fate; returns 1 (the loop stops). */
+static int end_ray(ray *r, sr_ray_status status, sr_ray_reason reason)
+{
+    r->status = status;
+    r->reason = reason;
+    return 1;
+}
+
+static sr_status validate(const sr_integration *in, const sr_ray_setup *setup, sr_error *err)
+{
     const double rg = setup->rg, R = setup->sky_radius;
     const double *P = setup->position;
     double r0 = sqrt(dot3(P, P));
@@ -294,270 +309,340 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_r
     if (!(in->method->frames & (1u << in->frame)))
         return sr_error_set(err, SR_EINVAL, "integrator.frame", "method %s does not support frame %s",
                             in->method->name, sr_frame_name(in->frame));
-
-    /* The orbit plane: e1 along the eye's position, e2 along the direction's
-     * part perpendicular to it; the ray moves from e1 toward e2. */
-    double d[3], e1[3], e2[3];
     double dn = sqrt(dot3(setup->direction, setup->direction));
     if (!(dn > 0 && isfinite(dn)))
         return sr_error_set(err, SR_EINVAL, "direction", "the ray direction must be a non-zero finite vector");
-    for (int i = 0; i < 3; i++) {
-        d[i] = setup->direction[i] / dn;
-        e1[i] = P[i] / r0;
-    }
-    double n_r = dot3(d, e1);
-    for (int i = 0; i < 3; i++)
-        e2[i] = d[i] - n_r * e1[i];
-    double n_perp = sqrt(dot3(e2, e2));
-    if (n_perp > 1e-300)
-        for (int i = 0; i < 3; i++)
-            e2[i] /= n_perp;
-    else
-        any_perpendicular(e1, e2);
+    return SR_OK;
+}
 
-    const double f0 = 1.0 - rg / r0;
-    out->b = r0 * n_perp / sqrt(f0);
-    out->r_min = r0;
+/* Start: the setup validated, the orbit plane, b and delta, the method
+ * bound to the ray. */
+static sr_status start(ray *r, const sr_integration *in, const sr_ray_setup *setup, sr_ray_result *out,
+                       sr_error *err)
+{
+    memset(out, 0, sizeof *out);
+    out->delta = NAN;
+    out->swept = NAN;
+    out->sky[0] = out->sky[1] = out->sky[2] = NAN;
+    sr_status st = validate(in, setup, err);
+    if (st != SR_OK)
+        return st;
+    const double rg = setup->rg, *P = setup->position;
+    r->in = in;
+    r->out = out;
+    r->stepper = (sr_stepper){.ops = in->method->ops, .sys = {in->frame, rg}};
+    r->stepper.par.tolerance = in->tolerance;
+    r->stepper.par.iteration_tolerance = in->iteration_tolerance;
+    r->stepper.par.max_iterations = in->max_iterations;
+    r->R = setup->sky_radius;
+    r->r0 = sqrt(dot3(P, P));
+    double dn = sqrt(dot3(setup->direction, setup->direction));
+    for (int i = 0; i < 3; i++) {
+        r->d[i] = setup->direction[i] / dn;
+        r->e1[i] = P[i] / r->r0;
+    }
+    r->n_r = dot3(r->d, r->e1);
+    for (int i = 0; i < 3; i++)
+        r->e2[i] = r->d[i] - r->n_r * r->e1[i];
+    r->n_perp = sqrt(dot3(r->e2, r->e2));
+    if (r->n_perp > 1e-300)
+        for (int i = 0; i < 3; i++)
+            r->e2[i] /= r->n_perp;
+    else
+        any_perpendicular(r->e1, r->e2);
+
+    out->b = r->r0 * r->n_perp / sqrt(1.0 - rg / r->r0);
+    out->r_min = r->r0;
     if (rg > 0)
         out->delta = out->b / (SR_CRITICAL_B * rg) - 1.0;
+    return SR_OK;
+}
 
-    /* Model only what the scene needs: no hole means straight lines, and the
-     * closed form needs no steps at all. */
-    if (rg == 0 || (in->method->flags & SR_METHOD_CLOSED_FORM)) {
-        double swept;
-        sr_ray_status st = sr_exact_swept(rg, r0, R, out->b, n_r >= 0, &swept);
-        out->r_min = NAN; /* not computed by the closed form */
-        out->status = st;
-        if (st == SR_RAY_ESCAPED) {
-            finish_sky(out, swept, e1, e2);
-            out->reason = isinf(R) ? SR_REASON_TAIL : SR_REASON_SKY;
-        } else {
-            out->reason = st == SR_RAY_CAPTURED ? SR_REASON_PHOTON_SPHERE : SR_REASON_KNIFE_EDGE;
-        }
-        return SR_OK;
+/* Model only what the scene needs: no hole means straight lines, and the
+ * closed form needs no steps at all. Returns 1 if it answered the ray. */
+static int closed_form(ray *r)
+{
+    const double rg = r->stepper.sys.rg;
+    if (!(rg == 0 || (r->in->method->flags & SR_METHOD_CLOSED_FORM)))
+        return 0;
+    sr_ray_result *out = r->out;
+    double swept;
+    sr_ray_status st = sr_exact_swept(rg, r->r0, r->R, out->b, r->n_r >= 0, &swept);
+    out->r_min = NAN; /* not computed by the closed form */
+    out->status = st;
+    if (st == SR_RAY_ESCAPED) {
+        finish_sky(out, swept, r->e1, r->e2);
+        out->reason = isinf(r->R) ? SR_REASON_TAIL : SR_REASON_SKY;
+    } else {
+        out->reason = st == SR_RAY_CAPTURED ? SR_REASON_PHOTON_SPHERE : SR_REASON_KNIFE_EDGE;
     }
+    return 1;
+}
 
-    loop_ctx c = {.in = in, .ops = in->method->ops, .sys = {in->frame, rg}};
-    c.par.tolerance = in->tolerance;
-    c.par.iteration_tolerance = in->iteration_tolerance;
-    c.par.max_iterations = in->max_iterations;
-    const sr_frame frame = in->frame;
-
-    /* Initial state (NOTES.md): pt = 1, pr = -n_r/f, pth = -r n_th/sqrt f,
-     * pph = -r sin th n_ph/sqrt f; planar: the orbit plane is the equator. */
-    double ph[SR_DIM] = {0};
+/* The initial state: pt = 1, pr = -n_r/f, pth = -r n_th/sqrt f, pph =
+ * -r sin th n_ph/sqrt f (docs/physics.md, §7 The ray loop); planar: the
+ * orbit plane is the equator. Then what the loop observes starts from it.
+ * Returns 1 if the ray ends here (global frame: an eye on a pole). */
+static int initial_state(ray *r, sr_state_fn on_state, void *ctx)
+{
+    const sr_frame frame = r->stepper.sys.frame;
+    const double rg = r->stepper.sys.rg, r0 = r->r0, f0 = 1.0 - rg / r0;
+    double *ph = r->ph;
+    memset(ph, 0, sizeof r->ph);
     ph[SR_R] = r0;
     ph[SR_PT] = 1.0;
-    ph[SR_PR] = -n_r / f0;
+    ph[SR_PR] = -r->n_r / f0;
     if (frame == SR_FRAME_PLANAR) {
         ph[SR_TH] = PI / 2;
         ph[SR_PH] = 0;
-        ph[SR_PPH] = -r0 * n_perp / sqrt(f0);
+        ph[SR_PPH] = -r0 * r->n_perp / sqrt(f0);
     } else {
+        const double *e1 = r->e1;
         double th = acos(e1[2] < -1 ? -1 : e1[2] > 1 ? 1 : e1[2]), phi = atan2(e1[1], e1[0]);
         double st = sin(th);
         double that[3] = {cos(th) * cos(phi), cos(th) * sin(phi), -st}, phat[3] = {-sin(phi), cos(phi), 0};
         ph[SR_TH] = th;
         ph[SR_PH] = phi;
-        ph[SR_PTH] = -r0 * dot3(d, that) / sqrt(f0);
-        ph[SR_PPH] = -r0 * st * dot3(d, phat) / sqrt(f0);
+        ph[SR_PTH] = -r0 * dot3(r->d, that) / sqrt(f0);
+        ph[SR_PPH] = -r0 * st * dot3(r->d, phat) / sqrt(f0);
         if (!(st > 1e-12)) {
-            out->status = SR_RAY_FAILED;
-            out->reason = SR_REASON_POLE;
-            return SR_OK;
+            r->out->status = SR_RAY_FAILED;
+            r->out->reason = SR_REASON_POLE;
+            return 1;
         }
     }
-    const double L0 = angular_momentum(frame, ph);
-    const double normal0[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
-                               e1[0] * e2[1] - e1[1] * e2[0]};
-    double tilt = 0, sin_min = 1;
-    double y[SR_DIM], yprev[SR_DIM];
-    if (c.ops->to_native)
-        c.ops->to_native(&c.sys, ph, y);
+    const double *e1 = r->e1, *e2 = r->e2;
+    r->L0 = angular_momentum(frame, ph);
+    r->normal0[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    r->normal0[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    r->normal0[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    r->tilt = 0;
+    r->sin_min = 1;
+    if (r->stepper.ops->to_native)
+        r->stepper.ops->to_native(&r->stepper.sys, ph, r->y);
     else
-        memcpy(y, ph, sizeof y);
+        memcpy(r->y, ph, sizeof r->y);
 
-    double H = sr_hamiltonian(&c.sys, ph);
+    r->H = sr_hamiltonian(&r->stepper.sys, ph);
     /* What decides a fate happens near the photon sphere: the knife-edge
-     * test below uses H and L errors inside DECISION_R only. */
-    double h_max = fabs(H), h_near = r0 < DECISION_R * rg ? fabs(H) : 0, l_drift = 0, s = 0, swept = 0;
-    double pos[3], pos_prev[3] = {0, 0, 0};
-    unit_position(frame, ph, e1, e2, pos);
-    const int adaptive = (in->method->flags & SR_METHOD_ADAPTIVE) != 0;
-    double h_next = in->tau;
-    long steps = 0;
-    sr_ray_status status = SR_RAY_MAX_STEPS;
-    sr_ray_reason reason = SR_REASON_STEP_LIMIT;
-    int emit = on_state != NULL;
-    const int track_pos = frame == SR_FRAME_GLOBAL || emit;
+     * test uses H and L errors inside DECISION_R only. */
+    r->h_max = fabs(r->H);
+    r->h_near = r0 < DECISION_R * rg ? fabs(r->H) : 0;
+    r->l_drift = 0;
+    r->s = 0;
+    r->swept = 0;
+    unit_position(frame, ph, e1, e2, r->pos);
+    sr_control_start(&r->control, r->in, rg);
+    r->steps = 0;
+    r->on_state = on_state;
+    r->ctx = ctx;
+    r->track_pos = frame == SR_FRAME_GLOBAL || on_state != NULL;
+    return 0;
+}
 
-#define EMIT()                                                                                     \
-    do {                                                                                           \
-        if (emit) {                                                                                \
-            sr_ray_state rs = {steps, s, ph[SR_R], swept, ph[SR_R] * pos[0], ph[SR_R] * pos[1],   \
-                               ph[SR_R] * pos[2], H};                                              \
-            if (on_state(ctx, &rs))                                                                \
-                emit = 0;                                                                          \
-        }                                                                                          \
-    } while (0)
+/* Hands the state to the caller's recorder, until it says stop. */
+static inline void record(ray *r)
+{
+    if (!r->on_state)
+        return;
+    const double rr = r->ph[SR_R];
+    sr_ray_state rs = {r->steps, r->s, rr, r->swept, rr * r->pos[0], rr * r->pos[1], rr * r->pos[2], r->H};
+    if (r->on_state(r->ctx, &rs))
+        r->on_state = NULL;
+}
 
-    EMIT();
-    for (;;) {
-        double r = ph[SR_R];
-        int inward = ph[SR_PR] > 0; /* dr/ds = -f pr */
-        if (r < SR_PHOTON_SPHERE * rg && inward) {
-            status = SR_RAY_CAPTURED;
-            reason = SR_REASON_PHOTON_SPHERE;
-            break;
-        }
-        double b_now = angular_momentum(frame, ph) / ph[SR_PT];
-        if (!inward && isinf(R) && r >= fmax(SR_TAIL_K * b_now, SR_TAIL_MIN_R * rg)) {
-            double tangent[3], b = b_now;
-            unit_tangent(frame, ph, e1, e2, tangent);
-            unit_position(frame, ph, e1, e2, pos);
-            double t = weak_field_tail(rg, r, b), ct = cos(t), st = sin(t);
-            out->status = SR_RAY_ESCAPED;
-            out->swept = swept + t;
-            for (int i = 0; i < 3; i++)
-                out->sky[i] = ct * pos[i] + st * tangent[i];
-            status = SR_RAY_ESCAPED;
-            reason = SR_REASON_TAIL;
-            break;
-        }
-        if (steps >= in->max_steps)
-            break;
-
-        double h = adaptive ? h_next : policy_step(in, rg, r);
-        memcpy(yprev, y, sizeof y);
-        sr_step_status st;
-        int shrinks = 0;
-        for (;;) {
-            st = c.ops->step(&c.sys, &c.par, y, &h, adaptive ? &h_next : NULL, &c.counts);
-            double slack = fmax(TURN_DELTA_SLACK,
-                                KNIFE_FLOOR + KNIFE_SAFETY * (fmax(h_near, fabs(H)) + l_drift));
-            if (st == SR_STEP_OK && impossible_turn(&c, y, inward, out->delta, slack))
-                st = SR_STEP_H3_DOMAIN; /* the same remedy: the step was too large */
-            if (st != SR_STEP_H3_DOMAIN || shrinks >= MAX_SHRINKS)
-                break;
-            /* k <= 0: captured inside the photon sphere moving inward (the
-             * loop top catches that), else a step too large: shrink it. */
-            memcpy(y, yprev, sizeof y);
-            h *= 0.5;
-            shrinks++;
-            c.counts.rejected++;
-        }
-        if (st != SR_STEP_OK) {
-            status = SR_RAY_FAILED;
-            reason = reason_of_step(st);
-            break;
-        }
-        double ph_new[SR_DIM];
-        phase_of(&c, y, ph_new);
-        if (!state_finite(ph_new)) {
-            status = SR_RAY_FAILED;
-            reason = SR_REASON_NON_FINITE;
-            break;
-        }
-        if (frame == SR_FRAME_GLOBAL && fabs(ph_new[SR_PH] - ph[SR_PH]) > POLE_MAX_DPHI &&
-            fmin(fabs(sin(ph[SR_TH])), fabs(sin(ph_new[SR_TH]))) < POLE_NEAR) {
-            status = SR_RAY_FAILED;
-            reason = SR_REASON_POLE;
-            break;
-        }
-        int landed = 0;
-        if (ph_new[SR_PR] < 0 && ph_new[SR_R] >= R) {
-            /* Crossed the sky sphere outward: redo this step to land on r = R. */
-            st = land(&c, yprev, ph, h, ph_new, R, y);
-            if (st != SR_STEP_OK) {
-                status = SR_RAY_FAILED;
-                reason = reason_of_step(st);
-                break;
-            }
-            phase_of(&c, y, ph_new);
-            landed = 1;
-        }
-        memcpy(ph, ph_new, sizeof ph);
-        steps++;
-        s += h;
-        if (track_pos) { /* planar rays need positions only at the end */
-            memcpy(pos_prev, pos, sizeof pos);
-            unit_position(frame, ph, e1, e2, pos);
-        }
-        if (frame == SR_FRAME_PLANAR) {
-            swept = ph[SR_PH];
-        } else {
-            double cr[3] = {pos_prev[1] * pos[2] - pos_prev[2] * pos[1], pos_prev[2] * pos[0] - pos_prev[0] * pos[2],
-                            pos_prev[0] * pos[1] - pos_prev[1] * pos[0]};
-            swept += atan2(sqrt(dot3(cr, cr)), dot3(pos_prev, pos));
-        }
-        H = sr_hamiltonian(&c.sys, ph);
-        if (fabs(H) > h_max)
-            h_max = fabs(H);
-        if (frame == SR_FRAME_GLOBAL) {
-            double tg[3], nn[3];
-            unit_tangent(frame, ph, e1, e2, tg);
-            nn[0] = pos[1] * tg[2] - pos[2] * tg[1];
-            nn[1] = pos[2] * tg[0] - pos[0] * tg[2];
-            nn[2] = pos[0] * tg[1] - pos[1] * tg[0];
-            double cr[3] = {nn[1] * normal0[2] - nn[2] * normal0[1], nn[2] * normal0[0] - nn[0] * normal0[2],
-                            nn[0] * normal0[1] - nn[1] * normal0[0]};
-            tilt = fmax(tilt, atan2(sqrt(dot3(cr, cr)), dot3(nn, normal0)));
-            sin_min = fmin(sin_min, fabs(sin(ph[SR_TH])));
-        }
-        if (ph[SR_R] < DECISION_R * rg || r < DECISION_R * rg) { /* this step ended or began there */
-            double ld = L0 > 0 ? fabs(angular_momentum(frame, ph) - L0) / L0 : 0;
-            h_near = fmax(h_near, fabs(H));
-            l_drift = fmax(l_drift, ld);
-        }
-        if (ph[SR_R] < out->r_min)
-            out->r_min = ph[SR_R];
-        EMIT();
-        if (landed) {
-            unit_position(frame, ph, e1, e2, pos);
-            status = SR_RAY_ESCAPED;
-            reason = SR_REASON_SKY;
-            out->swept = swept;
-            for (int i = 0; i < 3; i++)
-                out->sky[i] = pos[i];
-            break;
-        }
+/* The fates decided before a step: captured (inside the photon sphere moving
+ * inward), escaped to a sky at infinity (outgoing beyond the tail radius:
+ * the weak-field tail adds the rest of the swept angle), the step budget
+ * spent. Returns 1 if the ray ended. */
+static int fate_before_step(ray *r)
+{
+    const double rg = r->stepper.sys.rg, rr = r->ph[SR_R];
+    const sr_frame frame = r->stepper.sys.frame;
+    int inward = r->ph[SR_PR] > 0; /* dr/ds = -f pr */
+    if (rr < SR_PHOTON_SPHERE * rg && inward)
+        return end_ray(r, SR_RAY_CAPTURED, SR_REASON_PHOTON_SPHERE);
+    double b = angular_momentum(frame, r->ph) / r->ph[SR_PT];
+    if (!inward && isinf(r->R) && rr >= fmax(SR_TAIL_K * b, SR_TAIL_MIN_R * rg)) {
+        double tangent[3];
+        unit_tangent(frame, r->ph, r->e1, r->e2, tangent);
+        unit_position(frame, r->ph, r->e1, r->e2, r->pos);
+        double t = weak_field_tail(rg, rr, b), ct = cos(t), st = sin(t);
+        r->out->swept = r->swept + t;
+        for (int i = 0; i < 3; i++)
+            r->out->sky[i] = ct * r->pos[i] + st * tangent[i];
+        return end_ray(r, SR_RAY_ESCAPED, SR_REASON_TAIL);
     }
-#undef EMIT
+    if (r->steps >= r->in->max_steps)
+        return end_ray(r, SR_RAY_MAX_STEPS, SR_REASON_STEP_LIMIT);
+    return 0;
+}
 
-    /* A fate is only as good as the conserved quantities that decide it:
-     * near b_c an error dH or dL/L moves the effective delta by about as
-     * much (at r = 1.5 rg, H = eps shifts delta by about eps/3), so a ray
-     * within a few times that of the knife edge is undecided. */
-    if ((status == SR_RAY_ESCAPED || status == SR_RAY_CAPTURED) && rg > 0) {
-        double knife = KNIFE_FLOOR + KNIFE_SAFETY * (h_near + l_drift);
-        if (fabs(out->delta) < knife) {
-            status = SR_RAY_UNDECIDED;
-            reason = SR_REASON_KNIFE_EDGE;
-        }
+/* What step control asks the ray loop after a step: did it show a turn the
+ * metric forbids? (The slack: the knife edge as the ray knows it so far.) */
+typedef struct {
+    const ray *r;
+    int was_inward;
+} turn_check;
+
+static int turn_forbidden(const void *ctx, const double y[SR_DIM])
+{
+    const turn_check *tc = ctx;
+    const ray *r = tc->r;
+    double slack = fmax(TURN_DELTA_SLACK, knife_width(fmax(r->h_near, fabs(r->H)), r->l_drift));
+    return impossible_turn(&r->stepper, y, tc->was_inward, r->out->delta, slack);
+}
+
+/* One step with control (step_control.h), then what a step may break: a
+ * stepper failure, a non-finite state, a pole passage the global frame
+ * cannot resolve. A step that crossed the sky sphere outward is redone to
+ * land on r = R (*landed). *h: the step's length. Returns 1 if the ray
+ * ended. */
+static int take_step(ray *r, double *h, int *landed)
+{
+    double yprev[SR_DIM], ph_new[SR_DIM];
+    memcpy(yprev, r->y, sizeof yprev);
+    const turn_check tc = {r, r->ph[SR_PR] > 0};
+    sr_step_status st =
+        sr_control_step(&r->control, &r->stepper, yprev, r->ph[SR_R], r->y, h, turn_forbidden, &tc);
+    if (st != SR_STEP_OK)
+        return end_ray(r, SR_RAY_FAILED, reason_of_step(st));
+    phase_of(&r->stepper, r->y, ph_new);
+    if (!state_finite(ph_new))
+        return end_ray(r, SR_RAY_FAILED, SR_REASON_NON_FINITE);
+    if (r->stepper.sys.frame == SR_FRAME_GLOBAL && fabs(ph_new[SR_PH] - r->ph[SR_PH]) > POLE_MAX_DPHI &&
+        fmin(fabs(sin(r->ph[SR_TH])), fabs(sin(ph_new[SR_TH]))) < POLE_NEAR)
+        return end_ray(r, SR_RAY_FAILED, SR_REASON_POLE);
+    *landed = 0;
+    if (ph_new[SR_PR] < 0 && ph_new[SR_R] >= r->R) {
+        st = land(&r->stepper, yprev, r->ph, *h, ph_new, r->R, r->y);
+        if (st != SR_STEP_OK)
+            return end_ray(r, SR_RAY_FAILED, reason_of_step(st));
+        phase_of(&r->stepper, r->y, ph_new);
+        *landed = 1;
     }
-    /* H = 0 exactly and its terms are O(1) with pt = 1: an |H| above
-     * H_BREAKDOWN is not a large error but a broken ray (rk4 at tau ~ 5
-     * reached 1e145 and still "escaped"), whatever its fate looked like. */
-    if (status == SR_RAY_ESCAPED && !(h_max <= H_BREAKDOWN)) {
+    memcpy(r->ph, ph_new, sizeof ph_new);
+    return 0;
+}
+
+/* After a step of length h that began at radius r_start: the counters, the
+ * swept angle (planar: the in-plane angle itself; global: the angles between
+ * successive positions), H, the orbit plane's tilt and the nearest pole
+ * (global), the H and L errors near the photon sphere, r_min; then record. */
+static void observe(ray *r, double r_start, double h)
+{
+    const double rg = r->stepper.sys.rg, *ph = r->ph;
+    const sr_frame frame = r->stepper.sys.frame;
+    double *pos = r->pos, prev[3] = {0, 0, 0};
+    r->steps++;
+    r->s += h;
+    if (r->track_pos) { /* planar rays need positions only at the end */
+        memcpy(prev, pos, sizeof prev);
+        unit_position(frame, ph, r->e1, r->e2, pos);
+    }
+    if (frame == SR_FRAME_PLANAR) {
+        r->swept = ph[SR_PH];
+    } else {
+        double cr[3] = {prev[1] * pos[2] - prev[2] * pos[1], prev[2] * pos[0] - prev[0] * pos[2],
+                        prev[0] * pos[1] - prev[1] * pos[0]};
+        r->swept += atan2(sqrt(dot3(cr, cr)), dot3(prev, pos));
+    }
+    r->H = sr_hamiltonian(&r->stepper.sys, ph);
+    if (fabs(r->H) > r->h_max)
+        r->h_max = fabs(r->H);
+    if (frame == SR_FRAME_GLOBAL) {
+        const double *n0 = r->normal0;
+        double tg[3], nn[3];
+        unit_tangent(frame, ph, r->e1, r->e2, tg);
+        nn[0] = pos[1] * tg[2] - pos[2] * tg[1];
+        nn[1] = pos[2] * tg[0] - pos[0] * tg[2];
+        nn[2] = pos[0] * tg[1] - pos[1] * tg[0];
+        double cr[3] = {nn[1] * n0[2] - nn[2] * n0[1], nn[2] * n0[0] - nn[0] * n0[2],
+                        nn[0] * n0[1] - nn[1] * n0[0]};
+        r->tilt = fmax(r->tilt, atan2(sqrt(dot3(cr, cr)), dot3(nn, n0)));
+        r->sin_min = fmin(r->sin_min, fabs(sin(ph[SR_TH])));
+    }
+    if (ph[SR_R] < DECISION_R * rg || r_start < DECISION_R * rg) { /* this step ended or began there */
+        double ld = r->L0 > 0 ? fabs(angular_momentum(frame, ph) - r->L0) / r->L0 : 0;
+        r->h_near = fmax(r->h_near, fabs(r->H));
+        r->l_drift = fmax(r->l_drift, ld);
+    }
+    if (ph[SR_R] < r->out->r_min)
+        r->out->r_min = ph[SR_R];
+    record(r);
+}
+
+/* Landed on r = R: the sky point is where the ray is. */
+static void land_on_sky(ray *r)
+{
+    unit_position(r->stepper.sys.frame, r->ph, r->e1, r->e2, r->pos);
+    r->out->swept = r->swept;
+    for (int i = 0; i < 3; i++)
+        r->out->sky[i] = r->pos[i];
+    end_ray(r, SR_RAY_ESCAPED, SR_REASON_SKY);
+}
+
+/* The fate, as good as the conserved quantities that decide it: near b_c an
+ * error dH or dL/L moves the effective delta by about as much, so a ray
+ * within knife_width of the knife edge is undecided. H = 0 exactly and its
+ * terms are O(1) with pt = 1: an |H| above H_BREAKDOWN is not a large error
+ * but a broken ray (rk4 at tau ~ 5 reached 1e145 and still "escaped"),
+ * whatever its fate looked like; so is an escape near a pole whose orbit
+ * plane tilted. Then the result is filled. */
+static void classify(ray *r)
+{
+    sr_ray_result *out = r->out;
+    sr_ray_status status = r->status;
+    sr_ray_reason reason = r->reason;
+    if ((status == SR_RAY_ESCAPED || status == SR_RAY_CAPTURED) && r->stepper.sys.rg > 0 &&
+        fabs(out->delta) < knife_width(r->h_near, r->l_drift)) {
+        status = SR_RAY_UNDECIDED;
+        reason = SR_REASON_KNIFE_EDGE;
+    }
+    if (status == SR_RAY_ESCAPED && !(r->h_max <= H_BREAKDOWN)) {
         status = SR_RAY_FAILED;
         reason = SR_REASON_STEP_TOO_LARGE;
     }
-    if (status == SR_RAY_ESCAPED && sin_min < POLE_NEAR && tilt > POLE_MAX_TILT) {
+    if (status == SR_RAY_ESCAPED && r->sin_min < POLE_NEAR && r->tilt > POLE_MAX_TILT) {
         status = SR_RAY_FAILED;
         reason = SR_REASON_POLE;
     }
     if (status != SR_RAY_ESCAPED) {
         out->sky[0] = out->sky[1] = out->sky[2] = NAN;
-        out->swept = status == SR_RAY_CAPTURED || status == SR_RAY_UNDECIDED ? swept : NAN;
+        out->swept = status == SR_RAY_CAPTURED || status == SR_RAY_UNDECIDED ? r->swept : NAN;
     }
     out->status = status;
     out->reason = reason;
-    out->steps = steps;
-    out->evaluations = c.counts.evaluations;
-    out->iterations = c.counts.iterations;
-    out->rejected = c.counts.rejected;
-    out->h_max = h_max;
-    out->h_final = H;
+    out->steps = r->steps;
+    out->evaluations = r->stepper.counts.evaluations;
+    out->iterations = r->stepper.counts.iterations;
+    out->rejected = r->stepper.counts.rejected;
+    out->h_max = r->h_max;
+    out->h_final = r->H;
+}
+
+sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_ray_result *out,
+                       sr_state_fn on_state, void *ctx, sr_error *err)
+{
+    ray r;
+    sr_status st = start(&r, in, setup, out, err);
+    if (st != SR_OK)
+        return st;
+    if (closed_form(&r) || initial_state(&r, on_state, ctx))
+        return SR_OK;
+    record(&r);
+    for (;;) {
+        double r_start = r.ph[SR_R], h;
+        int landed;
+        if (fate_before_step(&r) || take_step(&r, &h, &landed))
+            break;
+        observe(&r, r_start, h);
+        if (landed) {
+            land_on_sky(&r);
+            break;
+        }
+    }
+    classify(&r);
     return SR_OK;
 }
 
