@@ -1,10 +1,13 @@
 /* dopri5.c — adaptive explicit Runge–Kutta: Dormand–Prince 5(4) with local
- * extrapolation on Hamilton's equations in canonical variables. References:
- * Dormand & Prince (1980), J. Comput. Appl. Math. 6, 19–26; Hairer, Norsett &
- * Wanner, Solving ODEs I (1993) §II.4–II.5 (error norm, step controller). */
+ * extrapolation on Hamilton's equations in canonical variables. Owns the
+ * tableau, the stages and the trial step with its error estimate; must not
+ * size steps: accepting, rejecting and the next step are the controller's
+ * (step_control.h). References: Dormand & Prince (1980), J. Comput. Appl.
+ * Math. 6, 19–26; Hairer, Norsett & Wanner, Solving ODEs I (1993) §II.5. */
 #include <math.h>
 
 #include "integrator.h"
+#include "step_control.h"
 
 /* Tableau (Dormand & Prince 1980; HNW I §II.5). The system is autonomous, so
  * the nodes c = (0, 1/5, 3/10, 4/5, 8/9, 1, 1) are not needed. The 5th-order
@@ -19,13 +22,6 @@ static const double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247
 static const double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784, b6 = 11.0 / 84;
 static const double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
                     e6 = 22.0 / 525, e7 = -1.0 / 40;
-
-/* Controller: h_new = h * clamp(0.9 err^(-1/5), 0.2, 5), no growth right
- * after a rejection (HNW I §II.4). */
-#define DP5_SAFETY 0.9
-#define DP5_FAC_MIN 0.2
-#define DP5_FAC_MAX 5.0
-#define DP5_FLOOR 1e-12 /* relative step floor: |h| < 1e-12 (1 + |r|) underflows */
 
 /* One explicit Dormand–Prince step of size h from y with k[0] = F(y) given:
  * fills k[1..5] (stages 2..6) and y5, the 5th-order result. The sums run over
@@ -61,76 +57,48 @@ static sr_step_status dp5_stages(const sr_system *sys, const double y[SR_DIM], d
     return y5[SR_R] <= rg ? SR_STEP_HORIZON : SR_STEP_OK;
 }
 
-/* No state survives between calls (the ops table has no workspace), so the
- * first stage F(y) is recomputed on every call even though it equals the
- * previous call's last stage: 7 evaluations per accepted step, 6 more per
- * rejection (FSAL is used only across rejections inside one call).
- * Error: max over every slot but t (t decides nothing: the sky is static) of
- * |h sum e_i k_i| / sc with sc = tol (1 + max(|y|, |y5|)), atol = rtol =
- * par->tolerance (HNW I §II.4; the max norm, so planar and global measure the
- * same thing). A non-finite error counts as a rejection with the smallest
- * factor. */
-static sr_step_status dopri5_adaptive(const sr_system *sys, const sr_step_params *par, double y[SR_DIM],
-                                      double *h_io, double *h_next, sr_step_counts *counts,
-                                      double k[7][SR_DIM])
+/* The stages of one step, kept across its trials: k[0] = F(y) is computed
+ * once per call, and reused by every trial after a rejection (FSAL across
+ * rejections only: no state survives between calls, so an accepted step
+ * costs 7 evaluations, 6 more per rejection). */
+typedef struct {
+    const sr_system *sys;
+    double k[7][SR_DIM];
+} dp5_work;
+
+/* The trial step the controller drives (step_control.h): y5 = the 5th-order
+ * result of a step h from y, its error estimate h sum e_i k_i, with
+ * k[6] = F(y5). */
+static inline sr_step_status dp5_trial(void *work, const double y[SR_DIM], double h, double tol,
+                                       double y5[SR_DIM], double *err, sr_step_counts *counts)
 {
-    double y5[SR_DIM], h = *h_io;
-    const double tol = par->tolerance;
-    int rejected = 0, last_non_finite = 0;
-    for (;;) {
-        if (!(fabs(h) >= DP5_FLOOR * (1.0 + fabs(y[SR_R]))))
-            return last_non_finite ? SR_STEP_NON_FINITE : SR_STEP_UNDERFLOW;
-        sr_step_status st = dp5_stages(sys, y, h, k, y5, &counts->evaluations);
-        /* A trial stage at r <= rg is a step too large, not a fate: reject it
-         * like a non-finite error (the floor above ends a real plunge). */
-        double err = INFINITY;
-        if (st == SR_STEP_OK) {
-            sr_hamilton_rhs(sys, y5, k[6]);
-            counts->evaluations++;
-            double all = 0.0; /* a NaN or infinity anywhere shows here */
-            err = 0.0;
-            for (int c = SR_T + 1; c < SR_DIM; c++) {
-                double e = h * (e1 * k[0][c] + e3 * k[2][c] + e4 * k[3][c] + e5 * k[4][c] + e6 * k[5][c] +
-                                e7 * k[6][c]);
-                double ay = fabs(y[c]), ay5 = fabs(y5[c]);
-                double q = fabs(e) / (tol * (1.0 + (ay > ay5 ? ay : ay5)));
-                err = q > err ? q : err;
-                all += q;
-            }
-            if (!isfinite(all))
-                err = INFINITY;
-        }
-        last_non_finite = !isfinite(err);
-        if (err <= 1.0) {
-            double fac = err > 0.0 ? DP5_SAFETY * pow(err, -0.2) : DP5_FAC_MAX;
-            if (fac > DP5_FAC_MAX)
-                fac = DP5_FAC_MAX;
-            if (fac < DP5_FAC_MIN)
-                fac = DP5_FAC_MIN;
-            if (rejected && fac > 1.0)
-                fac = 1.0;
-            for (int c = 0; c < SR_DIM; c++)
-                y[c] = y5[c];
-            *h_io = h;
-            *h_next = h * fac;
-            return SR_STEP_OK;
-        }
-        double fac = last_non_finite ? DP5_FAC_MIN : DP5_SAFETY * pow(err, -0.2);
-        if (fac < DP5_FAC_MIN)
-            fac = DP5_FAC_MIN;
-        h *= fac;
-        rejected = 1;
-        counts->rejected++;
+    dp5_work *w = work;
+    double(*k)[SR_DIM] = w->k;
+    sr_step_status st = dp5_stages(w->sys, y, h, k, y5, &counts->evaluations);
+    if (st != SR_STEP_OK)
+        return st;
+    sr_hamilton_rhs(w->sys, y5, k[6]);
+    counts->evaluations++;
+    sr_error_norm norm = {tol, 0.0, 0.0};
+    for (int c = SR_T + 1; c < SR_DIM; c++) {
+        double e =
+            h * (e1 * k[0][c] + e3 * k[2][c] + e4 * k[3][c] + e5 * k[4][c] + e6 * k[5][c] + e7 * k[6][c]);
+        sr_error_norm_add(&norm, e, y[c], y5[c]);
     }
+    *err = sr_error_norm_value(&norm);
+    return SR_STEP_OK;
 }
 
-/* Adaptive: tries *h, shrinks it on rejection, sets *h to the step taken and
- * *h_next to the proposal. With h_next == NULL it takes exactly *h with no
- * error control (the ray loop lands on the sky sphere this way). */
+/* Adaptive: the controller (sr_control_adaptive) tries *h, shrinks it on
+ * rejection, sets *h to the step taken and *h_next to the proposal. With
+ * h_next == NULL it takes exactly *h with no error control (the ray loop
+ * lands on the sky sphere this way). */
 static sr_step_status dopri5_step(const sr_system *sys, const sr_step_params *par, double y[SR_DIM],
                                   double *h, double *h_next, sr_step_counts *counts)
 {
-    double k[7][SR_DIM];
+    dp5_work w; /* not zeroed: every stage is written before it is read */
+    w.sys = sys;
+    double(*k)[SR_DIM] = w.k;
     if (y[SR_R] <= sys->rg)
         return SR_STEP_HORIZON;
     sr_hamilton_rhs(sys, y, k[0]);
@@ -141,7 +109,7 @@ static sr_step_status dopri5_step(const sr_system *sys, const sr_step_params *pa
     if (!isfinite(sum)) /* no step size can help */
         return SR_STEP_NON_FINITE;
     if (h_next)
-        return dopri5_adaptive(sys, par, y, h, h_next, counts, k);
+        return sr_control_adaptive(dp5_trial, &w, par->tolerance, y, h, h_next, counts);
 
     double y5[SR_DIM]; /* the landing contract: exactly *h, no error control */
     sr_step_status st = dp5_stages(sys, y, *h, k, y5, &counts->evaluations);

@@ -48,8 +48,9 @@ double sr_estimate_ray_steps(const sr_scene *s)
     const double logs = log_over(s->observer.r, near) + log_over(out, near);
     double per;
     if (in->method->flags & SR_METHOD_ADAPTIVE) {
-        per = (ADAPTIVE_STEPS * pow(in->tolerance / ADAPTIVE_TOLERANCE, -0.2) + ADAPTIVE_FLOOR) *
-              (1 + ADAPTIVE_PER_LOG * logs);
+        double at_tol =
+            ADAPTIVE_STEPS * pow(in->tolerance / ADAPTIVE_TOLERANCE, -1.0 / SR_ADAPTIVE_ERROR_ORDER);
+        per = (at_tol + ADAPTIVE_FLOOR) * (1 + ADAPTIVE_PER_LOG * logs);
     } else if (in->step == SR_STEP_FIXED) { /* the whole path at tau */
         double reach = isfinite(s->sky.radius) ? s->sky.radius : 4 * s->observer.r;
         per = 2 * (reach + s->observer.r) / in->tau;

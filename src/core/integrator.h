@@ -51,8 +51,9 @@ typedef struct {
  * slots) convert with to_native / to_phase; NULL means canonical.
  *
  * step: advance y by *h. Fixed-step methods use *h as given and leave it.
- * Adaptive methods may shrink *h to what they took and set *h_next. On a
- * non-OK return y is unspecified (the loop restores its copy). */
+ * Adaptive methods may shrink *h to what they took and set *h_next (their
+ * error control is step_control.h's). On a non-OK return y is unspecified
+ * (the loop restores its copy). */
 struct sr_method_ops {
     void (*to_native)(const sr_system *sys, const double phase[SR_DIM], double y[SR_DIM]);
     void (*to_phase)(const sr_system *sys, const double y[SR_DIM], double phase[SR_DIM]);

@@ -1,15 +1,18 @@
 /* step_control.h — private to src/core: step-size control, the one place
  * that decides how long a step is (GSL's gsl_odeiv2_control in spirit).
- * Owns: the fixed and hybrid step rules and the shrink-and-retry of a step
- * found too large. Must not: step (the steppers do, integrator.h) or decide
- * a ray's fate (the ray loop does, tracer.c). Never allocates, never prints.
+ * Owns: the fixed and hybrid step rules, the shrink-and-retry of a step found
+ * too large, and the adaptive controller that accepts, rejects and resizes
+ * the trial steps of an error-estimating method, with its error norm. Must
+ * not: step (the steppers do, integrator.h) or decide a ray's fate (the ray
+ * loop does, tracer.c). Never allocates, never prints.
  *
- * All of it is inline: each rule runs once a step, and out of line the call
- * (and the check behind a pointer) cost ~8% of a step.
+ * All of it is inline: each rule runs once a step or once a trial, and out
+ * of line the calls (and the checks behind pointers) cost 3-8% of a step.
  */
 #ifndef SR_STEP_CONTROL_H
 #define SR_STEP_CONTROL_H
 
+#include <math.h>
 #include <string.h>
 
 #include "integrator.h"
@@ -83,6 +86,89 @@ static inline sr_step_status sr_control_step(sr_step_control *c, sr_stepper *s, 
     }
     *h = hh;
     return st;
+}
+
+/* The adaptive controller's error norm, one slot at a time: the max over
+ * the slots a stepper adds of |err| / sc, sc = tol (1 + max(|y|, |y_out|)),
+ * atol = rtol = tol (HNW I §II.4; the max norm, so planar and global measure
+ * the same thing); infinite if anything is not finite. A stepper adds its
+ * slots in the loop that forms its estimate. */
+typedef struct {
+    double tol;
+    double max, all; /* a NaN or infinity anywhere shows in all */
+} sr_error_norm;
+
+static inline void sr_error_norm_add(sr_error_norm *n, double err, double y, double y_out)
+{
+    double ay = fabs(y), ay5 = fabs(y_out);
+    double q = fabs(err) / (n->tol * (1.0 + (ay > ay5 ? ay : ay5)));
+    n->max = q > n->max ? q : n->max;
+    n->all += q;
+}
+
+static inline double sr_error_norm_value(const sr_error_norm *n)
+{
+    return isfinite(n->all) ? n->max : INFINITY;
+}
+
+/* An error-estimating method's trial step (the adaptive controller below
+ * drives it): from y by exactly h into y_out; *err: its local error estimate
+ * (the embedded pair's difference) in the norm above at tolerance tol, over
+ * every slot but t (t decides nothing: the sky is static). It neither
+ * accepts, rejects nor resizes. work: the method's own scratch, kept across
+ * the trials of one step (first-same-as-last stages). Declare it static
+ * inline: the controller is then compiled around it. */
+typedef sr_step_status (*sr_trial_fn)(void *work, const double y[SR_DIM], double h, double tol,
+                                      double y_out[SR_DIM], double *err, sr_step_counts *counts);
+
+/* The adaptive controller (Hairer, Norsett & Wanner, Solving ODEs I, 1993,
+ * §II.4): h_new = h * clamp(SAFETY err^(-1/q), FAC_MIN, FAC_MAX), the error
+ * estimate being O(h^q), q = SR_ADAPTIVE_ERROR_ORDER; no growth right after
+ * a rejection. */
+#define SR_ADAPTIVE_SAFETY 0.9
+#define SR_ADAPTIVE_FAC_MIN 0.2
+#define SR_ADAPTIVE_FAC_MAX 5.0
+#define SR_ADAPTIVE_FLOOR 1e-12 /* relative step floor: |h| < 1e-12 (1 + |r|) underflows */
+
+/* Tries *h, shrinks it on rejection, sets *h to the step taken and *h_next
+ * to the next one to try; y advanced on success. A trial that fails (a
+ * stage at r <= rg, a non-finite state) is a step too large, not a fate: it
+ * is rejected like a non-finite error, with the smallest factor (the floor
+ * ends a real plunge). tolerance: of the error norm. */
+static inline sr_step_status sr_control_adaptive(sr_trial_fn trial, void *work, double tolerance,
+                                                 double y[SR_DIM], double *h_io, double *h_next,
+                                                 sr_step_counts *counts)
+{
+    const double exponent = -1.0 / SR_ADAPTIVE_ERROR_ORDER;
+    double y_out[SR_DIM], h = *h_io;
+    int rejected = 0, last_non_finite = 0;
+    for (;;) {
+        if (!(fabs(h) >= SR_ADAPTIVE_FLOOR * (1.0 + fabs(y[SR_R]))))
+            return last_non_finite ? SR_STEP_NON_FINITE : SR_STEP_UNDERFLOW;
+        double err;
+        if (trial(work, y, h, tolerance, y_out, &err, counts) != SR_STEP_OK)
+            err = INFINITY;
+        last_non_finite = !isfinite(err);
+        if (err <= 1.0) {
+            double fac = err > 0.0 ? SR_ADAPTIVE_SAFETY * pow(err, exponent) : SR_ADAPTIVE_FAC_MAX;
+            if (fac > SR_ADAPTIVE_FAC_MAX)
+                fac = SR_ADAPTIVE_FAC_MAX;
+            if (fac < SR_ADAPTIVE_FAC_MIN)
+                fac = SR_ADAPTIVE_FAC_MIN;
+            if (rejected && fac > 1.0)
+                fac = 1.0;
+            memcpy(y, y_out, sizeof y_out);
+            *h_io = h;
+            *h_next = h * fac;
+            return SR_STEP_OK;
+        }
+        double fac = last_non_finite ? SR_ADAPTIVE_FAC_MIN : SR_ADAPTIVE_SAFETY * pow(err, exponent);
+        if (fac < SR_ADAPTIVE_FAC_MIN)
+            fac = SR_ADAPTIVE_FAC_MIN;
+        h *= fac;
+        rejected = 1;
+        counts->rejected++;
+    }
 }
 
 #endif
