@@ -54,7 +54,9 @@ add_library(symray_core STATIC
   src/core/scene.c
   src/core/camera.c
   src/core/sky.c
-  src/core/table.c
+  src/core/table_build.c
+  src/core/table_lookup.c
+  src/core/table_cache.c
   src/core/render.c
   src/core/estimate.c)
 target_include_directories(symray_core PUBLIC src/core)

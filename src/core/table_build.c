@@ -1,0 +1,594 @@
+/* table_build.c — building a deflection table: swept(beta) for one static
+ * observer and a sky centred on the hole, traced with the scene's own
+ * integrator (sr_trace_ray, one fixed plane) at nodes in u = ln tan((beta -
+ * beta_c)/2), fitted interval by interval (degree-7 stencils) and refined
+ * until the error measured at each interval's traced mid-point is below the
+ * tolerance or is the integrator's own noise (docs/table.md, "The table").
+ * Owns the table's memory (sr_table_free). Must not: know pixels, colours
+ * or the cache (table_cache.c holds built tables).
+ */
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "table_impl.h"
+
+static const double PI = 3.14159265358979323846;
+
+/* Initial node spacing in u = ln tan((beta - beta_c)/2). Near the edge
+ * swept is -u + const + O(u e^u): almost a line, so this is already fine
+ * there; refinement spends rays only where swept bends. */
+#define START_SPACING 1.0
+/* Refinement halves an interval at most this often (spacing 2^-12). */
+#define MAX_DEPTH 12
+/* Bounds one table's memory (about 100 bytes a node). */
+#define MAX_NODES 65536
+/* Lookup cells over u; each holds the first interval that reaches it. As
+ * fine as the finest interval (a lookup is then one or two compares), but at
+ * most CELLS_PER_INTERVAL per interval, so a deeply refined corner does not
+ * cost the whole table (a binary search within the cell covers it). */
+#define MAX_CELLS 65536
+#define CELLS_PER_INTERVAL 16
+/* The first node sits where |delta| = DELTA_FLOOR: below it no method in
+ * double precision decides the fate (the tracer's own knife-edge floor). */
+#define DELTA_FLOOR 1e-14
+/* The accuracy bar's shape: errors count in units of max(1, BAR_DELTA/|delta|). */
+#define BAR_DELTA 1e-5
+/* Halving an interval cuts a degree-7 interpolation error by ~2^8 once the
+ * spacing resolves the curve. Two halvings in a row that did not cut the
+ * measured error by even NOISE_GAIN mean it measures the integrator's own
+ * noise (a coarse tau), not interpolation: stop there. (One stall is not
+ * enough: before the asymptotic regime a halving may gain only ~3x.) */
+#define NOISE_GAIN 4.0
+#define NOISE_STALLS 2
+
+double sr_critical_angle(double rg, double r0)
+{
+    if (!(rg > 0) || !(r0 > rg))
+        return 0.0;
+    double s = SR_CRITICAL_B * rg * sqrt(1.0 - rg / r0) / r0;
+    if (s > 1.0)
+        s = 1.0; /* r0 = 1.5 rg, up to rounding */
+    return r0 >= SR_PHOTON_SPHERE * rg ? asin(s) : PI - asin(s);
+}
+
+void sr_table_spec_from_scene(const sr_scene *scene, sr_table_spec *spec)
+{
+    memset(spec, 0, sizeof *spec);
+    spec->rg = scene->rg;
+    spec->observer_r = scene->observer.r;
+    spec->sky_radius = scene->sky.radius;
+    spec->integrator = scene->integrator;
+    spec->tolerance = scene->table_tolerance;
+}
+
+typedef struct {
+    double u, swept, delta;
+    sr_ray_status status;
+    sr_ray_reason reason;
+    long steps;
+} node;
+
+/* Where an interval stands in the refinement. A round marks intervals
+ * IV_SPLIT and IV_MERGE, and the rebuild that ends it replaces them. */
+typedef enum {
+    IV_OPEN = 0, /* halved while it misses its check ray by more than the tolerance */
+    IV_STOPPED,  /* for good: an undone halving, an unverifiable check ray, merged abscissae */
+    IV_SPLIT,    /* this round: halve it (its check ray becomes the node between the halves) */
+    IV_MERGE     /* this round, the left half of a pair: undo the halving that made the pair */
+} iv_state;
+
+/* Which half of a split an interval is. */
+typedef enum { IV_WHOLE = 0 /* from the start grid, or a merge */, IV_LEFT, IV_RIGHT } iv_side;
+
+/* An interval between nodes i and i + 1 while the table is being refined. */
+typedef struct {
+    node mid; /* the check ray at its middle */
+    int has_mid;
+    int depth; /* halvings from the start grid */
+    iv_state state;
+    int parent_stalls; /* halvings in a row, up to the parent, that gained < NOISE_GAIN */
+    int stalls;        /* the same including this interval's own halving (recomputed each round) */
+    iv_side side;
+    double parent_err; /* the error measured on the interval this one halves; <0: none */
+    double err;        /* measured at mid, in the bar's unit; <0: not verified */
+    interval fit;
+} work_interval;
+
+typedef struct {
+    sr_integration in;
+    double rg, r0, R, beta_c;
+    sr_table *t; /* sin_bc, cos_bc for edge_tangent */
+} builder;
+
+/* Traces the node at target abscissa u: the ray from (r0, 0, 0) at angle
+ * beta = beta_c + 2 atan(e^u) from the direction to the hole, in the z = 0
+ * plane. Its abscissa is then recomputed from the direction as the tracer
+ * sees it (normalised), so a pixel with the same direction finds the same u. */
+static void trace_node(const builder *b, double u, node *out)
+{
+    double beta = b->beta_c + 2.0 * atan(exp(u));
+    if (beta > PI)
+        beta = PI;
+    sr_ray_setup setup = {
+        .rg = b->rg, .position = {b->r0, 0, 0}, .direction = {-cos(beta), sin(beta), 0}, .sky_radius = b->R};
+    double dn = sqrt(dot3(setup.direction, setup.direction));
+    double n_r = setup.direction[0] / dn, n_perp = fabs(setup.direction[1] / dn);
+    out->u = log(edge_tangent(b->t, n_r, n_perp));
+    sr_ray_result res;
+    if (sr_trace_ray(&b->in, &setup, &res, NULL, NULL, NULL) != SR_OK) {
+        res.status = SR_RAY_FAILED; /* not reached: the spec was validated */
+        res.reason = SR_REASON_NON_FINITE;
+    }
+    out->swept = res.swept;
+    out->delta = res.delta;
+    out->status = res.status;
+    out->reason = res.reason;
+    out->steps = res.steps;
+}
+
+static void trace_batch(const builder *b, node **targets, const double *us, long n, int threads)
+{
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (long k = 0; k < n; k++)
+        trace_node(b, us[k], targets[k]);
+}
+
+/* Monomial coefficients of the polynomial through (x[k], y[k]), k < m
+ * (Newton's divided differences, then nested multiplication). */
+static void fit_polynomial(const double *x, const double *y, int m, double c[STENCIL])
+{
+    double a[STENCIL];
+    for (int k = 0; k < m; k++)
+        a[k] = y[k];
+    for (int j = 1; j < m; j++)
+        for (int k = m - 1; k >= j; k--)
+            a[k] = (a[k] - a[k - 1]) / (x[k] - x[k - j]);
+    for (int k = 0; k < STENCIL; k++)
+        c[k] = 0;
+    c[0] = a[m - 1];
+    for (int j = m - 2; j >= 0; j--) { /* c <- c (x - x[j]) + a[j] */
+        for (int k = m - 1; k >= 1; k--)
+            c[k] = c[k - 1] - x[j] * c[k];
+        c[0] = a[j] - x[j] * c[0];
+    }
+}
+
+static double bar_weight(double delta)
+{
+    double w = BAR_DELTA / fabs(delta);
+    return w > 1.0 ? w : 1.0;
+}
+
+/* The nodes interval i is fitted through (ascending into idx; returns how
+ * many): its two ends, then outward on either side in turn, within the run
+ * [lo, hi] of escaped nodes, each next node at least as far from the last as
+ * the gap before it (0.75 of it: the abscissae are not exactly dyadic). So
+ * the nodes of a finer neighbour are skipped and a stencil never clusters on
+ * one side: clustered nodes amplify the integrator's noise many times over.
+ * On a uniform grid these are the STENCIL nearest nodes. */
+static int pick_stencil(const node *nd, long lo, long hi, long i, long idx[STENCIL])
+{
+    long left[STENCIL], right[STENCIL];
+    int nl = 0, nr = 0, turn = 0;
+    left[nl++] = i;
+    right[nr++] = i + 1;
+    double gap_l = nd[i + 1].u - nd[i].u, gap_r = gap_l;
+    while (nl + nr < STENCIL) {
+        int took = 0;
+        for (int side = 0; side < 2 && !took; side++) {
+            if ((turn + side) % 2 == 0) {
+                long at = left[nl - 1], j = at - 1;
+                while (j >= lo && nd[at].u - nd[j].u < 0.75 * gap_l)
+                    j--;
+                if (j >= lo) {
+                    gap_l = nd[at].u - nd[j].u;
+                    left[nl++] = j;
+                    took = 1;
+                }
+            } else {
+                long at = right[nr - 1], j = at + 1;
+                while (j <= hi && nd[j].u - nd[at].u < 0.75 * gap_r)
+                    j++;
+                if (j <= hi) {
+                    gap_r = nd[j].u - nd[at].u;
+                    right[nr++] = j;
+                    took = 1;
+                }
+            }
+        }
+        if (!took)
+            break;
+        turn ^= 1;
+    }
+    int m = 0;
+    for (int k = nl - 1; k >= 0; k--)
+        idx[m++] = left[k];
+    for (int k = 0; k < nr; k++)
+        idx[m++] = right[k];
+    return m;
+}
+
+/* Fits interval i (nodes i, i + 1) through its stencil and measures it at
+ * its mid-point. */
+static void fit_interval(const node *nd, const long *run_lo, const long *run_hi, long i, work_interval *w)
+{
+    interval *f = &w->fit;
+    f->u0 = nd[i].u;
+    f->inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
+    w->err = -1;
+    if (!(nd[i + 1].u > nd[i].u)) { /* abscissae merged by rounding: nothing to fit between them */
+        f->inv_w = 0;
+        f->status = SR_RAY_UNDECIDED;
+        f->reason = SR_REASON_KNIFE_EDGE;
+        w->state = IV_STOPPED;
+        return;
+    }
+    if (nd[i].status != SR_RAY_ESCAPED || nd[i + 1].status != SR_RAY_ESCAPED) {
+        const node *bad = nd[i].status != SR_RAY_ESCAPED ? &nd[i] : &nd[i + 1];
+        f->status = bad->status; /* a fate boundary: answer the non-escaped side */
+        f->reason = bad->reason;
+        return;
+    }
+    long idx[STENCIL];
+    int m = pick_stencil(nd, run_lo[i], run_hi[i], i, idx);
+    double x[STENCIL], y[STENCIL];
+    for (int k = 0; k < m; k++) {
+        x[k] = (nd[idx[k]].u - f->u0) * f->inv_w;
+        y[k] = nd[idx[k]].swept;
+    }
+    fit_polynomial(x, y, m, f->c);
+    f->status = SR_RAY_ESCAPED;
+    f->reason = SR_REASON_NONE;
+    if (!w->has_mid)
+        return;
+    if (w->mid.status != SR_RAY_ESCAPED) { /* unverifiable: answer the check ray's fate */
+        f->status = w->mid.status;
+        f->reason = w->mid.reason;
+        w->state = IV_STOPPED;
+        return;
+    }
+    double got = poly_eval(f, (w->mid.u - f->u0) * f->inv_w);
+    w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
+}
+
+/* The |delta| = DELTA_FLOOR point: delta(eps) = sin(beta_c + eps)/sin beta_c - 1
+ * = cot(beta_c) sin eps - 2 sin^2(eps/2) ~ cot(beta_c) eps - eps^2/2. */
+static double first_epsilon(double beta_c)
+{
+    double k = fabs(cos(beta_c) / sin(beta_c));
+    return 2.0 * DELTA_FLOOR / (k + sqrt(k * k + 2.0 * DELTA_FLOOR));
+}
+
+static sr_status check_spec(const sr_table_spec *spec, sr_error *err)
+{
+    if (!(spec->rg >= 0 && isfinite(spec->rg)))
+        return sr_error_set(err, SR_EINVAL, "rg", "rg must be a finite number >= 0 (got %g)", spec->rg);
+    if (!(spec->observer_r > spec->rg && isfinite(spec->observer_r)))
+        return sr_error_set(err, SR_EINVAL, "observer.r", "observer.r must be finite and greater than rg");
+    if (!(spec->sky_radius > spec->observer_r))
+        return sr_error_set(err, SR_EINVAL, "sky.radius", "sky.radius must be greater than observer.r");
+    if (!(spec->tolerance > 0 && isfinite(spec->tolerance)))
+        return sr_error_set(err, SR_EINVAL, "table_tolerance",
+                            "table_tolerance must be a positive number (got %g)", spec->tolerance);
+    sr_status st = sr_integration_validate(&spec->integrator, err);
+    if (st != SR_OK)
+        return st;
+    if (spec->integrator.frame != SR_FRAME_PLANAR)
+        return sr_error_set(err, SR_EINVAL, "integrator.frame",
+                            "a deflection table is traced in one orbit plane: integrator.frame must be "
+                            "planar (mode direct traces frame global per pixel)");
+    return SR_OK;
+}
+
+/* Orders the refined intervals for lookup and sizes the lookup cells. */
+static sr_status finish_table(sr_table *t, const node *nd, long n, const work_interval *wi)
+{
+    t->n_iv = n - 1;
+    t->iv = malloc((size_t)t->n_iv * sizeof *t->iv);
+    double min_w = INFINITY;
+    for (long i = 0; i + 1 < n; i++)
+        min_w = fmin(min_w, nd[i + 1].u - nd[i].u);
+    double span = nd[n - 1].u - nd[0].u;
+    double cells = fmin(ceil(span / min_w), CELLS_PER_INTERVAL * (double)t->n_iv);
+    t->n_cells = cells > MAX_CELLS ? MAX_CELLS : cells < 1 ? 1 : (long)cells;
+    t->cell = malloc((size_t)(t->n_cells + 1) * sizeof *t->cell);
+    if (!t->iv || !t->cell)
+        return SR_ENOMEM;
+    double err = 0;
+    for (long i = 0; i + 1 < n; i++) {
+        t->iv[i] = wi[i].fit;
+        if (wi[i].fit.status == SR_RAY_ESCAPED && wi[i].err > err)
+            err = wi[i].err;
+    }
+    t->u_lo = nd[0].u;
+    t->inv_cell = t->n_cells / span;
+    long at = 0;
+    for (long k = 0; k <= t->n_cells; k++) {
+        double u = t->u_lo + k / t->inv_cell;
+        while (at + 1 < t->n_iv && t->iv[at + 1].u0 <= u)
+            at++;
+        t->cell[k] = (int32_t)at;
+    }
+    t->cell[t->n_cells] = (int32_t)(t->n_iv - 1);
+    t->t_first = exp(nd[0].u);
+    t->t_decided = t->t_first; /* the knife edge: as far as the first nodes are undecided */
+    for (long i = 0; i < n; i++)
+        if (nd[i].status != SR_RAY_UNDECIDED) {
+            t->t_decided = exp(nd[i].u);
+            break;
+        }
+    t->info.error = err;
+    t->info.nodes = n;
+    t->info.intervals = t->n_iv;
+    t->info.bytes = sizeof *t + (size_t)t->n_iv * sizeof *t->iv + (size_t)(t->n_cells + 1) * sizeof *t->cell;
+    return SR_OK;
+}
+
+/* Runs of escaped nodes: run_lo[i], run_hi[i] bound the run holding node i
+ * (for a non-escaped node, itself). */
+static void find_runs(const node *nd, long n, long *run_lo, long *run_hi)
+{
+    for (long i = 0; i < n; i++)
+        run_lo[i] = (i > 0 && nd[i].status == SR_RAY_ESCAPED && nd[i - 1].status == SR_RAY_ESCAPED)
+                        ? run_lo[i - 1]
+                        : i;
+    for (long i = n - 1; i >= 0; i--)
+        run_hi[i] = (i + 1 < n && nd[i].status == SR_RAY_ESCAPED && nd[i + 1].status == SR_RAY_ESCAPED)
+                        ? run_hi[i + 1]
+                        : i;
+}
+
+typedef struct {
+    node *nd;
+    work_interval *wi;
+    long *run_lo, *run_hi;
+    node **targets;
+    double *us;
+} build_arrays;
+
+static void free_arrays(build_arrays *a)
+{
+    free(a->nd);
+    free(a->wi);
+    free(a->run_lo);
+    free(a->run_hi);
+    free(a->targets);
+    free(a->us);
+    memset(a, 0, sizeof *a);
+}
+
+static int alloc_arrays(build_arrays *a, long n)
+{
+    a->nd = malloc((size_t)n * sizeof *a->nd);
+    a->wi = malloc((size_t)n * sizeof *a->wi);
+    a->run_lo = malloc((size_t)n * sizeof *a->run_lo);
+    a->run_hi = malloc((size_t)n * sizeof *a->run_hi);
+    a->targets = malloc((size_t)n * sizeof *a->targets);
+    a->us = malloc((size_t)n * sizeof *a->us);
+    return a->nd && a->wi && a->run_lo && a->run_hi && a->targets && a->us;
+}
+
+/* The start grid, n nodes evenly over [u_lo, u_hi], and its intervals'
+ * mid-points: traced in one batch. 0 if out of memory. */
+static int trace_start_grid(const builder *b, build_arrays *a, long n, double u_lo, double u_hi, int threads,
+                            sr_table_info *info)
+{
+    node **tg = malloc((size_t)(2 * n - 1) * sizeof *tg);
+    double *us = malloc((size_t)(2 * n - 1) * sizeof *us);
+    if (!tg || !us) {
+        free(tg);
+        free(us);
+        return 0;
+    }
+    for (long i = 0; i < n; i++) {
+        tg[i] = &a->nd[i];
+        us[i] = u_lo + (u_hi - u_lo) * i / (n - 1);
+    }
+    for (long i = 0; i + 1 < n; i++) {
+        a->wi[i] = (work_interval){.has_mid = 1, .depth = 0, .parent_err = -1, .err = -1};
+        tg[n + i] = &a->wi[i].mid;
+        us[n + i] = 0.5 * (us[i] + us[i + 1]);
+    }
+    trace_batch(b, tg, us, 2 * n - 1, threads);
+    info->rays += 2 * n - 1;
+    for (long i = 0; i < 2 * n - 1; i++)
+        info->steps += tg[i]->steps;
+    free(tg);
+    free(us);
+    return 1;
+}
+
+/* Traces the check rays still missing (of the halves a rebuild made). */
+static void trace_missing_mids(const builder *b, build_arrays *a, long n, int threads, sr_table_info *info)
+{
+    long want = 0;
+    for (long i = 0; i + 1 < n; i++)
+        if (!a->wi[i].has_mid) {
+            a->targets[want] = &a->wi[i].mid;
+            a->us[want++] = 0.5 * (a->nd[i].u + a->nd[i + 1].u);
+        }
+    trace_batch(b, a->targets, a->us, want, threads);
+    info->rays += want;
+    for (long i = 0; i + 1 < n; i++)
+        if (!a->wi[i].has_mid) {
+            a->wi[i].has_mid = 1;
+            info->steps += a->wi[i].mid.steps;
+        }
+}
+
+/* A halving that left both halves worse than the whole, where the whole's
+ * own halving had already stalled, is measuring noise and amplifying it
+ * (close nodes, noisy values): marks the pair IV_MERGE, to be undone. (A
+ * single worse halving is not enough: one mid-point can under-read the
+ * whole's error by chance.) The node between the halves is the whole's own
+ * mid-point check, so nothing is lost. Returns the pairs marked. */
+static long mark_merges(work_interval *wi, long n)
+{
+    long merges = 0;
+    for (long i = 0; i + 2 < n; i++) {
+        work_interval *l = &wi[i], *r = &wi[i + 1];
+        if (l->side == IV_LEFT && r->side == IV_RIGHT && l->depth == r->depth &&
+            l->parent_err == r->parent_err && l->parent_stalls >= 1 && l->err >= 0 && r->err >= 0 &&
+            fmin(l->err, r->err) > l->parent_err) {
+            l->state = IV_MERGE;
+            merges++;
+            i++;
+        }
+    }
+    return merges;
+}
+
+/* Marks IV_SPLIT every open interval that misses its check ray by more than
+ * tol, unless it is as deep as MAX_DEPTH, its halvings have stalled
+ * NOISE_STALLS times (judged on this round's error: a neighbour's halving
+ * changes it) or the table would pass MAX_NODES. Returns the splits. */
+static long mark_splits(work_interval *wi, long n, double tol)
+{
+    long splits = 0;
+    for (long i = 0; i + 1 < n; i++) {
+        work_interval *w = &wi[i];
+        if (w->state == IV_MERGE) {
+            i++;
+            continue;
+        }
+        if (w->err < 0 || w->err <= tol || w->state != IV_OPEN)
+            continue;
+        int stalled = w->parent_err >= 0 && w->err > w->parent_err / NOISE_GAIN;
+        w->stalls = stalled ? w->parent_stalls + 1 : 0;
+        if (w->depth >= MAX_DEPTH || w->stalls >= NOISE_STALLS || n + splits + 1 > MAX_NODES)
+            continue;
+        w->state = IV_SPLIT;
+        splits++;
+    }
+    return splits;
+}
+
+/* The next round's nodes and intervals from this round's marks: a split
+ * interval's mid-point becomes a node between its ends; a merged pair's
+ * middle node becomes their whole's mid-point. */
+static void rebuild(const build_arrays *a, long n, build_arrays *next)
+{
+    long j = 0;
+    for (long i = 0; i < n; i++) {
+        next->nd[j] = a->nd[i];
+        if (i + 1 == n)
+            break;
+        const work_interval *w = &a->wi[i];
+        if (w->state == IV_SPLIT) {
+            work_interval child = {.has_mid = 0,
+                                   .depth = w->depth + 1,
+                                   .state = IV_OPEN,
+                                   .parent_stalls = w->stalls,
+                                   .parent_err = w->err,
+                                   .err = -1};
+            next->wi[j] = child;
+            next->wi[j].side = IV_LEFT;
+            next->nd[j + 1] = w->mid;
+            next->wi[j + 1] = child;
+            next->wi[j + 1].side = IV_RIGHT;
+            j += 2;
+        } else if (w->state == IV_MERGE) {
+            next->wi[j] = (work_interval){.mid = a->nd[i + 1],
+                                          .has_mid = 1,
+                                          .depth = w->depth - 1,
+                                          .state = IV_STOPPED,
+                                          .parent_err = -1,
+                                          .err = -1};
+            i++; /* skip the middle node */
+            j++;
+        } else {
+            next->wi[j] = *w;
+            j++;
+        }
+    }
+}
+
+/* The refinement loop: trace every interval's mid-point, fit, measure,
+ * halve what fails (its mid-point becomes a node, already traced), undo
+ * halvings that measure noise, repeat until nothing changes. */
+static sr_status refine(const builder *b, double u_lo, double u_hi, double tol, int threads, sr_table *t)
+{
+    long n = (long)ceil((u_hi - u_lo) / START_SPACING) + 1;
+    if (n < 2)
+        n = 2;
+    build_arrays a = {0}, next = {0};
+    if (!alloc_arrays(&a, n) || !trace_start_grid(b, &a, n, u_lo, u_hi, threads, &t->info))
+        goto oom;
+    for (;;) {
+        trace_missing_mids(b, &a, n, threads, &t->info);
+        find_runs(a.nd, n, a.run_lo, a.run_hi);
+        for (long i = 0; i + 1 < n; i++)
+            fit_interval(a.nd, a.run_lo, a.run_hi, i, &a.wi[i]);
+        long merges = mark_merges(a.wi, n);
+        long splits = mark_splits(a.wi, n, tol);
+        if (splits == 0 && merges == 0)
+            break;
+        long m = n + splits - merges;
+        if (!alloc_arrays(&next, m))
+            goto oom;
+        rebuild(&a, n, &next);
+        free_arrays(&a);
+        a = next;
+        memset(&next, 0, sizeof next);
+        n = m;
+    }
+    sr_status st = finish_table(t, a.nd, n, a.wi);
+    free_arrays(&a);
+    return st;
+oom:
+    free_arrays(&a);
+    free_arrays(&next);
+    return SR_ENOMEM;
+}
+
+sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out, sr_error *err)
+{
+    *out = NULL;
+    sr_status st = check_spec(spec, err);
+    if (st != SR_OK)
+        return st;
+    sr_table *t = calloc(1, sizeof *t);
+    if (!t)
+        return sr_error_set(err, SR_ENOMEM, "", "out of memory for a deflection table");
+    t->spec = *spec;
+    t->r0 = spec->observer_r;
+    t->info.tolerance = spec->tolerance;
+    t->info.bytes = sizeof *t;
+    if (spec->rg == 0) { /* model only what the scene needs: no hole, no table */
+        t->flat = 1;
+        *out = t;
+        return SR_OK;
+    }
+    const double beta_c = sr_critical_angle(spec->rg, spec->observer_r);
+    t->sin_bc = sin(beta_c);
+    t->cos_bc = cos(beta_c);
+    t->info.beta_c = beta_c;
+    builder b = {.in = spec->integrator,
+                 .rg = spec->rg,
+                 .r0 = spec->observer_r,
+                 .R = spec->sky_radius,
+                 .beta_c = beta_c,
+                 .t = t};
+    /* u spans the first resolvable ray to the ray looking straight away (beta = pi) */
+    double u_lo = log(tan(0.5 * first_epsilon(beta_c))), u_hi = log(tan(0.5 * (PI - beta_c)));
+    if (threads <= 0)
+        threads = omp_get_max_threads();
+    st = refine(&b, u_lo, u_hi, spec->tolerance, threads, t);
+    if (st != SR_OK) {
+        sr_table_free(t);
+        return sr_error_set(err, st, "", "out of memory building a deflection table");
+    }
+    *out = t;
+    return SR_OK;
+}
+
+void sr_table_free(sr_table *t)
+{
+    if (!t)
+        return;
+    free(t->iv);
+    free(t->cell);
+    free(t);
+}

@@ -1,0 +1,214 @@
+/* table_lookup.c — the deflection table's per-sample path: a direction's
+ * edge tangent, its interval (a uniform cell over u, then a short binary
+ * search), the interval's polynomial and one sincos, then the rotation in
+ * the ray's own plane; and the fuller public form (sr_table_ray). Owns no
+ * state. Must not: allocate, trace or lock (render.c calls it per sample;
+ * docs/table.md, "The per-pixel pass").
+ */
+#include <math.h>
+#include <string.h>
+
+#include "table_impl.h"
+
+static const interval *find_interval(const sr_table *t, double u)
+{
+    long k = (long)((u - t->u_lo) * t->inv_cell);
+    if (!(k >= 0))
+        k = 0;
+    if (k >= t->n_cells)
+        k = t->n_cells - 1;
+    long lo = t->cell[k], hi = t->cell[k + 1];
+    while (lo < hi) { /* the last interval starting at or below u */
+        long mid = (lo + hi + 1) / 2;
+        if (t->iv[mid].u0 <= u)
+            lo = mid;
+        else
+            hi = mid - 1;
+    }
+    return &t->iv[lo];
+}
+
+/* swept (and fate) as the table knows it at edge tangent tt. */
+static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr_ray_reason *reason)
+{
+    if (!(tt > -t->t_decided)) { /* the capture side of the edge (NaN: beta = 0 seen from r ~ rg) */
+        *reason = SR_REASON_PHOTON_SPHERE;
+        return SR_RAY_CAPTURED;
+    }
+    if (tt < t->t_first) {
+        *reason = SR_REASON_KNIFE_EDGE;
+        return SR_RAY_UNDECIDED;
+    }
+    double u = log(tt);
+    const interval *iv = find_interval(t, u);
+    if (iv->status != SR_RAY_ESCAPED) {
+        *reason = iv->reason;
+        return iv->status;
+    }
+    *swept = poly_eval(iv, (u - iv->u0) * iv->inv_w);
+    *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+    return SR_RAY_ESCAPED;
+}
+
+/* sin and cos of a swept angle (swept angles stay below ~40 rad; beyond
+ * 1e6, libm's): Cody-Waite reduction by pi/2 in two parts (fdlibm's
+ * pio2_1, pio2_1t: exact to ~1e-25 here), then fdlibm's __kernel_sin and
+ * __kernel_cos polynomials on |r| <= pi/4. Matches libm to 1.1e-16 over
+ * [-50, 50] (measured on 2e7 points) in ~60% of its time: one sincos is a
+ * sizeable share of a pixel. */
+static void sincos_swept(double x, double *sin_x, double *cos_x)
+{
+    const double two_over_pi = 6.36619772367581382433e-01, shift = 6755399441055744.0; /* 1.5 * 2^52 */
+    const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
+    if (!(fabs(x) < 1e6)) { /* a broken table (a wild tau) can hold anything: leave it to libm */
+        *sin_x = sin(x);
+        *cos_x = cos(x);
+        return;
+    }
+    double k = (x * two_over_pi + shift) - shift; /* round to the nearest quarter turn */
+    double r = (x - k * pio2_1) - k * pio2_1t, z = r * r;
+    double s = r + r * z *
+                       (-1.66666666666666324348e-01 +
+                        z * (8.33333333332248946124e-03 +
+                             z * (-1.98412698298579493134e-04 +
+                                  z * (2.75573137070700676789e-06 +
+                                       z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+    double hz = 0.5 * z, w = 1.0 - hz;
+    double c =
+        w + (((1.0 - w) - hz) +
+             z * z *
+                 (4.16666666666666019037e-02 +
+                  z * (-1.38888888888741095749e-03 +
+                       z * (2.48015872894767294178e-05 +
+                            z * (-2.75573143513906633035e-07 +
+                                 z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))))));
+    switch ((long)k & 3) {
+    case 0: *sin_x = s, *cos_x = c; break;
+    case 1: *sin_x = c, *cos_x = -s; break;
+    case 2: *sin_x = -s, *cos_x = -c; break;
+    default: *sin_x = -c, *cos_x = s; break;
+    }
+}
+
+/* Straight lines (rg = 0): the sky point is where P + s d meets r = R. */
+static double flat_swept(const sr_table *t, double n_r, double n_perp)
+{
+    double R = t->spec.sky_radius, r0 = t->r0;
+    if (isinf(R))
+        return atan2(n_perp, n_r);
+    double s = -r0 * n_r + sqrt(R * R - r0 * r0 * n_perp * n_perp);
+    return atan2(s * n_perp, r0 + s * n_r);
+}
+
+sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const double d[3], double sky[3],
+                              double *swept, sr_ray_reason *reason)
+{
+    /* the ray's orbit plane, as the tracer builds it: e1, and e2 along d's
+     * part perpendicular to e1 */
+    double n_r = dot3(d, e1), e2[3];
+    for (int i = 0; i < 3; i++)
+        e2[i] = d[i] - n_r * e1[i];
+    double n_perp = sqrt(dot3(e2, e2));
+    sr_ray_status st;
+    if (t->flat) {
+        *swept = flat_swept(t, n_r, n_perp);
+        *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+        st = SR_RAY_ESCAPED;
+    } else {
+        st = table_swept(t, edge_tangent(t, n_r, n_perp), swept, reason);
+        if (st != SR_RAY_ESCAPED)
+            return st;
+    }
+    /* rotate e1 by swept toward e2, within the ray's own plane */
+    double c, s;
+    sincos_swept(*swept, &s, &c);
+    s = n_perp > 0 ? s / n_perp : 0.0;
+    for (int i = 0; i < 3; i++)
+        sky[i] = c * e1[i] + s * e2[i];
+    return st;
+}
+
+/* The batched form of sr_table_sample, stage by stage over the batch: a
+ * sample is one long chain of dependent steps (sqrt, divide, log, search,
+ * polynomial, sincos, divide) that keeps the CPU waiting; run one stage for
+ * many samples at once and their chains overlap. Same results, bit for bit. */
+void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
+                           double (*sky)[3], double *swept, sr_ray_status *status)
+{
+    double n_r[SR_TABLE_BATCH], n_perp[SR_TABLE_BATCH], e2[SR_TABLE_BATCH][3], u[SR_TABLE_BATCH];
+    for (int k = 0; k < n; k++) {
+        n_r[k] = dot3(d[k], e1);
+        for (int i = 0; i < 3; i++)
+            e2[k][i] = d[k][i] - n_r[k] * e1[i];
+        n_perp[k] = dot3(e2[k], e2[k]);
+    }
+    for (int k = 0; k < n; k++)
+        n_perp[k] = sqrt(n_perp[k]);
+    if (t->flat) {
+        for (int k = 0; k < n; k++) {
+            swept[k] = flat_swept(t, n_r[k], n_perp[k]);
+            status[k] = SR_RAY_ESCAPED;
+        }
+    } else {
+        for (int k = 0; k < n; k++) {
+            double tt = edge_tangent(t, n_r[k], n_perp[k]);
+            status[k] = !(tt > -t->t_decided) ? SR_RAY_CAPTURED
+                        : tt < t->t_first     ? SR_RAY_UNDECIDED
+                                              : SR_RAY_ESCAPED;
+            u[k] = tt;
+        }
+        for (int k = 0; k < n; k++)
+            if (status[k] == SR_RAY_ESCAPED)
+                u[k] = log(u[k]);
+        for (int k = 0; k < n; k++)
+            if (status[k] == SR_RAY_ESCAPED) {
+                const interval *iv = find_interval(t, u[k]);
+                status[k] = iv->status;
+                if (iv->status == SR_RAY_ESCAPED)
+                    swept[k] = poly_eval(iv, (u[k] - iv->u0) * iv->inv_w);
+            }
+    }
+    for (int k = 0; k < n; k++)
+        if (status[k] != SR_RAY_ESCAPED) {
+            swept[k] = 0; /* defined, though nothing reads it */
+        } else {
+            double c, s;
+            sincos_swept(swept[k], &s, &c);
+            s = n_perp[k] > 0 ? s / n_perp[k] : 0.0;
+            for (int i = 0; i < 3; i++)
+                sky[k][i] = c * e1[i] + s * e2[k][i];
+        }
+}
+
+void sr_table_ray(const sr_table *t, const double position[3], const double direction[3], sr_ray_result *out)
+{
+    memset(out, 0, sizeof *out);
+    double r0 = sqrt(dot3(position, position)), dn = sqrt(dot3(direction, direction));
+    double e1[3], d[3];
+    for (int i = 0; i < 3; i++) {
+        e1[i] = position[i] / r0;
+        d[i] = direction[i] / dn;
+    }
+    double n_r = dot3(d, e1), e2[3];
+    for (int i = 0; i < 3; i++)
+        e2[i] = d[i] - n_r * e1[i];
+    const double rg = t->spec.rg;
+    out->b = r0 * sqrt(dot3(e2, e2)) / sqrt(1.0 - rg / r0);
+    out->delta = rg > 0 ? out->b / (SR_CRITICAL_B * rg) - 1.0 : NAN;
+    out->h_max = out->h_final = out->r_min = NAN;
+    out->swept = NAN;
+    out->sky[0] = out->sky[1] = out->sky[2] = NAN;
+    out->status = sr_table_sample(t, e1, d, out->sky, &out->swept, &out->reason);
+    if (out->status != SR_RAY_ESCAPED)
+        out->sky[0] = out->sky[1] = out->sky[2] = NAN;
+}
+
+void sr_table_get_info(const sr_table *t, sr_table_info *info)
+{
+    *info = t->info;
+}
+
+const sr_table_spec *sr_table_get_spec(const sr_table *t)
+{
+    return &t->spec;
+}
