@@ -40,6 +40,11 @@ pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
 
+# Internal utilities of the core and the server (an intrusive LRU list):
+# linked PRIVATE, so their headers are no part of any public one.
+add_library(symray_util STATIC src/util/lru.c)
+target_include_directories(symray_util PUBLIC src/util)
+
 # libsymray: the physics core. Links no jansson, libpng or microhttpd.
 add_library(symray_core STATIC
   src/core/error.c
@@ -61,6 +66,7 @@ add_library(symray_core STATIC
   src/core/estimate.c)
 target_include_directories(symray_core PUBLIC src/core)
 target_link_libraries(symray_core PUBLIC OpenMP::OpenMP_C Threads::Threads m)
+target_link_libraries(symray_core PRIVATE symray_util)
 
 # The format layer: scene JSON, PNG, the star catalogue.
 add_library(symray_io STATIC
@@ -96,6 +102,7 @@ add_library(symray_server STATIC
 target_include_directories(symray_server PUBLIC src/server)
 target_compile_definitions(symray_server PRIVATE SYMRAY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_link_libraries(symray_server PUBLIC symray_io PkgConfig::MHD Threads::Threads)
+target_link_libraries(symray_server PRIVATE symray_util)
 
 add_executable(symray src/cli/main.c src/cli/scene_input.c)
 target_link_libraries(symray PRIVATE symray_io symray_server symray_bench)

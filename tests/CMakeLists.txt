@@ -11,6 +11,10 @@ foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky
   symray_unit(${t})
 endforeach()
 
+# The internal LRU list (src/util), which the table and PNG caches share.
+symray_unit(test_lru)
+target_link_libraries(test_lru PRIVATE symray_util)
+
 # The command-line tool as a user runs it: exit codes, outputs, stdin.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:symray>)
 set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 300)

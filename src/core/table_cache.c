@@ -1,11 +1,10 @@
 /* table_cache.c — the cache that keeps deflection tables between renders:
- * held tables in a most-recently-used-first list bounded by max_bytes,
- * reference counts so a table in use outlives its eviction, and the pending
- * builds, so that concurrent requests for one missing table build it once
- * (the others wait on a condition variable). One mutex guards it all. Must
- * not: build or free a table while holding the mutex (a build traces
- * hundreds of rays), or read a table beyond its spec, its size and its cache
- * links.
+ * held tables in one LRU list (lru.h) bounded by max_bytes, reference counts
+ * so a table in use outlives its eviction, and the pending builds, so that
+ * concurrent requests for one missing table build it once (the others wait
+ * on a condition variable). One mutex guards it all. Must not: build or
+ * free a table while holding the mutex (a build traces hundreds of rays),
+ * or read a table beyond its spec, its size and its cache links.
  */
 #include <pthread.h>
 #include <stdlib.h>
@@ -23,7 +22,6 @@ static int spec_equal(const sr_table_spec *a, const sr_table_spec *b)
            x->max_steps == y->max_steps;
 }
 
-
 typedef struct pending {
     sr_table_spec spec;
     struct pending *next;
@@ -33,7 +31,7 @@ struct sr_table_cache {
     pthread_mutex_t lock;
     pthread_cond_t done; /* a pending build finished */
     size_t max_bytes;
-    sr_table *newest, *oldest; /* held tables, most recently used first */
+    lru_list held; /* held tables, most recently used first */
     pending *building;
     sr_table_cache_stats stats;
 };
@@ -56,39 +54,26 @@ sr_table_cache *sr_table_cache_new(size_t max_bytes)
     return c;
 }
 
-static void unlink_table(sr_table_cache *c, sr_table *t)
+static sr_table *table_of(lru_node *n)
 {
-    if (t->newer)
-        t->newer->older = t->older;
-    else
-        c->newest = t->older;
-    if (t->older)
-        t->older->newer = t->newer;
-    else
-        c->oldest = t->newer;
-    t->newer = t->older = NULL;
+    return LRU_ENTRY(n, sr_table, lru);
 }
 
-static void push_newest(sr_table_cache *c, sr_table *t)
+/* Frees every table of a list (one the cache no longer holds, or the cache's
+ * own when it goes). */
+static void free_tables(lru_list *l)
 {
-    t->older = c->newest;
-    t->newer = NULL;
-    if (c->newest)
-        c->newest->newer = t;
-    c->newest = t;
-    if (!c->oldest)
-        c->oldest = t;
+    for (lru_node *n; (n = lru_oldest(l));) {
+        lru_unlink(l, n);
+        sr_table_free(table_of(n));
+    }
 }
 
 void sr_table_cache_free(sr_table_cache *c)
 {
     if (!c)
         return;
-    for (sr_table *t = c->newest; t;) {
-        sr_table *older = t->older;
-        sr_table_free(t);
-        t = older;
-    }
+    free_tables(&c->held);
     pthread_cond_destroy(&c->done);
     pthread_mutex_destroy(&c->lock);
     free(c);
@@ -103,9 +88,9 @@ void sr_table_cache_get_stats(sr_table_cache *c, sr_table_cache_stats *out)
 
 static sr_table *find_held(sr_table_cache *c, const sr_table_spec *spec)
 {
-    for (sr_table *t = c->newest; t; t = t->older)
-        if (spec_equal(&t->spec, spec))
-            return t;
+    for (lru_node *n = c->held.newest; n; n = n->older)
+        if (spec_equal(&table_of(n)->spec, spec))
+            return table_of(n);
     return NULL;
 }
 
@@ -118,25 +103,21 @@ static pending *find_pending(sr_table_cache *c, const sr_table_spec *spec)
 }
 
 /* Drops least recently used tables, never keep, until the held bytes fit.
- * Returns the dropped tables nobody uses (chained through older) for the
- * caller to free outside the lock; a dropped table still in use is freed by
- * its last release. */
-static sr_table *evict_to_fit(sr_table_cache *c, const sr_table *keep)
+ * The dropped tables nobody uses go to doomed, for the caller to free
+ * outside the lock; a dropped table still in use is freed by its last
+ * release. */
+static void evict_to_fit(sr_table_cache *c, const sr_table *keep, lru_list *doomed)
 {
-    sr_table *doomed = NULL;
-    while (c->stats.bytes > c->max_bytes && c->oldest && c->oldest != keep) {
-        sr_table *t = c->oldest;
-        unlink_table(c, t);
+    for (lru_node *n; c->stats.bytes > c->max_bytes && (n = lru_oldest(&c->held)) && n != &keep->lru;) {
+        sr_table *t = table_of(n);
+        lru_unlink(&c->held, n);
         t->cached = 0;
         c->stats.bytes -= t->info.bytes;
         c->stats.tables--;
         c->stats.evictions++;
-        if (t->refs == 0) {
-            t->older = doomed;
-            doomed = t;
-        }
+        if (t->refs == 0)
+            lru_push_newest(doomed, n);
     }
-    return doomed;
 }
 
 sr_status sr_table_acquire(sr_table_cache *c, const sr_table_spec *spec, int threads, const sr_table **table,
@@ -160,8 +141,7 @@ sr_status sr_table_acquire(sr_table_cache *c, const sr_table_spec *spec, int thr
     for (;;) {
         sr_table *t = find_held(c, spec);
         if (t) {
-            unlink_table(c, t);
-            push_newest(c, t);
+            lru_touch(&c->held, &t->lru);
             t->refs++;
             c->stats.hits++;
             pthread_mutex_unlock(&c->lock);
@@ -185,7 +165,7 @@ sr_status sr_table_acquire(sr_table_cache *c, const sr_table_spec *spec, int thr
     sr_table *t = NULL;
     sr_status st = sr_table_build(spec, threads, &t, err);
 
-    sr_table *doomed = NULL;
+    lru_list doomed = {0};
     pthread_mutex_lock(&c->lock);
     for (pending **pp = &c->building; *pp; pp = &(*pp)->next)
         if (*pp == p) {
@@ -197,20 +177,16 @@ sr_status sr_table_acquire(sr_table_cache *c, const sr_table_spec *spec, int thr
         c->stats.builds++;
         t->refs = 1;
         if (t->info.bytes <= c->max_bytes) {
-            push_newest(c, t);
+            lru_push_newest(&c->held, &t->lru);
             t->cached = 1;
             c->stats.bytes += t->info.bytes;
             c->stats.tables++;
-            doomed = evict_to_fit(c, t);
+            evict_to_fit(c, t, &doomed);
         }
     }
     pthread_cond_broadcast(&c->done);
     pthread_mutex_unlock(&c->lock);
-    while (doomed) {
-        sr_table *older = doomed->older;
-        sr_table_free(doomed);
-        doomed = older;
-    }
+    free_tables(&doomed);
     if (st == SR_OK) {
         *table = t;
         if (built)

@@ -10,6 +10,7 @@
 
 #include <stdint.h>
 
+#include "lru.h"
 #include "table.h"
 
 /* Interpolation points per interval: a degree-7 polynomial through 8 nodes
@@ -39,7 +40,7 @@ struct sr_table {
     sr_table_info info;
     /* cache bookkeeping, guarded by the cache's mutex (table_cache.c) */
     int refs, cached;
-    struct sr_table *newer, *older;
+    lru_node lru; /* in the cache's list of held tables while cached */
 };
 
 static inline double dot3(const double a[3], const double b[3])

@@ -1,5 +1,5 @@
-/* cache.c — the PNG cache: a chained hash table over the render key plus a
- * doubly linked LRU list, under one mutex; bytes are counted against
+/* cache.c — the PNG cache: a chained hash table over the render key plus an
+ * LRU list (lru.h), under one mutex; bytes are counted against
  * max_bytes and the least recently used entries leave first. Must not: hold
  * the mutex while copying or freeing large buffers it does not have to.
  */
@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lru.h"
+
 #define N_BUCKETS 1024
 
 struct srv_png {
@@ -19,7 +21,8 @@ struct srv_png {
     sr_bytes bytes;
     double render_ms;
     sr_render_stats stats;
-    srv_png *next_in_bucket, *newer, *older;
+    srv_png *next_in_bucket;
+    lru_node lru; /* in the cache's list while cached */
 };
 
 struct srv_cache {
@@ -27,7 +30,7 @@ struct srv_cache {
     size_t max_bytes, bytes;
     long entries;
     srv_png *buckets[N_BUCKETS];
-    srv_png *newest, *oldest;
+    lru_list lru; /* most recently used first */
 };
 
 srv_cache *cache_new(size_t max_bytes)
@@ -84,36 +87,24 @@ static void unlink_entry(srv_cache *c, srv_png *e)
         pp = &(*pp)->next_in_bucket;
     if (*pp)
         *pp = e->next_in_bucket;
-    if (e->newer)
-        e->newer->older = e->older;
-    else
-        c->newest = e->older;
-    if (e->older)
-        e->older->newer = e->newer;
-    else
-        c->oldest = e->newer;
-    e->newer = e->older = e->next_in_bucket = NULL;
+    lru_unlink(&c->lru, &e->lru);
+    e->next_in_bucket = NULL;
     c->bytes -= e->bytes.len;
     c->entries--;
 }
 
-static void push_newest(srv_cache *c, srv_png *e)
+/* The least recently used entry, or NULL. */
+static srv_png *oldest(srv_cache *c)
 {
-    e->older = c->newest;
-    e->newer = NULL;
-    if (c->newest)
-        c->newest->newer = e;
-    c->newest = e;
-    if (!c->oldest)
-        c->oldest = e;
+    lru_node *n = lru_oldest(&c->lru);
+    return n ? LRU_ENTRY(n, srv_png, lru) : NULL;
 }
 
 void cache_free(srv_cache *c)
 {
     if (!c)
         return;
-    while (c->oldest) {
-        srv_png *e = c->oldest;
+    for (srv_png *e; (e = oldest(c));) {
         unlink_entry(c, e);
         png_release(e);
     }
@@ -137,15 +128,7 @@ srv_png *cache_get(srv_cache *c, const char *key, uint64_t hash)
     srv_png *e = find(c, key, hash);
     if (e) {
         png_retain(e);
-        if (c->newest != e) { /* move to the front */
-            if (e->newer)
-                e->newer->older = e->older;
-            if (e->older)
-                e->older->newer = e->newer;
-            else
-                c->oldest = e->newer;
-            push_newest(c, e);
-        }
+        lru_touch(&c->lru, &e->lru);
     }
     pthread_mutex_unlock(&c->lock);
     return e;
@@ -169,8 +152,7 @@ srv_png *cache_put(srv_cache *c, const char *key, uint64_t hash, sr_bytes *png, 
         old->next_in_bucket = evicted;
         evicted = old;
     }
-    while (c->oldest && c->bytes + p->bytes.len > c->max_bytes) {
-        srv_png *e = c->oldest;
+    for (srv_png *e; c->bytes + p->bytes.len > c->max_bytes && (e = oldest(c));) {
         unlink_entry(c, e);
         e->next_in_bucket = evicted;
         evicted = e;
@@ -179,7 +161,7 @@ srv_png *cache_put(srv_cache *c, const char *key, uint64_t hash, sr_bytes *png, 
     srv_png **bucket = &c->buckets[hash % N_BUCKETS];
     p->next_in_bucket = *bucket;
     *bucket = p;
-    push_newest(c, p);
+    lru_push_newest(&c->lru, &p->lru);
     c->bytes += p->bytes.len;
     c->entries++;
     pthread_mutex_unlock(&c->lock);
