@@ -220,29 +220,6 @@ static sr_step_status land(sr_stepper *c, const double y0[SR_DIM], const double 
     return SR_STEP_OK;
 }
 
-/* Light turns around only where Schwarzschild allows it: a periapsis needs
- * b > b_c and lies outside the photon sphere, an apoapsis needs b > b_c and
- * lies inside it. A step that shows any other turn skipped over the truth
- * (e.g. reversed an outgoing ray with b < b_c near the horizon): it was too
- * large. Rays within the knife edge of b_c (the method's own H and L errors,
- * and at least TURN_DELTA_SLACK) are left to the knife-edge test. */
-#define TURN_DELTA_SLACK 1e-6
-static int impossible_turn(const sr_stepper *c, const double y[SR_DIM], int was_inward, double delta,
-                           double slack)
-{
-    double ph[SR_DIM];
-    phase_of(c, y, ph);
-    int inward = ph[SR_PR] > 0;
-    if (inward == was_inward || !(c->sys.rg > 0))
-        return 0;
-    if (delta < -slack)
-        return 1; /* b < b_c: no turning point at all */
-    if (delta < slack)
-        return 0;
-    double rp = SR_PHOTON_SPHERE * c->sys.rg;
-    return was_inward ? ph[SR_R] < rp * (1 - TURN_DELTA_SLACK) : ph[SR_R] > rp * (1 + TURN_DELTA_SLACK);
-}
-
 static void finish_sky(sr_ray_result *out, double swept, const double e1[3], const double e2[3])
 {
     out->status = SR_RAY_ESCAPED;
@@ -293,6 +270,7 @@ static int end_ray(ray *r, sr_ray_status status, sr_ray_reason reason)
     return 1;
 }
 
+/* The setup's rules, in this order; the first one broken is the error. */
 static sr_status validate(const sr_integration *in, const sr_ray_setup *setup, sr_error *err)
 {
     const double rg = setup->rg, R = setup->sky_radius;
@@ -478,8 +456,34 @@ static int fate_before_step(ray *r)
     return 0;
 }
 
+/* Light turns around only where Schwarzschild allows it: a periapsis needs
+ * b > b_c and lies outside the photon sphere, an apoapsis needs b > b_c and
+ * lies inside it. A step that shows any other turn skipped over the truth
+ * (e.g. reversed an outgoing ray with b < b_c near the horizon): it was too
+ * large. Rays within the knife edge of b_c (the method's own H and L errors,
+ * and at least TURN_DELTA_SLACK) are left to the knife-edge test. */
+#define TURN_DELTA_SLACK 1e-6
+static int impossible_turn(const ray *r, const double y[SR_DIM], int was_inward)
+{
+    const sr_stepper *c = &r->stepper;
+    const double delta = r->out->delta;
+    double ph[SR_DIM];
+    phase_of(c, y, ph);
+    int inward = ph[SR_PR] > 0;
+    if (inward == was_inward || !(c->sys.rg > 0))
+        return 0;
+    /* the knife edge as the ray knows it so far */
+    double slack = fmax(TURN_DELTA_SLACK, knife_width(fmax(r->h_near, fabs(r->H)), r->l_drift));
+    if (delta < -slack)
+        return 1; /* b < b_c: no turning point at all */
+    if (delta < slack)
+        return 0;
+    double rp = SR_PHOTON_SPHERE * c->sys.rg;
+    return was_inward ? ph[SR_R] < rp * (1 - TURN_DELTA_SLACK) : ph[SR_R] > rp * (1 + TURN_DELTA_SLACK);
+}
+
 /* What step control asks the ray loop after a step: did it show a turn the
- * metric forbids? (The slack: the knife edge as the ray knows it so far.) */
+ * metric forbids? */
 typedef struct {
     const ray *r;
     int was_inward;
@@ -488,9 +492,7 @@ typedef struct {
 static int turn_forbidden(const void *ctx, const double y[SR_DIM])
 {
     const turn_check *tc = ctx;
-    const ray *r = tc->r;
-    double slack = fmax(TURN_DELTA_SLACK, knife_width(fmax(r->h_near, fabs(r->H)), r->l_drift));
-    return impossible_turn(&r->stepper, y, tc->was_inward, r->out->delta, slack);
+    return impossible_turn(tc->r, y, tc->was_inward);
 }
 
 /* One step with control (step_control.h), then what a step may break: a
@@ -533,16 +535,17 @@ static void observe(ray *r, double r_start, double h)
 {
     const double rg = r->stepper.sys.rg, *ph = r->ph;
     const sr_frame frame = r->stepper.sys.frame;
-    double *pos = r->pos, prev[3] = {0, 0, 0};
+    double *pos = r->pos;
     r->steps++;
     r->s += h;
-    if (r->track_pos) { /* planar rays need positions only at the end */
-        memcpy(prev, pos, sizeof prev);
-        unit_position(frame, ph, r->e1, r->e2, pos);
-    }
     if (frame == SR_FRAME_PLANAR) {
+        if (r->track_pos) /* planar rays need positions only at the end, or to record */
+            unit_position(frame, ph, r->e1, r->e2, pos);
         r->swept = ph[SR_PH];
     } else {
+        double prev[3];
+        memcpy(prev, pos, sizeof prev);
+        unit_position(frame, ph, r->e1, r->e2, pos);
         double cr[3] = {prev[1] * pos[2] - prev[2] * pos[1], prev[2] * pos[0] - prev[0] * pos[2],
                         prev[0] * pos[1] - prev[1] * pos[0]};
         r->swept += atan2(sqrt(dot3(cr, cr)), dot3(prev, pos));
