@@ -41,6 +41,11 @@ find_package(ZLIB REQUIRED) # png_io.c bounds a PNG's image data before libpng i
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
 
+# Internal utilities of the core and the server (an intrusive LRU list):
+# linked PRIVATE, so their headers are no part of any public one.
+add_library(symray_util STATIC src/util/lru.c)
+target_include_directories(symray_util PUBLIC src/util)
+
 # libsymray: the physics core. Links no jansson, libpng or microhttpd.
 add_library(symray_core STATIC
   src/core/error.c
@@ -55,7 +60,9 @@ add_library(symray_core STATIC
   src/core/scene.c
   src/core/camera.c
   src/core/sky.c
-  src/core/table.c
+  src/core/table_build.c
+  src/core/table_lookup.c
+  src/core/table_cache.c
   src/core/render.c
   src/core/estimate.c
   src/core/colour.c
@@ -65,6 +72,7 @@ add_library(symray_core STATIC
 # contract fails to compile.
 target_include_directories(symray_core PUBLIC src/core/include PRIVATE src/core)
 target_link_libraries(symray_core PUBLIC OpenMP::OpenMP_C Threads::Threads m)
+target_link_libraries(symray_core PRIVATE symray_util)
 
 # The format layer: scene JSON, PNG, the star catalogue.
 add_library(symray_io STATIC
@@ -101,6 +109,7 @@ add_library(symray_server STATIC
 target_include_directories(symray_server PUBLIC src/server/include PRIVATE src/server)
 target_compile_definitions(symray_server PRIVATE SYMRAY_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 target_link_libraries(symray_server PUBLIC symray_io PkgConfig::MHD Threads::Threads)
+target_link_libraries(symray_server PRIVATE symray_util)
 
 # The option table (src/cli/options.h): the CLI's commands and the reports
 # (symray_bench) parse their options with it.

@@ -19,6 +19,10 @@ target_include_directories(test_server PRIVATE ${PROJECT_SOURCE_DIR}/src/server)
 add_test(NAME test_server COMMAND test_server)
 set_tests_properties(test_server PROPERTIES LABELS unit TIMEOUT 60)
 
+# The internal LRU list (src/util), which the table and PNG caches share.
+symray_unit(test_lru)
+target_link_libraries(test_lru PRIVATE symray_util)
+
 # The command-line tool as a user runs it: exit codes, outputs, stdin.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:symray>)
 set_tests_properties(cli PROPERTIES LABELS unit TIMEOUT 300)
