@@ -95,6 +95,8 @@ add_library(symray_server STATIC
   src/server/static_files.c
   src/server/openapi.c
   src/server/http.c
+  src/server/head.c
+  src/server/gate.c
   src/server/routes.c
   src/server/handlers.c
   src/server/daemon.c)

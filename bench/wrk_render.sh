@@ -22,7 +22,7 @@ LUA=bench/wrk_render.lua
 
 # shellcheck source=scripts/daemon.sh
 . scripts/daemon.sh
-start_daemon "$(mktemp -d)"
+start_daemon "$(mktemp -d)" --connections-per-ip 0 # wrk is one IP standing in for many clients
 grep "render slots" "$daemon_log" | sed 's/^symray: /daemon: /'
 
 path="/v1/render.png?camera.width=$SIZE&camera.height=$SIZE"

@@ -22,7 +22,7 @@ x-replica: &replica
 services:
   symray1:
     <<: *replica
-    command: ["serve", "--bind", "127.0.0.1", "--port", "8081", "--renders-per-client", "64",
+    command: ["serve", "--bind", "127.0.0.1", "--port", "8081", "--trusted-proxy", "127.0.0.1/32",
               "--data-dir", "/data", "--web-dir", "/opt/symray/share/symray/web"]
     volumes: ["skies1:/data"]
     healthcheck:
@@ -33,7 +33,7 @@ services:
 
   symray2:
     <<: *replica
-    command: ["serve", "--bind", "127.0.0.1", "--port", "8082", "--renders-per-client", "64",
+    command: ["serve", "--bind", "127.0.0.1", "--port", "8082", "--trusted-proxy", "127.0.0.1/32",
               "--data-dir", "/data", "--web-dir", "/opt/symray/share/symray/web"]
     volumes: ["skies2:/data"]
     healthcheck:

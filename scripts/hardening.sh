@@ -19,6 +19,7 @@ cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 FUZZ_SECONDS=60
+FUZZ_TARGETS="scene query png trace http" # tests/fuzz/fuzz_*.c
 WRITE_DOCS=0
 STEPS="asan,valgrind,fuzz"
 DEPS=1
@@ -147,7 +148,7 @@ build_valgrind() {
     [ "$VG_READY" = 1 ] && return 0
     note "plain build for valgrind in $VALGRIND_DIR"
     if cmake -S . -B "$VALGRIND_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo >"$LOGS/valgrind-configure.log" 2>&1 &&
-        cmake --build "$VALGRIND_DIR" -j"$JOBS" --target symray replay_scene replay_query replay_png replay_trace \
+        cmake --build "$VALGRIND_DIR" -j"$JOBS" --target symray $(printf "replay_%s " $FUZZ_TARGETS) \
             >"$LOGS/valgrind-build.log" 2>&1; then
         VG_READY=1
         return 0
@@ -168,7 +169,7 @@ if step_on valgrind && build_valgrind; then
     fi
     run_valgrind "\`symray trace --pixel 16,9 --width 32 --height 18 --states 8\`" "$LOGS/valgrind-trace.log" \
         "$VALGRIND_DIR/symray" trace --pixel 16,9 --width 32 --height 18 --states 8
-    for t in scene query png trace; do
+    for t in $FUZZ_TARGETS; do
         run_valgrind "replay of corpus/$t ($(find tests/fuzz/corpus/$t -type f ! -name '.*' | wc -l) seeds)" \
             "$LOGS/valgrind-replay-$t.log" "$VALGRIND_DIR/tests/replay_$t" tests/fuzz/corpus/$t tests/fuzz/crashes/$t
     done
@@ -179,11 +180,12 @@ if step_on fuzz; then
     note "libFuzzer build (clang) in $FUZZ_DIR"
     if cmake -S . -B "$FUZZ_DIR" -DCMAKE_C_COMPILER=clang -DCMAKE_BUILD_TYPE=Release -DSYMRAY_FUZZ=ON \
         >"$LOGS/fuzz-configure.log" 2>&1 &&
-        cmake --build "$FUZZ_DIR" -j"$JOBS" --target fuzz_scene fuzz_query fuzz_png fuzz_trace >"$LOGS/fuzz-build.log" 2>&1; then
+        cmake --build "$FUZZ_DIR" -j"$JOBS" --target $(printf "fuzz_%s " $FUZZ_TARGETS) >"$LOGS/fuzz-build.log" 2>&1; then
         FUZZ_ABS=$(cd "$FUZZ_DIR" && pwd)
-        for t in scene query png trace; do
-            dict="$ROOT/tests/fuzz/json.dict"
+        for t in $FUZZ_TARGETS; do
+            dict="$ROOT/tests/fuzz/json.dict" max_len=65536
             [ "$t" = png ] && dict="$ROOT/tests/fuzz/png.dict"
+            [ "$t" = http ] && dict="$ROOT/tests/fuzz/http.dict" max_len=8192 # twice its head budget
             work="$FUZZ_ABS/run/$t"
             rm -rf "$work"
             mkdir -p "$work/corpus" "$work/artifacts"
@@ -194,7 +196,7 @@ if step_on fuzz; then
             note "fuzz_$t for ${FUZZ_SECONDS} s ($seeds seeds)"
             rc=0
             t0=$(date +%s)
-            (cd "$work" && "$FUZZ_ABS/tests/fuzz_$t" -max_total_time="$FUZZ_SECONDS" -max_len=65536 \
+            (cd "$work" && "$FUZZ_ABS/tests/fuzz_$t" -max_total_time="$FUZZ_SECONDS" -max_len="$max_len" \
                 -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=64 -dict="$dict" -artifact_prefix="$work/artifacts/" \
                 -print_final_stats=1 ${FUZZ_SEED:+-seed="$FUZZ_SEED"} "$work/corpus") >"$log" 2>&1 || rc=$?
             runs=$(sed -n 's/^Done \([0-9]*\) runs in \([0-9]*\) second.*/\1/p' "$log" | tail -n 1)
@@ -218,7 +220,7 @@ if step_on fuzz; then
         done
         # What the fuzzers found, under valgrind: uninitialised reads that ASan cannot see.
         if step_on valgrind && build_valgrind; then
-            for t in scene query png trace; do
+            for t in $FUZZ_TARGETS; do
                 n=$(find "$FUZZ_ABS/run/$t/corpus" -type f | wc -l)
                 run_valgrind "replay of the fuzzed corpus/$t ($n inputs)" "$LOGS/valgrind-fuzzed-$t.log" \
                     "$VALGRIND_DIR/tests/replay_$t" "$FUZZ_ABS/run/$t/corpus"

@@ -4,7 +4,9 @@
 #   (camera.fov changes every request), and POST /v1/trace; then the uncached
 #   and trace runs once more, to see whether memory keeps growing; last, an
 #   overload run (4x the connections: past --renders-per-client and the queue),
-#   where 429 and 503 + Retry-After are the intended answers.
+#   where 429 and 503 + Retry-After are the intended answers. Last, the
+#   slowloris run (tests/load/slowloris.mjs, its own daemon with default
+#   flags): one IP holds trickling connections while another is served.
 # Counts every status; fails (exit 1) on a 5xx other than the intended 503
 # (busy, with Retry-After), a 429 or 503 outside the overload run, another 4xx, any socket error (connect,
 # read, write, timeout), or RSS growth past the bounds. Prints a markdown table.
@@ -68,7 +70,8 @@ LUA
 
 # shellcheck source=scripts/daemon.sh
 . scripts/daemon.sh
-start_daemon "$work" --cache-bytes 8388608 --renders-per-client 16
+# wrk is one IP standing in for many clients: lift the per-IP connection cap
+start_daemon "$work" --cache-bytes 8388608 --renders-per-client 16 --connections-per-ip 0
 
 rss() { awk '/^VmRSS:/ {printf "%.1f", $2 / 1024}' "/proc/$pid/status"; }
 render="/v1/render.png?camera.width=128&camera.height=72"
@@ -107,7 +110,7 @@ run "overload: uncached, 4x the connections" $((CONNS_RENDER * 4)) "$render" var
 rss_end=$(rss)
 health_ms=$(curl -sf -o /dev/null -w '%{time_total}' "$url/healthz" | awk '{printf "%.1f", $1 * 1000}')
 
-echo "daemon: $(grep -o '[0-9]* render slots.*' "$daemon_log" | head -1); --cache-bytes 8388608 --renders-per-client 16 ${SERVE_ARGS:-}"
+echo "daemon: $(grep -o '[0-9]* render slots.*' "$daemon_log" | head -1); --cache-bytes 8388608 --renders-per-client 16 --connections-per-ip 0 ${SERVE_ARGS:-}"
 echo "host: $(nproc) CPUs, $(uname -sr); wrk $(wrk -v 2>&1 | head -1 | awk '{print $2}'); $DURATION per run, -t2, --timeout 10s"
 echo
 echo "| run | conns | requests | req/s | p50 ms | p99 ms | max ms | 2xx | 503 | 429 | other 4xx | 5xx (not 503) | socket errors c/r/w/t | RSS after, MB |"
@@ -122,6 +125,12 @@ awk -v g="$grow" -v b="$RSS_BOUND_MB" 'BEGIN {exit !(g < b)}' || { echo "load: R
 awk -v g="$repeat" -v b="$RSS_REPEAT_MB" 'BEGIN {exit !(g < b)}' || { echo "load: RSS grew $repeat MB over the repeated runs (bound $RSS_REPEAT_MB)" >&2; fail=1; }
 kill -TERM $pid
 wait $pid || { echo "load: the daemon exited $? on SIGTERM" >&2; fail=1; }
+if command -v node >/dev/null; then
+  echo
+  SYMRAY_SERVE_CMD="${SERVE[*]}" node tests/load/slowloris.mjs || fail=1
+else
+  echo "load: node is missing: the slowloris run is skipped" >&2
+fi
 trap 'rm -rf "$work"' EXIT
 [ "$fail" -eq 0 ] && echo "load: pass" || echo "load: FAIL"
 exit "$fail"

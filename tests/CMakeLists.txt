@@ -12,12 +12,16 @@ foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky
   symray_unit(${t})
 endforeach()
 
-# The daemon's own pieces (problems, routes, settings) without a socket.
-add_executable(test_server unit/test_server.c)
-target_link_libraries(test_server PRIVATE symray_server)
-target_include_directories(test_server PRIVATE ${PROJECT_SOURCE_DIR}/src/server)
-add_test(NAME test_server COMMAND test_server)
-set_tests_properties(test_server PROPERTIES LABELS unit TIMEOUT 60)
+# The daemon's own pieces without a socket: problems, routes and settings
+# (test_server); the gate's request-head reader, trusted proxies and log
+# escaping (test_gate).
+foreach(t test_server test_gate)
+  add_executable(${t} unit/${t}.c)
+  target_link_libraries(${t} PRIVATE symray_server)
+  target_include_directories(${t} PRIVATE ${PROJECT_SOURCE_DIR}/src/server)
+  add_test(NAME ${t} COMMAND ${t})
+  set_tests_properties(${t} PROPERTIES LABELS unit TIMEOUT 60)
+endforeach()
 
 # The command-line tool as a user runs it: exit codes, outputs, stdin.
 add_test(NAME cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:symray>)
@@ -35,21 +39,29 @@ set_tests_properties(reports PROPERTIES LABELS reports TIMEOUT 600)
 # Fuzz targets (tests/fuzz): every build replays the committed corpus and the
 # past crashes through replay_main.c (LABELS fuzz-replay), so gcc and the
 # ASan build check them too; SYMRAY_FUZZ (clang) also builds the libFuzzer
-# executables fuzz_scene, fuzz_query, fuzz_png and fuzz_trace that
-# scripts/hardening.sh runs. Unfixed findings wait in fuzz/crashes-open/, which
-# is not replayed.
-foreach(target scene query png trace)
+# executables fuzz_scene, fuzz_query, fuzz_png, fuzz_trace and fuzz_http that
+# scripts/hardening.sh runs. fuzz_http is the HTTP layer's own parsing, so it
+# links the server library. Unfixed findings wait in fuzz/crashes-open/,
+# which is not replayed.
+foreach(target scene query png trace http)
+  if(target STREQUAL "http")
+    set(lib symray_server)
+    set(private ${PROJECT_SOURCE_DIR}/src/io ${PROJECT_SOURCE_DIR}/src/server)
+  else()
+    set(lib symray_io)
+    set(private ${PROJECT_SOURCE_DIR}/src/io)
+  endif()
   add_executable(replay_${target} fuzz/fuzz_${target}.c fuzz/replay_main.c)
-  target_link_libraries(replay_${target} PRIVATE symray_io)
-  target_include_directories(replay_${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+  target_link_libraries(replay_${target} PRIVATE ${lib})
+  target_include_directories(replay_${target} PRIVATE ${private})
   add_test(NAME fuzz_replay_${target}
            COMMAND replay_${target} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${target}
                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes/${target})
   set_tests_properties(fuzz_replay_${target} PROPERTIES LABELS fuzz-replay TIMEOUT 120)
   if(SYMRAY_FUZZ)
     add_executable(fuzz_${target} fuzz/fuzz_${target}.c)
-    target_link_libraries(fuzz_${target} PRIVATE symray_io)
-    target_include_directories(fuzz_${target} PRIVATE ${PROJECT_SOURCE_DIR}/src/io)
+    target_link_libraries(fuzz_${target} PRIVATE ${lib})
+    target_include_directories(fuzz_${target} PRIVATE ${private})
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
   endif()
 endforeach()

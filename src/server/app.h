@@ -1,5 +1,5 @@
 /* app.h — the daemon's shared state: its settings, the modules it is built
- * from (admission, cache, skies, jobs, metrics) and the numbers derived at
+ * from (admission, cache, skies, jobs, metrics, the gate) and the numbers derived at
  * start (CPUs, slots, threads per render). One instance per `symray serve`,
  * passed to every handler; no globals.
  */
@@ -16,6 +16,7 @@
 #include "skies.h"
 
 typedef struct srv_jobs srv_jobs;
+typedef struct srv_gate srv_gate;
 
 typedef struct srv_app {
     srv_config cfg;
@@ -28,6 +29,7 @@ typedef struct srv_app {
     srv_cache *cache;
     srv_skies *skies;
     srv_jobs *jobs;
+    srv_gate *gate; /* the listening socket and the connections whose head is arriving */
     srv_metrics *metrics;
     struct srv_auth *auth;  /* --admin-token-file's credentials; NULL: none, writes are off */
     struct sr_table_cache *tables; /* deflection tables shared by every render (mode table) */

@@ -27,10 +27,13 @@ typedef struct {
     long queue_depth;        /* renders that may wait for a slot */
     double queue_wait;       /* seconds a render may wait for a slot */
     long renders_per_client; /* concurrent renders + traces + jobs per client IP */
-    long max_connections;
+    long max_connections;    /* served at once: a thread each */
     long connections_per_ip; /* 0: off */
-    long connection_timeout; /* seconds idle */
+    long connection_timeout; /* seconds silent */
     long connection_memory;  /* bytes: request line + headers */
+    long max_heads;          /* connections whose head is arriving */
+    double head_timeout;     /* seconds from accept to the end of the head */
+    char trusted_proxy[256]; /* CIDR list; "" none */
     long max_body;           /* bytes of a JSON body */
     long body_min_rate;      /* bytes per second a body must average after body_grace */
     double body_grace;       /* seconds before the rate counts */

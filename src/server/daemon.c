@@ -1,8 +1,10 @@
-/* daemon.c — symray_serve_main: settings, the modules, libmicrohttpd in
- * thread-per-connection mode (blocking renders allowed), the listening line
+/* daemon.c — symray_serve_main: settings, the modules, the gate (gate.c:
+ * the listening socket, strict request heads, per-client connection caps)
+ * and libmicrohttpd behind it in thread-per-connection mode (blocking
+ * renders allowed) with no listening socket of its own, the listening line
  * on stderr, and the shutdown: SIGTERM/SIGINT are blocked before any thread
- * starts and taken with sigwait; then stop accepting (MHD_quiesce_daemon),
- * let in-flight requests finish within --drain, cancel what is left, stop.
+ * starts and taken with sigwait; then stop accepting (gate_quiesce), let
+ * in-flight requests finish within --drain, cancel what is left, stop.
  * Must not: handle requests (routes.c) or exit the process.
  */
 #define _GNU_SOURCE
@@ -23,6 +25,8 @@
 
 #include "auth.h"
 #include "cpus.h"
+#include "gate.h"
+#include "head.h"
 #include "jobs.h"
 #include "openapi.h"
 #include "render.h"
@@ -35,10 +39,13 @@
 static void log_mhd(void *cls, const char *fmt, va_list ap)
 {
     (void)cls;
-    char line[512];
-    vsnprintf(line, sizeof line, fmt, ap);
-    line[strcspn(line, "\n")] = '\0';
-    fprintf(stderr, "symray: libmicrohttpd: %s\n", line);
+    char line[512], safe[4 * 512];
+    int n = vsnprintf(line, sizeof line, fmt, ap);
+    size_t len = n < 0 ? 0 : (size_t)n < sizeof line ? (size_t)n : sizeof line - 1;
+    while (len > 0 && line[len - 1] == '\n')
+        len--;
+    srv_log_text(line, len, safe, sizeof safe); /* its messages may quote a request's path */
+    fprintf(stderr, "symray: libmicrohttpd: %s\n", safe);
 }
 
 static void sleep_ms(long ms)
@@ -108,71 +115,78 @@ static void app_stop(srv_app *app)
     sem_destroy(&app->uploads);
 }
 
-/* The bind address; port goes into it (MHD ignores its own port argument then). */
-static int make_address(const srv_config *cfg, struct sockaddr_storage *ss, int *ipv6)
-{
-    memset(ss, 0, sizeof *ss);
-    struct sockaddr_in *v4 = (struct sockaddr_in *)ss;
-    struct sockaddr_in6 *v6 = (struct sockaddr_in6 *)ss;
-    if (inet_pton(AF_INET, cfg->bind, &v4->sin_addr) == 1) {
-        v4->sin_family = AF_INET;
-        v4->sin_port = htons((uint16_t)cfg->port);
-        *ipv6 = 0;
-        return 0;
-    }
-    if (inet_pton(AF_INET6, cfg->bind, &v6->sin6_addr) == 1) {
-        v6->sin6_family = AF_INET6;
-        v6->sin6_port = htons((uint16_t)cfg->port);
-        *ipv6 = 1;
-        return 0;
-    }
-    return -1;
-}
-
-/* Percent-decoding of the path and of query keys and values (MHD's own
- * decoder, except that %00 stays as the three characters "%00"): a decoded
- * NUL would cut the C string short, so "/index.html%00.png" would serve
- * index.html and PUT /v1/skies/a%00b would store sky "a". Kept literal, the
- * '%' makes such a name or path invalid (422 / 404) instead. */
-static int hex_digit(char c)
-{
-    return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : c >= 'A' && c <= 'F' ? c - 'A' + 10 : -1;
-}
-
+/* Percent-decoding of the path and of query keys and values: MHD's own,
+ * except that %00 stays as the three characters "%00" (srv_unescape_no_nul):
+ * a decoded NUL would cut the C string short, so "/index.html%00.png" would
+ * serve index.html and PUT /v1/skies/a%00b would store sky "a". Kept literal,
+ * the '%' makes such a name or path invalid (422 / 404) instead. A raw NUL
+ * never gets here: the gate refuses control bytes in the target. */
 static size_t unescape_no_nul(void *cls, struct MHD_Connection *c, char *s)
 {
     (void)cls;
     (void)c;
-    char *w = s;
-    for (const char *r = s; *r;) {
-        int hi, lo;
-        if (r[0] == '%' && (hi = hex_digit(r[1])) >= 0 && (lo = hex_digit(r[2])) >= 0 && (hi | lo) != 0) {
-            *w++ = (char)(hi * 16 + lo);
-            r += 3;
-        } else {
-            *w++ = *r++;
-        }
-    }
-    *w = '\0';
-    return (size_t)(w - s);
+    return srv_unescape_no_nul(s);
 }
 
-static struct MHD_Daemon *start_daemon(srv_app *app, struct sockaddr_storage *addr, int ipv6)
+/* The gate's heads that passed go to libmicrohttpd, which reads them again. */
+static int hand_to_mhd(void *ctx, int fd, const struct sockaddr *sa, socklen_t len)
+{
+    return MHD_add_connection(ctx, fd, sa, len) == MHD_YES ? 0 : -1;
+}
+
+/* libmicrohttpd tells the gate when it takes and closes a connection, so a
+ * client's connection count covers the request, its body and its reply. */
+static void on_connection(void *cls, struct MHD_Connection *c, void **socket_context,
+                          enum MHD_ConnectionNotificationCode code)
+{
+    (void)socket_context;
+    srv_app *app = cls;
+    const union MHD_ConnectionInfo *ci = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+    if (!ci || !ci->client_addr)
+        return;
+    if (code == MHD_CONNECTION_NOTIFY_STARTED)
+        gate_connection_opened(app->gate, ci->client_addr);
+    else
+        gate_connection_closed(app->gate, ci->client_addr);
+}
+
+/* libmicrohttpd's own connection limit closes without a word, so it sits
+ * above --max-connections, which the gate applies (counting what it has
+ * handed over and libmicrohttpd has not yet reported): only the gate refuses. */
+#define MHD_LIMIT_SLACK 64
+
+static struct MHD_Daemon *start_daemon(srv_app *app)
 {
     unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION | MHD_USE_POLL |
-                     MHD_USE_ITC | MHD_USE_ERROR_LOG | (ipv6 ? MHD_USE_IPv6 : 0);
+                     MHD_USE_ITC | MHD_USE_ERROR_LOG | MHD_USE_NO_LISTEN_SOCKET;
     const srv_config *c = &app->cfg;
-    return MHD_start_daemon(flags, (uint16_t)c->port, NULL, NULL, &srv_dispatch, app,
+    return MHD_start_daemon(flags, 0, NULL, NULL, &srv_dispatch, app,
                             MHD_OPTION_EXTERNAL_LOGGER, &log_mhd, (void *)app,
-                            MHD_OPTION_SOCK_ADDR, (struct sockaddr *)addr,
-                            MHD_OPTION_CONNECTION_LIMIT, (unsigned int)c->max_connections,
-                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)c->connections_per_ip,
+                            MHD_OPTION_CONNECTION_LIMIT, (unsigned int)(c->max_connections + MHD_LIMIT_SLACK),
                             MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)c->connection_timeout,
                             MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)c->connection_memory,
-                            MHD_OPTION_LISTENING_ADDRESS_REUSE, (unsigned int)1,
                             MHD_OPTION_NOTIFY_COMPLETED, &srv_request_completed, (void *)app,
+                            MHD_OPTION_NOTIFY_CONNECTION, &on_connection, (void *)app,
                             MHD_OPTION_UNESCAPE_CALLBACK, &unescape_no_nul, (void *)NULL,
                             MHD_OPTION_END);
+}
+
+/* The gate, listening (not yet accepting): its settings from the table. */
+static srv_gate *open_gate(srv_app *app, char *why, size_t cap)
+{
+    const srv_config *c = &app->cfg;
+    srv_gate_config gc = {.bind = c->bind,
+                          .port = c->port,
+                          .max_connections = c->max_connections,
+                          .max_heads = c->max_heads,
+                          .per_client = c->connections_per_ip,
+                          .head_timeout = c->head_timeout,
+                          .idle_timeout = (double)c->connection_timeout,
+                          .head_budget = (size_t)c->connection_memory / 4 * 3,
+                          .trusted = c->trusted_proxy,
+                          .access_log = (int)c->access_log,
+                          .metrics = app->metrics};
+    return gate_open(&gc, why, cap);
 }
 
 /* After SIGTERM/SIGINT: refuse new renders, stop accepting, wait for the
@@ -184,12 +198,7 @@ static void drain(srv_app *app, struct MHD_Daemon *d, int sig)
     jobs_cancel_all(app->jobs); /* jobs live in memory only: nobody could fetch them */
     fprintf(stderr, "symray: %s: shutting down, %ld requests in flight (up to %g s)\n", strsignal(sig),
             atomic_load(&app->in_flight), app->cfg.drain);
-    MHD_socket ls = MHD_quiesce_daemon(d);
-    /* The socket must stay open until MHD_stop_daemon, but it need not keep
-     * listening: on Linux shutdown() makes new connections fail at once
-     * (ECONNREFUSED) instead of waiting in the backlog. */
-    if (ls != MHD_INVALID_SOCKET)
-        shutdown(ls, SHUT_RDWR);
+    gate_quiesce(app->gate); /* new connections are refused at once, not left in the backlog */
     double until = srv_now() + app->cfg.drain;
     while (atomic_load(&app->in_flight) > 0 && srv_now() < until)
         sleep_ms(20);
@@ -202,8 +211,24 @@ static void drain(srv_app *app, struct MHD_Daemon *d, int sig)
             sleep_ms(20);
     }
     MHD_stop_daemon(d);
-    if (ls != MHD_INVALID_SOCKET)
-        close(ls); /* only after stop in threaded modes (microhttpd.h) */
+}
+
+/* --bind and --trusted-proxy are read before anything starts: 0, or -1
+ * with the reason on stderr (a bad option, exit code 2). */
+static int check_addresses(const srv_config *cfg)
+{
+    unsigned char scratch[16];
+    if (inet_pton(AF_INET, cfg->bind, scratch) != 1 && inet_pton(AF_INET6, cfg->bind, scratch) != 1) {
+        fprintf(stderr, "symray: --bind must be an IPv4 or IPv6 address (got \"%s\")\n", cfg->bind);
+        return -1;
+    }
+    srv_cidrs trusted;
+    char why[160];
+    if (srv_cidrs_parse(cfg->trusted_proxy, &trusted, why, sizeof why) != 0) {
+        fprintf(stderr, "symray: --trusted-proxy: %s\n", why);
+        return -1;
+    }
+    return 0;
 }
 
 int symray_serve_main(int argc, char **argv)
@@ -229,10 +254,7 @@ int symray_serve_main(int argc, char **argv)
             printf("symray %s\n", SYMRAY_VERSION);
         return 0;
     }
-    struct sockaddr_storage addr;
-    int ipv6;
-    if (make_address(&app->cfg, &addr, &ipv6) != 0) {
-        fprintf(stderr, "symray: --bind must be an IPv4 or IPv6 address (got \"%s\")\n", app->cfg.bind);
+    if (check_addresses(&app->cfg) != 0) {
         free(app);
         return 2;
     }
@@ -251,15 +273,20 @@ int symray_serve_main(int argc, char **argv)
         free(app);
         return 1;
     }
-    struct MHD_Daemon *d = start_daemon(app, &addr, ipv6);
-    if (!d) {
-        fprintf(stderr, "symray: cannot listen on %s port %ld: %s\n", app->cfg.bind, app->cfg.port, strerror(errno));
+    char why[256];
+    app->gate = open_gate(app, why, sizeof why);
+    struct MHD_Daemon *d = app->gate ? start_daemon(app) : NULL;
+    if (!d || gate_start(app->gate, hand_to_mhd, d) != 0) {
+        fprintf(stderr, "symray: %s\n", app->gate ? "cannot start libmicrohttpd" : why);
+        if (d)
+            MHD_stop_daemon(d);
+        gate_close(app->gate);
         app_stop(app);
         free(app);
         return 1;
     }
-    const union MHD_DaemonInfo *info = MHD_get_daemon_info(d, MHD_DAEMON_INFO_BIND_PORT);
-    unsigned port = info ? info->port : (unsigned)app->cfg.port;
+    unsigned port = gate_port(app->gate);
+    int ipv6 = gate_ipv6(app->gate);
     fprintf(stderr, "symray: %d render slots x %d threads (usable CPUs %s); %.0f ns per ray-step (%s); data dir %s\n",
             app->slots, app->threads, app->cpus_why, app->seconds_per_step * 1e9,
             app->cfg.seconds_per_step > 0 ? "--seconds-per-step" : "measured", app->cfg.data_dir[0] ? app->cfg.data_dir : "(none: sky uploads off)");
@@ -275,6 +302,7 @@ int symray_serve_main(int argc, char **argv)
     while (sigwait(&stop, &sig) != 0) {
     }
     drain(app, d, sig);
+    gate_close(app->gate);
     app_stop(app);
     free(app);
     fprintf(stderr, "symray: stopped\n");

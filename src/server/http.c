@@ -66,7 +66,10 @@ static enum MHD_Result send_response(srv_request *r, unsigned status, struct MHD
     add_cors(r, resp);
     if (status >= 400)
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
-    if (atomic_load(&r->app->draining))
+    /* One request per connection, so every head passes the gate's checks
+     * (libmicrohttpd would read a second one itself); a trusted proxy forms
+     * its own requests and may keep its connection. */
+    if (!r->reuse || atomic_load(&r->app->draining))
         MHD_add_response_header(resp, MHD_HTTP_HEADER_CONNECTION, "close");
     for (const srv_header *h = headers; h && h->name; h++)
         if (h->value)

@@ -1,7 +1,8 @@
 /* http.h — the daemon's HTTP vocabulary over libmicrohttpd: one request's
  * context, the route row, and the reply helpers every handler answers with
  * (JSON, problem+json, PNG, files, empty), which add the common headers
- * (CORS, nosniff, no-store on errors, Connection: close while draining)
+ * (CORS, nosniff, no-store on errors, Connection: close unless a trusted
+ * proxy may reuse the connection and the server is not draining)
  * and record status and bytes for the access log and metrics.
  */
 #ifndef SR_SERVER_HTTP_H
@@ -59,6 +60,7 @@ typedef struct srv_request {
     char client[64];          /* peer address */
     char credential[40];      /* the label of the credential the request presented ("" for none) */
     int fd;                   /* peer socket */
+    int reuse;                /* the connection may carry another request (a --trusted-proxy peer's) */
     char *body;               /* BODY_JSON / BODY_PNG, NUL-terminated */
     size_t body_len, body_cap, body_max;
     size_t body_seen;         /* body bytes received, kept or not */

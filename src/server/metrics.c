@@ -29,6 +29,8 @@ static const char *const reject_names[REJECT_COUNT] = {
     [REJECT_DEADLINE] = "deadline",   [REJECT_CLIENT_GONE] = "client_gone",
     [REJECT_DRAINING] = "draining",   [REJECT_JOBS_FULL] = "jobs_full",
     [REJECT_UNAUTHORIZED] = "unauthorized",
+    [REJECT_MALFORMED] = "malformed", [REJECT_CONNECTIONS] = "connections",
+    [REJECT_HEAD_TIMEOUT] = "head_timeout",
 };
 
 struct srv_metrics {

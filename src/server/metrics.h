@@ -20,6 +20,9 @@ typedef enum {
     REJECT_DRAINING,    /* 503: shutting down */
     REJECT_JOBS_FULL,   /* 503: job table full */
     REJECT_UNAUTHORIZED, /* 401: a write or /metrics without a valid credential */
+    REJECT_MALFORMED,   /* 400, 414, 431, 505 from the gate: a head that is not strict HTTP/1.1 */
+    REJECT_CONNECTIONS, /* 429 / 503 from the gate: --connections-per-ip or --max-connections */
+    REJECT_HEAD_TIMEOUT,/* closed by the gate: no whole head within --head-timeout */
     REJECT_COUNT
 } srv_reject;
 

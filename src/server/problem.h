@@ -36,6 +36,9 @@ typedef enum {
     PB_UNSUPPORTED_MEDIA_TYPE, /* 415 */
     PB_NOT_FOUND,              /* 404 */
     PB_METHOD_NOT_ALLOWED,     /* 405 (+ Allow) */
+    PB_URI_TOO_LONG,           /* 414: the request line is over the head's budget */
+    PB_HEADERS_TOO_LARGE,      /* 431: the request head is over its budget */
+    PB_HTTP_VERSION,           /* 505: a request that is not HTTP/1.0 or HTTP/1.1 */
     PB_NOT_READY,              /* 409: a job's image before the job is done */
     PB_CANCELLED,              /* 409: a job cancelled by its client */
     PB_TOO_MANY_REQUESTS,      /* 429: this client's concurrent work is at its cap */

@@ -7,7 +7,6 @@
  */
 #include "routes.h"
 
-#include <arpa/inet.h>
 #include <semaphore.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,7 +14,9 @@
 #include <strings.h>
 
 #include "auth.h"
+#include "gate.h"
 #include "handlers.h"
+#include "head.h"
 #include "util.h"
 
 #define JSON "application/json"
@@ -296,16 +297,40 @@ static void release_upload(srv_request *r)
 
 /* ----------------------------------------------------------- the handler */
 
+/* Every X-Forwarded-For line, in order, as one list; past 2 KB only the last
+ * line is kept (the proxy nearest to us adds to the end). */
+typedef struct {
+    char text[2048];
+    size_t len;
+} forwarded_list;
+
+static enum MHD_Result collect_forwarded(void *cls, enum MHD_ValueKind kind, const char *key, const char *value)
+{
+    (void)kind;
+    forwarded_list *f = cls;
+    if (strcasecmp(key, "X-Forwarded-For") != 0 || !value)
+        return MHD_YES;
+    size_t n = strlen(value);
+    if (f->len + n + 2 >= sizeof f->text)
+        f->len = 0;
+    if (n + 2 < sizeof f->text)
+        f->len += (size_t)snprintf(f->text + f->len, sizeof f->text - f->len, "%s%s", f->len ? "," : "", value);
+    return MHD_YES;
+}
+
+/* The client is the peer, or, from a --trusted-proxy peer, the address its
+ * X-Forwarded-For names (so per-client limits still mean clients); only a
+ * trusted proxy's connection may carry another request after this one. */
 static void peer_of(struct MHD_Connection *c, srv_request *r)
 {
     const union MHD_ConnectionInfo *ci = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
     r->client[0] = '\0';
     if (ci && ci->client_addr) {
-        const struct sockaddr *sa = ci->client_addr;
-        if (sa->sa_family == AF_INET)
-            inet_ntop(AF_INET, &((const struct sockaddr_in *)sa)->sin_addr, r->client, sizeof r->client);
-        else if (sa->sa_family == AF_INET6)
-            inet_ntop(AF_INET6, &((const struct sockaddr_in6 *)sa)->sin6_addr, r->client, sizeof r->client);
+        r->reuse = gate_trusts(r->app->gate, ci->client_addr);
+        forwarded_list f = {.len = 0};
+        if (r->reuse)
+            MHD_get_connection_values(c, MHD_HEADER_KIND, collect_forwarded, &f);
+        gate_client(r->app->gate, ci->client_addr, f.len ? f.text : NULL, r->client, sizeof r->client);
     }
     const union MHD_ConnectionInfo *fi = MHD_get_connection_info(c, MHD_CONNECTION_INFO_CONNECTION_FD);
     r->fd = fi ? fi->connect_fd : -1;
@@ -405,6 +430,7 @@ enum MHD_Result srv_dispatch(void *cls, struct MHD_Connection *c, const char *ur
                              const char *version, const char *upload_data, size_t *upload_data_size,
                              void **con_cls)
 {
+    (void)version;
     srv_app *app = cls;
     srv_request *r = *con_cls;
     if (!r) {
@@ -416,15 +442,12 @@ enum MHD_Result srv_dispatch(void *cls, struct MHD_Connection *c, const char *ur
         r->conn = c;
         snprintf(r->method, sizeof r->method, "%s", method);
         r->started = srv_now();
+        /* The gate has read the head strictly (one Host, framing, no control
+         * bytes); an absolute-form target is routed by its path (RFC 9112 3.2.2). */
+        url = srv_target_path(url);
         snprintf(r->path, sizeof r->path, "%s", url);
         peer_of(c, r);
         atomic_fetch_add(&app->in_flight, 1);
-        if (strcmp(version, MHD_HTTP_VERSION_1_1) == 0 && !request_header(r, MHD_HTTP_HEADER_HOST)) {
-            /* RFC 9112 3.2: an HTTP/1.1 request without Host MUST get 400 (MHD lets it through) */
-            srv_problem pb;
-            problem_set(&pb, PB_MALFORMED_REQUEST, "Host", "an HTTP/1.1 request needs a Host header");
-            return reply_problem(r, &pb, NULL);
-        }
         return first_call(r, url);
     }
     if (r->status) { /* answered already (an early refusal): drop any body */
@@ -460,13 +483,21 @@ void srv_request_completed(void *cls, struct MHD_Connection *c, void **con_cls,
     unsigned status = toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? r->status : 0;
     metrics_request(app->metrics, r->label, r->method, status);
     if (app->cfg.access_log) {
+        /* every field escaped: a decoded path may hold any byte (%0A, %1b) */
         double ms = (srv_now() - r->started) * 1e3;
+        char client[4 * sizeof r->client], m[4 * sizeof r->method], path[4 * sizeof r->path];
+        srv_log_escape(r->client, strlen(r->client), client, sizeof client);
+        srv_log_escape(r->method, strlen(r->method), m, sizeof m);
+        srv_log_escape(r->path, strlen(r->path), path, sizeof path);
+        const char *who = client[0] ? client : "-";
         if (status)
-            fprintf(stderr, "symray: %s %s %s %u %zu B %.1f ms\n", r->client, r->method, r->path, status, r->bytes,
-                    ms);
-        else
+            fprintf(stderr, "symray: %s %s %s %u %zu B %.1f ms\n", who, m, path, status, r->bytes, ms);
+        else if (r->status)
             fprintf(stderr, "symray: %s %s %s - (connection closed before the reply was sent; would be %u) %.1f ms\n",
-                    r->client, r->method, r->path, r->status, ms);
+                    who, m, path, r->status, ms);
+        else /* a render it asked for was cancelled (admit.c's watchdog) */
+            fprintf(stderr, "symray: %s %s %s - (the client hung up before the reply; a half-close counts) %.1f ms\n",
+                    who, m, path, ms);
     }
     release_upload(r); /* an upload cut off mid-body */
     free(r->body);

@@ -49,6 +49,31 @@ int srv_url_encode(char *out, size_t cap, size_t *len, const char *text)
     return 0;
 }
 
+static const char *log_escape(const char *s, size_t n, char *out, size_t cap, int keep_space)
+{
+    static const char hex[] = "0123456789abcdef";
+    size_t o = 0;
+    for (size_t i = 0; i < n; i++) {
+        unsigned char c = (unsigned char)s[i];
+        int plain = (c > 0x20 || (c == 0x20 && keep_space)) && c < 0x7f && c != '\\';
+        if (o + (plain ? 1 : 4) >= cap)
+            break;
+        if (plain) {
+            out[o++] = (char)c;
+        } else {
+            out[o++] = '\\';
+            out[o++] = 'x';
+            out[o++] = hex[c >> 4];
+            out[o++] = hex[c & 15];
+        }
+    }
+    out[o] = '\0';
+    return out;
+}
+
+const char *srv_log_escape(const char *s, size_t n, char *out, size_t cap) { return log_escape(s, n, out, cap, 0); }
+const char *srv_log_text(const char *s, size_t n, char *out, size_t cap) { return log_escape(s, n, out, cap, 1); }
+
 int srv_sky_name_ok(const char *name) { return sr_sky_name_valid(name); }
 
 json_t *srv_json_number(double x)

@@ -1,6 +1,7 @@
 /* util.h — small pure helpers the daemon's modules share: the FNV-1a hash
  * behind ETags and sky content hashes, a monotonic clock, URL
- * percent-encoding, JSON numbers and the sky-name rule. No state, no I/O.
+ * percent-encoding, JSON numbers, the sky-name rule and the escaping of
+ * logged fields. No state, no I/O.
  */
 #ifndef SR_SERVER_UTIL_H
 #define SR_SERVER_UTIL_H
@@ -21,6 +22,14 @@ double srv_now(void);
 /* Appends text percent-encoded for a query component (unreserved and ',' kept)
  * to out[cap] at *len; returns 0, or -1 if it did not fit. */
 int srv_url_encode(char *out, size_t cap, size_t *len, const char *text);
+
+/* s[0, n) for a log line: every byte outside printable ASCII, the space and
+ * the backslash become \xHH, so a field is one word of plain ASCII (no
+ * forged lines, no terminal escapes, no extra fields). Writes whole escapes
+ * only and always terminates out (cap >= 1); returns out. */
+const char *srv_log_escape(const char *s, size_t n, char *out, size_t cap);
+/* The same for a sentence: spaces are kept. */
+const char *srv_log_text(const char *s, size_t n, char *out, size_t cap);
 
 /* x as a JSON number: an integer when it is one (4194304, not 4194304.0). */
 json_t *srv_json_number(double x);

@@ -156,11 +156,12 @@ export function makePng(width, height, colour) {
 }
 
 // Sends raw bytes on a fresh connection and resolves with the raw reply
-// (or '' if the server closed without one).
-export function rawRequest(url, bytes, { closeAfterMs } = {}) {
+// (or '' if the server closed without one). localAddress binds the client
+// end (127.0.0.2 is a second client on loopback).
+export function rawRequest(url, bytes, { closeAfterMs, localAddress } = {}) {
   const { hostname, port } = new URL(url);
   return new Promise((resolve, reject) => {
-    const sock = net.connect(Number(port), hostname);
+    const sock = net.connect({ port: Number(port), host: hostname, localAddress });
     let reply = '';
     sock.on('data', d => { reply += d; });
     sock.on('error', () => resolve(reply));
@@ -170,6 +171,32 @@ export function rawRequest(url, bytes, { closeAfterMs } = {}) {
       if (closeAfterMs !== undefined) setTimeout(() => sock.destroy(), closeAfterMs);
     });
     sock.setTimeout(15000, () => { sock.destroy(); reject(new Error('raw request timed out')); });
+  });
+}
+
+// The same, byte-exact: resolves { reply (Buffer), closed (the server closed
+// or reset the connection), ms (until then, or until waitMs passed) }.
+// halfClose shuts the client's sending side after the bytes (shutdown(SHUT_WR)).
+export function exchange(url, bytes, { localAddress, halfClose = false, waitMs = 5000 } = {}) {
+  const { hostname, port } = new URL(url);
+  return new Promise(resolve => {
+    const sock = net.connect({ port: Number(port), host: hostname, localAddress, allowHalfOpen: true });
+    const chunks = [];
+    const t0 = performance.now();
+    let done = false;
+    const finish = closed => {
+      if (done) return;
+      done = true;
+      clearTimeout(timer);
+      sock.destroy();
+      resolve({ reply: Buffer.concat(chunks), closed, ms: performance.now() - t0 });
+    };
+    const timer = setTimeout(() => finish(false), waitMs);
+    sock.on('data', d => chunks.push(d));
+    sock.on('end', () => finish(true));
+    sock.on('error', () => finish(true));
+    sock.on('close', () => finish(true));
+    sock.on('connect', () => { sock.write(bytes); if (halfClose) sock.end(); });
   });
 }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """make_seeds.py — writes the seed corpora in tests/fuzz/corpus/ (scene JSON,
-scenes to trace, query strings, PNG files). A maintainer's tool: the files it writes are
+scenes to trace, query strings, PNG files, HTTP request heads). A maintainer's tool: the files it writes are
 committed, so neither CI nor the fuzz run needs Python. Standard library only.
 Usage: python3 tests/fuzz/make_seeds.py   (from anywhere; overwrites seeds)"""
 import os
@@ -98,6 +98,60 @@ QUERIES = {
     "bad-unknown": "zoom=2&camera.fov=30",
 }
 
+# --------------------------------------------------- HTTP request heads
+# fuzz_http's budget is 4096 bytes (each header line counting 80 more).
+GET = "GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n"
+JSON_POST = ("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1:8080\r\nContent-Type: application/json\r\n"
+             "Content-Length: 33\r\n\r\n{\"camera\":{\"width\":8,\"height\":8}}")
+HELLO = bytes.fromhex("16030100a5010000a10303" + "11" * 32 + "000020c02bc02fc02cc030cca9cca8c013c014009c009d002f0035000a01000058"
+                      "0000000e000c0000096c6f63616c686f7374")
+HTTP = {
+    "ok-get-healthz": GET,
+    "ok-post-render": JSON_POST,
+    "ok-chunked": "POST /v1/trace HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                  "Transfer-Encoding: chunked\r\n\r\n2\r\n{}\r\n0\r\n\r\n",
+    "ok-render-query": "GET /v1/render.png?camera.fov=30&camera.width=64&camera.height=36&sky.kind=four-color"
+                       "&camera.forward=0,1,0&sky.radius=inf&observer.r=1e2 HTTP/1.1\r\nHost: x\r\n\r\n",
+    "ok-absolute-form": "GET http://x:8080/v1/render.png?camera.fov=+30%20 HTTP/1.1\r\nHost: y\r\n\r\n",
+    "ok-options-star": "OPTIONS * HTTP/1.1\r\nHost: x\r\n\r\n",
+    "ok-http10": "GET /v1/skies/milky-way HTTP/1.0\r\n\r\n",
+    "ok-forwarded": "GET /v1/jobs/abc HTTP/1.1\r\nHost: x\r\nX-Forwarded-For: 1.2.3.4, 203.0.113.7\r\n"
+                    "x-forwarded-for: 10.0.0.1\r\n\r\n",
+    "ok-forwarded-v6": "DELETE /v1/skies/a HTTP/1.1\r\nHost: [::1]:8080\r\nX-Forwarded-For: 2001:db8::1, ::1\r\n\r\n",
+    "ok-headers": "PUT /v1/skies/sky_1 HTTP/1.1\r\nHost: x\r\nContent-Type: image/png\r\nX-Empty:\r\n"
+                  "X-Tab: a\tb\r\nX-Obs: \xe9\r\nContent-Length: 0\r\n\r\n",
+    "ok-pipelined": GET + GET,
+    "ok-query-repeated": "GET /v1/estimate?camera.width=64&camera.width=-1 HTTP/1.1\r\nHost: x\r\n\r\n",
+    "ok-query-range": "GET /v1/render.png?camera.fov=500&camera.zoom=2 HTTP/1.1\r\nHost: x\r\n\r\n",
+    "ok-query-no-value": "GET /v1/render.png?camera.fov&%zz=1&sky.image=a%00b HTTP/1.1\r\nHost: x\r\n\r\n",
+    "ok-static": "HEAD /%2e%2e/etc/passwd HTTP/1.1\r\nHost: x\r\n\r\n",
+    "bad-two-content-lengths": "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: 5\r\nContent-Length: 33\r\n\r\n",
+    "bad-content-length-minus": "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: -1\r\n\r\n",
+    "bad-content-length-list": "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: 33, 33\r\n\r\n",
+    "bad-content-length-hex": "POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: 0x21\r\n\r\n",
+    "bad-te-identity": "POST /v1/render HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: identity\r\nContent-Length: 2\r\n\r\n{}",
+    "bad-te-and-cl": "POST /v1/render HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked\r\nContent-Length: 2\r\n\r\n",
+    "bad-te-http10": "POST /v1/render HTTP/1.0\r\nTransfer-Encoding: chunked\r\n\r\n",
+    "bad-nul-target": "GET /index.html\0.png HTTP/1.1\r\nHost: x\r\n\r\n",
+    "bad-escape-target": "GET /v1/render.png?camera.fov=30\x1b[31m HTTP/1.1\r\nHost: x\r\n\r\n",
+    "bad-fragment": "GET /#top HTTP/1.1\r\nHost: x\r\n\r\n",
+    "bad-nul-first": "\0\r\n\r\n",
+    "bad-tls-client-hello": HELLO,
+    "bad-ssh-banner": "SSH-2.0-OpenSSH_9.2p1 Debian-2\r\n",
+    "bad-http2-preface": "PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n",
+    "bad-two-hosts": "GET /healthz HTTP/1.1\r\nHost: x\r\nHost: y\r\n\r\n",
+    "bad-no-host": "GET /healthz HTTP/1.1\r\n\r\n",
+    "bad-host-userinfo": "GET /healthz HTTP/1.1\r\nHost: u@x\r\n\r\n",
+    "bad-authority-percent": "GET http://x%2fv1/healthz HTTP/1.1\r\nHost: x\r\n\r\n",
+    "bad-bare-lf": "GET /healthz HTTP/1.1\nHost: x\n\n",
+    "bad-obs-fold": "GET /healthz HTTP/1.1\r\nHost: x\r\nX-a: b\r\n c\r\n\r\n",
+    "bad-space-before-colon": "GET /healthz HTTP/1.1\r\nHost : x\r\n\r\n",
+    "bad-header-too-large": "GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + "a" * 5000 + "\r\n\r\n",
+    "bad-many-headers": "GET /healthz HTTP/1.1\r\nHost: x\r\n" + "X: v\r\n" * 60 + "\r\n",
+    "bad-line-too-long": "GET /v1/render.png?camera.fov=" + "1" * 5000 + " HTTP/1.1\r\nHost: x\r\n\r\n",
+    "incomplete-trickle": "GET /healthz HTTP/1.1\r\nHost: x\r\nX-a: b\r\n",
+}
+
 # -------------------------------------------------------------------- PNG
 
 
@@ -160,5 +214,7 @@ if __name__ == "__main__":
         write("query", name, text)
     for name, data in PNGS.items():
         write("png", name, data)
-    print(f"wrote {len(SCENES)} scenes, {len(TRACES)} traces, {len(QUERIES)} queries, {len(PNGS)} PNGs "
-          f"under {HERE}/corpus")
+    for name, data in HTTP.items():
+        write("http", name, data.encode("latin-1") if isinstance(data, str) else data)
+    print(f"wrote {len(SCENES)} scenes, {len(TRACES)} traces, {len(QUERIES)} queries, {len(PNGS)} PNGs, "
+          f"{len(HTTP)} HTTP heads under {HERE}/corpus")

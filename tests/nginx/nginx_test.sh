@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # nginx_test.sh SYMRAY — deploy/nginx.conf with Debian's nginx in front of two
-# `symray serve` replicas on loopback: renders the four tiles (crop) of one
-# image through nginx (200, PNG, the tile's size), sees the repeats served
-# from nginx's cache (X-Cache-Status: HIT, and no replica rendered them),
-# sees both replicas used (least_conn), and a tile still rendered after one
-# replica is killed (proxy_next_upstream). Runs as any user: a temporary nginx
+# `symray serve --trusted-proxy 127.0.0.1/32` replicas on loopback: renders
+# the four tiles (crop) of one image through nginx (200, PNG, the tile's
+# size), sees the repeats served from nginx's cache (X-Cache-Status: HIT, and
+# no replica rendered them), sees both replicas used (least_conn), sees that
+# one client cannot starve another through nginx (127.0.0.2 trickling heads
+# and flooding renders: its heads closed at client_header_timeout however
+# they trickle, its excess requests 429; 127.0.0.1 served meanwhile; the
+# replicas name each client from X-Forwarded-For), and a tile still
+# rendered after one replica is killed (proxy_next_upstream). Runs as any user: a temporary nginx
 # prefix and a config generated from the template (ports and every path
 # substituted; none left under /var or /run). Stitching tiles into the whole
 # image is checked byte for byte by tests/unit/test_crop.c.
@@ -43,7 +47,7 @@ fail() { echo "FAIL: $*" >&2; for f in "$TMP"/*.err "$TMP"/log/error.log; do [ -
 # A replica on a free port (--port 0); its port comes from its listening line.
 start_replica() { # name
   mkdir -p "$TMP/$1"
-  "$SYMRAY" serve --bind 127.0.0.1 --port 0 --data-dir "$TMP/$1" --web-dir "" --renders-per-client 64 --metrics-public 1 \
+  "$SYMRAY" serve --bind 127.0.0.1 --port 0 --data-dir "$TMP/$1" --web-dir "" --trusted-proxy 127.0.0.1/32 --metrics-public 1 \
     >"$TMP/$1.out" 2>"$TMP/$1.err" &
   PIDS+=($!)
   eval "PID_$1=$!"
@@ -76,6 +80,7 @@ sed -e "s|127\.0\.0\.1:8081|127.0.0.1:$P1|" -e "s|127\.0\.0\.1:8082|127.0.0.1:$P
     -e "s|/run/nginx\.pid|$TMP/nginx.pid|" -e "s|/var/log/nginx|$TMP/log|g" \
     -e "s|/var/lib/nginx|$TMP/lib|g" -e "s|/var/cache/nginx/symray|$TMP/cache|" \
     -e "s|^worker_processes auto;|worker_processes 1;|" \
+    -e "s|client_header_timeout 10s;|client_header_timeout 2s;|" \
     "$TEMPLATE" >"$TMP/nginx.conf"
 # as root, nginx's workers would run as nobody, who cannot enter the 0700 temp dir
 [ "$(id -u)" -ne 0 ] || sed -i '1i user root;' "$TMP/nginx.conf"
@@ -131,6 +136,75 @@ M1=$(misses "$P1") M2=$(misses "$P2")
 [ $((M1 + M2)) -eq 4 ] || fail "the replicas rendered $M1 + $M2 tiles, want 4 (repeats from nginx's cache)"
 [ "$M1" -ge 1 ] && [ "$M2" -ge 1 ] || fail "least_conn used one replica only ($M1, $M2)"
 
+# One client cannot starve another: 127.0.0.2 holds 40 connections trickling
+# a header line every 0.7 s (the test's client_header_timeout is 2 s) and
+# sends 80 uncached renders at once; 127.0.0.1 asks /healthz and a render
+# meanwhile. (nginx's header timer is not restarted by each byte: the
+# trickling heads are closed at about 2 s.)
+command -v python3 >/dev/null || fail "python3 is needed for the starvation check"
+STARVE=$(python3 - "$LISTEN" <<'PY'
+import socket, sys, threading, time, urllib.request
+port = int(sys.argv[1])
+def conn(src):
+    s = socket.socket(); s.bind((src, 0)); s.connect(("127.0.0.1", port)); return s
+# the trickling heads
+held, closed_at, t0 = [], {}, time.time()
+for _ in range(40):
+    s = conn("127.0.0.2"); s.sendall(b"GET /healthz HTTP/1.1\r\nHost: x\r\n"); s.settimeout(0.05); held.append(s)
+def trickle():
+    while len(closed_at) < len(held) and time.time() - t0 < 8:
+        for i, s in enumerate(held):
+            if i in closed_at: continue
+            try:
+                if s.recv(4096) == b"": closed_at[i] = time.time() - t0; continue
+            except socket.timeout: pass
+            except OSError: closed_at[i] = time.time() - t0; continue
+            try: s.sendall(b"X-a: b\r\n")
+            except OSError: closed_at[i] = time.time() - t0
+        time.sleep(0.7)
+tr = threading.Thread(target=trickle); tr.start()
+# the flood of uncached renders from the same client
+flood = {}
+def render(k):
+    s = conn("127.0.0.2")
+    s.sendall(b"GET /v1/render.png?camera.width=32&camera.height=18&integrator.method=exact&camera.fov=%d HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % (20 + k))
+    s.settimeout(20); data = b""
+    try:
+        while (d := s.recv(65536)): data += d
+    except OSError: pass
+    code = data[9:12].decode() or "none"; flood[code] = flood.get(code, 0) + 1
+threads = [threading.Thread(target=render, args=(k,)) for k in range(80)]
+for t in threads: t.start()
+# the other client, meanwhile
+probe, worst = {}, 0.0
+for k in range(6):
+    for path in ("/healthz", "/v1/render.png?camera.width=32&camera.height=18&integrator.method=exact&camera.fov=%d" % (120 + k)):
+        t = time.time()
+        try: code = str(urllib.request.urlopen("http://127.0.0.1:%d%s" % (port, path), timeout=10).status)
+        except urllib.error.HTTPError as e: code = str(e.code)
+        except Exception: code = "none"
+        worst = max(worst, time.time() - t); probe[code] = probe.get(code, 0) + 1
+    time.sleep(0.3)
+for t in threads: t.join()
+tr.join()
+times = sorted(closed_at.values())
+print("probe=%s worst=%.3f flood=%s closed=%d first=%.1f last=%.1f" % (
+    ",".join("%s:%d" % kv for kv in sorted(probe.items())), worst,
+    ",".join("%s:%d" % kv for kv in sorted(flood.items())), len(times), times[0] if times else -1, times[-1] if times else -1))
+PY
+) || fail "the starvation check did not run"
+echo "starvation: $STARVE"
+case "$STARVE" in *"probe=200:12 "*) ;; *) fail "127.0.0.1 was not served while 127.0.0.2 pushed: $STARVE" ;; esac
+worst=$(sed -n 's/.* worst=\([0-9.]*\) .*/\1/p' <<<"$STARVE")
+awk -v w="$worst" 'BEGIN {exit !(w < 2.0)}' || fail "a probe from 127.0.0.1 took $worst s"
+case "$STARVE" in *"flood="*"429:"*) ;; *) fail "nothing of 127.0.0.2's flood was refused (limit_req, limit_conn): $STARVE" ;; esac
+closed=$(sed -n 's/.* closed=\([0-9]*\) .*/\1/p' <<<"$STARVE")
+last=$(sed -n 's/.* last=\([0-9.-]*\)$/\1/p' <<<"$STARVE")
+[ "$closed" = 40 ] && awk -v l="$last" 'BEGIN {exit !(l > 1.5 && l < 4.5)}' ||
+  fail "the trickling heads were not all closed near client_header_timeout (2 s): $STARVE"
+grep -qE '^symray: 127\.0\.0\.2 GET /v1/render\.png' "$TMP/r1.err" "$TMP/r2.err" ||
+  fail "no replica logged 127.0.0.2 (from X-Forwarded-For) as the client"
+
 # One replica gone: a new tile (a cache miss) is rendered by the other.
 kill "$PID_r1"; wait "$PID_r1" 2>/dev/null || true
 for k in 1 2 3; do
@@ -140,4 +214,4 @@ for k in 1 2 3; do
 done
 
 echo "nginx: 4 tiles of ${W}x${H} through $("$NGINX" -v 2>&1 | sed 's/^nginx version: //'): 200 PNG ${TW}x${TH}," \
-     "repeats HIT, replicas rendered $M1 + $M2, failover ok"
+     "repeats HIT, replicas rendered $M1 + $M2, one client did not starve another, failover ok"
