@@ -148,9 +148,9 @@ const srv_route *srv_route_resolve(const char *path, const char *method, char *p
 {
     const srv_route *found = NULL;
     size_t used = 0;
-    allow[0] = '\0';
+    allow[0] = param[0] = '\0'; /* param stays "" for a pattern without a {segment} */
     *pattern = NULL;
-    char scratch[SRV_PARAM_MAX];
+    char scratch[SRV_PARAM_MAX] = "";
     for (size_t i = 0; i < N_ROUTES; i++) {
         if (!match(routes[i].pattern, path, scratch, sizeof scratch))
             continue;

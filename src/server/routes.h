@@ -14,8 +14,9 @@ const srv_route *srv_route_at(size_t i);
 /* The route for (path, method), or NULL. *pattern is the pattern the path
  * matched (NULL: none, a 404); allow (cap bytes) lists that path's methods
  * ("GET, HEAD, OPTIONS"), so a NULL route with a pattern is a 405; param
- * (SRV_PARAM_MAX bytes) gets the pattern's {segment}. A path outside /v1/
- * that no row names is the static-file fallback "/ *" (no space). */
+ * (SRV_PARAM_MAX bytes) gets the pattern's {segment} ("" if it has none).
+ * A path outside /v1/ that no row names is the static-file fallback "/ *"
+ * (no space). */
 const srv_route *srv_route_resolve(const char *path, const char *method, char *param, char *allow, size_t cap,
                                    const char **pattern);
 
