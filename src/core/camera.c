@@ -4,6 +4,7 @@
  * t = tan(fov/2); pixel centre (i + 0.5, j + 0.5) looks along
  * normalize(f + t (2x/W - 1) right + t (H/W) (1 - 2y/H) u). */
 #include <math.h>
+#include <string.h>
 
 #include "symray.h"
 
@@ -66,4 +67,16 @@ void sr_camera_direction(const sr_camera *cam, double x, double y, double d[3])
     double n = norm3(d);
     for (int i = 0; i < 3; i++)
         d[i] /= n;
+}
+
+void sr_ray_setup_from_scene(const sr_scene *s, const sr_camera *cam, sr_ray_setup *setup)
+{
+    memset(setup, 0, sizeof *setup);
+    setup->rg = s->rg;
+    setup->sky_radius = s->sky.radius;
+    memcpy(setup->position, cam->position, sizeof setup->position);
+    if (s->disk.kind != SR_DISK_NONE) { /* crossings recorded, and traced out to the disk's rim */
+        setup->plane_crossings = 1;
+        setup->keep_until_r = s->disk.outer;
+    }
 }

@@ -94,3 +94,34 @@ void sr_disk_shading_init(const sr_scene *s, disk_shading *ds)
     /* exposure 0: a blackbody at disk.temperature seen unshifted has Y = 1 */
     ds->scale = exp2(s->camera.exposure) / sr_colour_luminance(ds->colours, s->disk.temperature);
 }
+
+void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
+                        sr_disk_report *out)
+{
+    /* the ray's plane: e1 and e2, the unit part of d across e1 (the tracer's construction) */
+    double e2[3], nr = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2];
+    for (int k = 0; k < 3; k++)
+        e2[k] = d[k] - nr * e1[k];
+    double np = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
+    if (np > 0)
+        for (int k = 0; k < 3; k++)
+            e2[k] /= np;
+    /* L_z / E of the photon travelling from the disk to the eye: minus the traced ray's */
+    const double lz = -res->b * (e1[0] * e2[1] - e1[1] * e2[0]);
+    out->n = res->n_crossings;
+    out->hit = -1;
+    for (int k = 0; k < out->n; k++) {
+        sr_disk_crossing *c = &out->crossing[k];
+        c->psi = res->crossing[k].psi;
+        c->r = res->crossing[k].r;
+        const double cs = cos(c->psi), sn = sin(c->psi);
+        double phi = atan2(cs * e1[1] + sn * e2[1], cs * e1[0] + sn * e2[0]);
+        c->phi = phi < 0 ? phi + 2 * PI : phi;
+        double half_turns = floor(c->psi / PI);
+        c->order = half_turns > 0 ? (half_turns < 1e6 ? (int)half_turns : 1000000) : 0;
+        c->inside = c->r >= s->disk.inner && c->r <= s->disk.outer;
+        c->g = c->inside ? sr_disk_redshift(s->rg, c->r, s->observer.r, lz) : NAN;
+        if (c->inside && out->hit < 0)
+            out->hit = k;
+    }
+}

@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "disk.h"
 #include "table.h"
 
 static const double PI = 3.14159265358979323846;
@@ -72,6 +73,28 @@ void sr_diag_band_colour(int k, int n, uint8_t rgb[3])
     double f = x - i;
     for (int ch = 0; ch < 3; ch++)
         rgb[ch] = (uint8_t)(RAMP[i][ch] + f * (RAMP[i + 1][ch] - RAMP[i][ch]) + 0.5);
+}
+
+/* Output redshift's scale: g on a log scale from 0.25 to 2, 4 bands an octave. */
+#define REDSHIFT_LO 0.25
+#define REDSHIFT_OCTAVES 3
+#define REDSHIFT_PER_OCTAVE 4
+#define REDSHIFT_BANDS (REDSHIFT_OCTAVES * REDSHIFT_PER_OCTAVE)
+/* Output order with a disk: the sky's orders at this brightness, the disk's at full. */
+#define ORDER_SKY_DIM 0.4f
+static const float REDSHIFT_SKY[3] = {40 / 255.0f, 40 / 255.0f, 40 / 255.0f}; /* no disk there */
+
+static int redshift_band(double g)
+{
+    double k = floor(log2(g / REDSHIFT_LO) * REDSHIFT_PER_OCTAVE);
+    return k < 0 ? 0 : k >= REDSHIFT_BANDS ? REDSHIFT_BANDS - 1 : (int)k;
+}
+
+/* Band k's colour: the diagnostic ramp reversed, so blueshift (g > 1) is
+ * blue and redshift red. */
+static void redshift_colour(int k, uint8_t rgb[3])
+{
+    sr_diag_band_colour(REDSHIFT_BANDS - 1 - k, REDSHIFT_BANDS, rgb);
 }
 
 /* Output status's colour per sr_ray_reason (the header lists them). */
@@ -151,6 +174,8 @@ typedef struct {
     const sr_table *table; /* mode table; NULL when every pixel is in the shadow */
     int x0, y0, cw, ch;    /* the window drawn (sr_scene_window), in full-image pixels */
     const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
+    int disk;                   /* the scene has a disk */
+    disk_shading shading;
 } render_ctx;
 
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
@@ -184,6 +209,73 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
         rgb[2] = 1;
         return;
     }
+}
+
+/* ------------------------------------------------------------ the disk */
+
+/* What a sample's disk crossings show (the sample's ray along direction d,
+ * its result res holding its crossings): opaque, the first crossing inside
+ * the annulus is the pixel; transparent, every crossing inside adds its
+ * light, screened over what lies behind (under). Returns 1 if the disk
+ * coloured the sample (rgb: display values), 0 if it saw none of it. */
+static int shade_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, const float under[3],
+                      float rgb[3])
+{
+    const sr_scene *s = c->scene;
+    sr_disk_report rep;
+    sr_disk_report_ray(s, c->e1, d, res, &rep);
+    if (rep.hit < 0)
+        return 0;
+    const sr_disk_crossing *hit = &rep.crossing[rep.hit];
+    if (s->output == SR_OUTPUT_REDSHIFT || s->output == SR_OUTPUT_ORDER ||
+        s->disk.emission == SR_EMISSION_CHECKER) { /* the first crossing inside decides: a colour, not light */
+        uint8_t c8[3];
+        if (s->output == SR_OUTPUT_REDSHIFT) {
+            redshift_colour(redshift_band(hit->g), c8);
+        } else if (s->output == SR_OUTPUT_ORDER) {
+            sr_order_colour(hit->order, c8);
+        } else {
+            sr_disk_checker(s->rg, hit->r, hit->phi, rgb);
+            return 1;
+        }
+        for (int ch = 0; ch < 3; ch++)
+            rgb[ch] = c8[ch] / 255.0f;
+        return 1;
+    }
+    double light[3] = {0, 0, 0};
+    for (int k = rep.hit; k < rep.n; k++) {
+        if (!rep.crossing[k].inside)
+            continue;
+        double l[3];
+        sr_disk_light(s, &c->shading, rep.crossing[k].r, rep.crossing[k].g, l);
+        for (int ch = 0; ch < 3; ch++)
+            light[ch] += l[ch];
+        if (s->disk.opacity == SR_OPACITY_OPAQUE)
+            break;
+    }
+    for (int ch = 0; ch < 3; ch++) {
+        float t = sr_tone(c->shading.colours, light[ch]);
+        /* opaque: the disk's light alone; transparent: screened over what lies behind */
+        rgb[ch] = s->disk.opacity == SR_OPACITY_OPAQUE ? t : 1.0f - (1.0f - under[ch]) * (1.0f - t);
+    }
+    return 1;
+}
+
+/* A sample with a disk: what lies behind (the sky, or the shadow), then
+ * the disk's crossings over it. */
+static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, float rgb[3])
+{
+    float under[3];
+    shade(c, res->status, res->sky, res->swept, under);
+    if (c->scene->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
+        for (int ch = 0; ch < 3; ch++)
+            under[ch] = REDSHIFT_SKY[ch];
+    if (c->scene->output == SR_OUTPUT_ORDER && res->status == SR_RAY_ESCAPED) /* the same palette: the sky's dimmed */
+        for (int ch = 0; ch < 3; ch++)
+            under[ch] *= ORDER_SKY_DIM;
+    if (!shade_disk(c, d, res, under, rgb))
+        for (int ch = 0; ch < 3; ch++)
+            rgb[ch] = under[ch];
 }
 
 /* Rounds to the nearest byte (halves up: no libm call per channel). */
@@ -258,6 +350,20 @@ static void fill_rect(const canvas *cv, int x0, int y0, int w, int h, const uint
 
 /* Glyphs of the legends: the digits, then '-'. */
 static const uint8_t MINUS[5] = {0, 0, 7, 0, 0};
+static const uint8_t DOT[5] = {0, 0, 0, 0, 2};
+
+/* Text in the 3x5 font at (x, y), s pixels per font pixel, each glyph 4
+ * font pixels wide: digits, '-' and '.'. */
+static void draw_text(const canvas *cv, int x, int y, int s, const char *text, const uint8_t ink[3])
+{
+    for (int g = 0; text[g]; g++) {
+        const uint8_t *glyph = text[g] == '-' ? MINUS : text[g] == '.' ? DOT : DIGITS[(text[g] - '0') % 10];
+        for (int row = 0; row < 5; row++)
+            for (int col = 0; col < 3; col++)
+                if (glyph[row] >> (2 - col) & 1)
+                    fill_rect(cv, x + (4 * g + col) * s, y + row * s, s, s, ink);
+    }
+}
 
 /* A legend entry: a colour and up to three characters (digits or '-'). */
 typedef struct {
@@ -292,13 +398,7 @@ static void draw_swatches(const canvas *cv, const swatch *sw, int n, const uint8
         fill_rect(cv, x, y, box_w, box_h, c);
         double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
         const uint8_t *ink = luma > 140 ? black : white;
-        for (int g = 0; g < len; g++) {
-            const uint8_t *glyph = sw[k].text[g] == '-' ? MINUS : DIGITS[(sw[k].text[g] - '0') % 10];
-            for (int row = 0; row < 5; row++)
-                for (int col = 0; col < 3; col++)
-                    if (glyph[row] >> (2 - col) & 1)
-                        fill_rect(cv, x + (2 + 4 * g + col) * s, y + (2 + row) * s, s, s, ink);
-        }
+        draw_text(cv, x + 2 * s, y + 2 * s, s, sw[k].text, ink);
         x += box_w + s;
     }
 }
@@ -347,14 +447,35 @@ static void draw_scale_legend(const canvas *cv, sr_output o)
         sr_diag_band_colour(k, sc.n, c);
         double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
         const uint8_t *ink = luma > 140 ? black : white;
-        int x = x0 + k * cell * s;
-        for (int g = 0; text[g]; g++) {
-            const uint8_t *glyph = text[g] == '-' ? MINUS : DIGITS[(text[g] - '0') % 10];
-            for (int row = 0; row < 5; row++)
-                for (int col = 0; col < 3; col++)
-                    if (glyph[row] >> (2 - col) & 1)
-                        fill_rect(cv, x + (1 + 4 * g + col) * s, y + (2 + row) * s, s, s, ink);
-        }
+        draw_text(cv, x0 + k * cell * s + s, y + 2 * s, s, text, ink);
+    }
+}
+
+/* Output redshift's legend bar: its bands side by side, each octave's first
+ * cell labelled with its lower edge (0.25, 0.5, 1), on a black strip. */
+static void draw_redshift_legend(const canvas *cv)
+{
+    const int W = cv->W, H = cv->H, cell = 5; /* font pixels per band: an octave holds "0.25" */
+    const uint8_t black[3] = {0, 0, 0}, white[3] = {255, 255, 255};
+    int s = H / 72 < 1 ? 1 : H / 72 > 4 ? 4 : H / 72;
+    while (s > 1 && (REDSHIFT_BANDS * cell + 3) * s > W)
+        s--;
+    int box_h = 9 * s, x0 = 2 * s, y = H - box_h - 2 * s;
+    if (y < s)
+        return;
+    fill_rect(cv, x0 - s, y - s, REDSHIFT_BANDS * cell * s + 2 * s, box_h + 2 * s, black);
+    for (int k = 0; k < REDSHIFT_BANDS; k++) {
+        uint8_t c[3];
+        redshift_colour(k, c);
+        fill_rect(cv, x0 + k * cell * s, y, cell * s, box_h, c);
+    }
+    for (int k = 0; k < REDSHIFT_BANDS; k += REDSHIFT_PER_OCTAVE) {
+        char text[16];
+        snprintf(text, sizeof text, "%g", REDSHIFT_LO * ldexp(1.0, k / REDSHIFT_PER_OCTAVE));
+        uint8_t c[3];
+        redshift_colour(k, c);
+        double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        draw_text(cv, x0 + k * cell * s + s, y + 2 * s, s, text, luma > 140 ? black : white);
     }
 }
 
@@ -416,7 +537,10 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 float rgb[3];
-                shade(c, res.status, res.sky, res.swept, rgb);
+                if (c->disk)
+                    shade_with_disk(c, su.direction, &res, rgb);
+                else
+                    shade(c, res.status, res.sky, res.swept, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
                 count(c, t, res.status, res.swept);
@@ -580,6 +704,8 @@ void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, 
         draw_status_legend(&w, reasons);
     else if (sr_output_is_diagnostic(scene->output))
         draw_scale_legend(&w, scene->output);
+    else if (scene->output == SR_OUTPUT_REDSHIFT)
+        draw_redshift_legend(&w);
 }
 
 sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, const sr_render_control *ctl,
@@ -594,10 +720,12 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     const int n = scene->camera.samples;
     sr_scene_window(scene, &c.x0, &c.y0, &c.cw, &c.ch);
     const int W = c.cw, Hh = c.ch; /* the pixels drawn */
-    c.setup = (sr_ray_setup){.rg = scene->rg, .sky_radius = scene->sky.radius};
-    memcpy(c.setup.position, c.cam.position, sizeof c.setup.position);
+    sr_ray_setup_from_scene(scene, &c.cam, &c.setup);
     for (int k = 0; k < 3; k++)
         c.e1[k] = c.cam.position[k] / scene->observer.r;
+    c.disk = scene->disk.kind != SR_DISK_NONE;
+    if (c.disk)
+        sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;
     c.mode = sr_scene_effective_mode(scene, &mode_reason);
     int threads = ctl && ctl->threads > 0 ? ctl->threads : omp_get_max_threads();

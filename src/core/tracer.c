@@ -260,6 +260,12 @@ typedef struct {
     double h_max, h_near, l_drift, tilt, sin_min;
     sr_ray_status status; /* the fate, once end_ray gave it */
     sr_ray_reason reason;
+    /* plane crossings (setup.plane_crossings): planar, the next crossing's
+     * in-plane angle (they come every pi); global, the side of z = 0 */
+    int crossings;
+    double psi_next;
+    int above;
+    double keep_until_r;
 } ray;
 
 /* Ends the ray with a fate; returns 1 (the loop stops). */
@@ -330,11 +336,29 @@ static sr_status start(ray *r, const sr_integration *in, const sr_ray_setup *set
     else
         any_perpendicular(r->e1, r->e2);
 
+    r->crossings = setup->plane_crossings != 0 && rg > 0;
+    r->keep_until_r = setup->keep_until_r;
     out->b = r->r0 * r->n_perp / sqrt(1.0 - rg / r->r0);
     out->r_min = r->r0;
     if (rg > 0)
         out->delta = out->b / (SR_CRITICAL_B * rg) - 1.0;
     return SR_OK;
+}
+
+/* The in-plane angle of the first crossing of z = 0 ahead of the eye, in
+ * (0, pi]: where cos(psi) e1_z + sin(psi) e2_z = 0 (an eye in the plane
+ * crosses it again after half a turn). NaN when the orbit plane is the
+ * plane z = 0 itself: the ray never crosses it. */
+static double first_crossing(const double e1[3], const double e2[3])
+{
+    if (e1[2] == 0.0 && e2[2] == 0.0)
+        return NAN;
+    double a = atan2(-e1[2], e2[2]);
+    while (a <= 0)
+        a += PI;
+    while (a > PI)
+        a -= PI;
+    return a;
 }
 
 /* Model only what the scene needs: no hole means straight lines, and the
@@ -354,6 +378,14 @@ static int closed_form(ray *r)
         out->reason = isinf(r->R) ? SR_REASON_TAIL : SR_REASON_SKY;
     } else {
         out->reason = st == SR_RAY_CAPTURED ? SR_REASON_PHOTON_SPHERE : SR_REASON_KNIFE_EDGE;
+    }
+    if (r->crossings && st != SR_RAY_UNDECIDED) {
+        double psi0 = first_crossing(r->e1, r->e2), psi[SR_MAX_CROSSINGS], rr[SR_MAX_CROSSINGS];
+        int n = isnan(psi0) ? 0
+                            : sr_exact_crossings(rg, r->r0, r->R, out->b, r->n_r >= 0, psi0, SR_MAX_CROSSINGS, psi, rr);
+        for (int k = 0; k < n; k++)
+            out->crossing[k] = (sr_crossing){psi[k], rr[k]};
+        out->n_crossings = n > 0 ? n : 0;
     }
     return 1;
 }
@@ -416,6 +448,12 @@ static int initial_state(ray *r, sr_state_fn on_state, void *ctx)
     r->on_state = on_state;
     r->ctx = ctx;
     r->track_pos = frame == SR_FRAME_GLOBAL || on_state != NULL;
+    if (r->crossings) {
+        r->psi_next = first_crossing(e1, e2);
+        r->above = e1[2] > 0 || (e1[2] == 0 && e2[2] > 0);
+        if (frame == SR_FRAME_PLANAR && isnan(r->psi_next))
+            r->crossings = 0;
+    }
     return 0;
 }
 
@@ -442,7 +480,7 @@ static int fate_before_step(ray *r)
     if (rr < SR_PHOTON_SPHERE * rg && inward)
         return end_ray(r, SR_RAY_CAPTURED, SR_REASON_PHOTON_SPHERE);
     double b = angular_momentum(frame, r->ph) / r->ph[SR_PT];
-    if (!inward && isinf(r->R) && rr >= fmax(SR_TAIL_K * b, SR_TAIL_MIN_R * rg)) {
+    if (!inward && isinf(r->R) && rr >= fmax(fmax(SR_TAIL_K * b, SR_TAIL_MIN_R * rg), r->keep_until_r)) {
         double tangent[3];
         unit_tangent(frame, r->ph, r->e1, r->e2, tangent);
         unit_position(frame, r->ph, r->e1, r->e2, r->pos);
@@ -496,6 +534,93 @@ static int turn_forbidden(const void *ctx, const double y[SR_DIM])
     return impossible_turn(tc->r, y, tc->was_inward);
 }
 
+/* Lands on the plane z = 0 within the step from y0 (phase ph0) to ph1:
+ * the step length x in (0, h] whose end lies on it, by Newton on x
+ * (planar: the in-plane angle reaches target, at rate |pph| / r^2; global:
+ * cos th reaches 0, at rate sin th pth / r^2), bracketed, from the linear
+ * guess. The state there goes to y; the ray's own state is not touched, so
+ * a ray traces the same path with or without a disk. */
+static sr_step_status land_on_plane(sr_stepper *c, const double y0[SR_DIM], const double ph0[SR_DIM], double h,
+                                    const double ph1[SR_DIM], double target, double y[SR_DIM], double ph[SR_DIM])
+{
+    const int planar = c->sys.frame == SR_FRAME_PLANAR;
+    const double g0 = planar ? ph0[SR_PH] - target : cos(ph0[SR_TH]);
+    const double g1 = planar ? ph1[SR_PH] - target : cos(ph1[SR_TH]);
+    double lo = 0, hi = h, x = g1 != g0 ? h * g0 / (g0 - g1) : 0.5 * h;
+    if (!(x > 0 && x <= h))
+        x = 0.5 * h;
+    for (int it = 0; it < 40; it++) {
+        sr_step_status st = exact_step(c, y0, x, y);
+        if (st != SR_STEP_OK)
+            return st;
+        phase_of(c, y, ph);
+        const double rr = ph[SR_R];
+        double g, rate;
+        if (planar) {
+            g = ph[SR_PH] - target;
+            rate = fabs(ph[SR_PPH]) / (rr * rr);
+        } else {
+            g = cos(ph[SR_TH]);
+            rate = sin(ph[SR_TH]) * ph[SR_PTH] / (rr * rr);
+        }
+        if (fabs(g) <= 2e-16 * (planar ? fmax(1.0, fabs(target)) : 1.0))
+            return SR_STEP_OK;
+        if ((g < 0) == (g0 < 0))
+            lo = x;
+        else
+            hi = x;
+        double xn = rate != 0 ? x - g / rate : 0.5 * (lo + hi);
+        if (!(xn > lo && xn < hi))
+            xn = 0.5 * (lo + hi);
+        if (xn == x || hi - lo <= 1e-16 * h)
+            return SR_STEP_OK;
+        x = xn;
+    }
+    return SR_STEP_OK;
+}
+
+/* The crossings of z = 0 within the step from y0 (phase ph0) to the state
+ * the ray now holds (ph1), appended to the result. */
+/* A crossing after the ray's end by the capture rule (inside the photon
+ * sphere moving inward, within the step that got there) is not the ray's:
+ * exact ends the ray at the same place. */
+static int past_capture(const ray *r, const double ph[SR_DIM])
+{
+    return ph[SR_R] < SR_PHOTON_SPHERE * r->stepper.sys.rg && ph[SR_PR] > 0;
+}
+
+static void find_crossings(ray *r, const double y0[SR_DIM], const double ph0[SR_DIM], double h,
+                           const double ph1[SR_DIM])
+{
+    sr_ray_result *out = r->out;
+    double y[SR_DIM], ph[SR_DIM];
+    if (r->stepper.sys.frame == SR_FRAME_PLANAR) {
+        while (r->psi_next <= ph1[SR_PH] && out->n_crossings < SR_MAX_CROSSINGS) {
+            if (land_on_plane(&r->stepper, y0, ph0, h, ph1, r->psi_next, y, ph) != SR_STEP_OK)
+                ph[SR_R] = NAN;
+            else if (past_capture(r, ph))
+                return;
+            out->crossing[out->n_crossings++] = (sr_crossing){r->psi_next, ph[SR_R]};
+            r->psi_next += PI;
+        }
+        return;
+    }
+    const int above = cos(ph1[SR_TH]) > 0;
+    if (above == r->above || out->n_crossings >= SR_MAX_CROSSINGS)
+        return;
+    r->above = above;
+    if (land_on_plane(&r->stepper, y0, ph0, h, ph1, 0.0, y, ph) != SR_STEP_OK)
+        ph[SR_R] = NAN;
+    else if (past_capture(r, ph))
+        return;
+    double p0[3], p[3];
+    unit_position(SR_FRAME_GLOBAL, ph0, r->e1, r->e2, p0);
+    unit_position(SR_FRAME_GLOBAL, ph, r->e1, r->e2, p);
+    double cr[3] = {p0[1] * p[2] - p0[2] * p[1], p0[2] * p[0] - p0[0] * p[2], p0[0] * p[1] - p0[1] * p[0]};
+    double psi = r->swept + atan2(sqrt(dot3(cr, cr)), dot3(p0, p)); /* r->swept: still the step's start */
+    out->crossing[out->n_crossings++] = (sr_crossing){psi, ph[SR_R]};
+}
+
 /* One step with control (step_control.h), then what a step may break: a
  * stepper failure, a non-finite state, a pole passage the global frame
  * cannot resolve. A step that crossed the sky sphere outward is redone to
@@ -524,6 +649,8 @@ static int take_step(ray *r, double *h, int *landed)
         phase_of(&r->stepper, r->y, ph_new);
         *landed = 1;
     }
+    if (r->crossings)
+        find_crossings(r, yprev, r->ph, *h, ph_new);
     memcpy(r->ph, ph_new, sizeof ph_new);
     return 0;
 }

@@ -183,6 +183,44 @@ static int sample_state(void *ctx, const sr_ray_state *st)
     return 0;
 }
 
+/* The disk's view of a traced ray (from setup's eye along its direction). */
+static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res,
+                        sr_disk_report *out)
+{
+    double e1[3], d[3], r0 = sqrt(setup->position[0] * setup->position[0] + setup->position[1] * setup->position[1] +
+                                  setup->position[2] * setup->position[2]);
+    double dn = sqrt(setup->direction[0] * setup->direction[0] + setup->direction[1] * setup->direction[1] +
+                     setup->direction[2] * setup->direction[2]);
+    for (int k = 0; k < 3; k++) {
+        e1[k] = setup->position[k] / r0;
+        d[k] = setup->direction[k] / dn;
+    }
+    sr_disk_report_ray(scene, e1, d, res, out);
+}
+
+sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err)
+{
+    *json = NULL;
+    sr_camera cam;
+    sr_status st = sr_camera_from_scene(scene, &cam, err);
+    if (st != SR_OK)
+        return st;
+    sr_ray_setup setup;
+    sr_ray_setup_from_scene(scene, &cam, &setup);
+    memcpy(setup.direction, dir, sizeof setup.direction);
+    sr_ray_result res;
+    if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
+        return st;
+    sr_disk_report disk;
+    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN};
+    if (scene->disk.kind != SR_DISK_NONE) {
+        disk_report(scene, &setup, &res, &disk);
+        mode.disk = &disk;
+    }
+    *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
+    return *json ? SR_OK : sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
+}
+
 /* Mode table: the pixel looked up in the observer's table; nothing traced. */
 static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_ray_setup *setup,
                                   char **json, sr_error *err)
@@ -227,8 +265,8 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
         return sr_fail(err, SR_ERR_RULE, "pixel", "pixel (%d, %d) is outside the %dx%d image (0 <= i < %d, 0 <= j < %d)",
                        i, j, cam.width, cam.height, cam.width, cam.height);
 
-    sr_ray_setup setup = {.rg = scene->rg, .sky_radius = scene->sky.radius};
-    memcpy(setup.position, cam.position, sizeof setup.position);
+    sr_ray_setup setup;
+    sr_ray_setup_from_scene(scene, &cam, &setup);
     sr_camera_direction(&cam, i + 0.5, j + 0.5, setup.direction);
 
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN};
@@ -257,6 +295,11 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
                                     sampler.wanted);
             st = sr_trace_ray(&scene->integrator, &setup, &res, sample_state, &sampler, err);
         }
+    }
+    sr_disk_report disk;
+    if (st == SR_OK && scene->disk.kind != SR_DISK_NONE) {
+        disk_report(scene, &setup, &res, &disk);
+        mode.disk = &disk;
     }
     if (st == SR_OK) {
         *json = sr_trace_to_json_mode(&scene->integrator, &res, sampler.kept, (size_t)sampler.n_kept, &mode);

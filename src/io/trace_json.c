@@ -129,6 +129,38 @@ static json_t *states_array(const sr_ray_state *states, size_t n_states)
     return arr;
 }
 
+static json_t *crossing_object(const sr_disk_crossing *c, int full)
+{
+    json_t *o = json_object();
+    if (!o)
+        return NULL;
+    int ok = 1;
+    put(o, "psi", number_or_null(c->psi * DEGREES_PER_RADIAN), &ok);
+    put(o, "r", number_or_null(c->r), &ok);
+    if (full)
+        put(o, "inside", json_boolean(c->inside), &ok);
+    put(o, "g", number_or_null(c->g), &ok);
+    put(o, "order", json_integer(c->order), &ok);
+    if (!ok) {
+        json_decref(o);
+        return NULL;
+    }
+    return o;
+}
+
+static json_t *crossings_array(const sr_disk_report *d)
+{
+    if (!d)
+        return json_null();
+    json_t *arr = json_array();
+    for (int k = 0; arr && k < d->n; k++)
+        if (json_array_append_new(arr, crossing_object(&d->crossing[k], 1)) != 0) {
+            json_decref(arr);
+            return NULL;
+        }
+    return arr;
+}
+
 char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
                        const sr_ray_state *states, size_t n_states)
 {
@@ -169,6 +201,10 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     put(root, "mode_reason", name_or_null(mode->mode_reason), &ok);
     put(root, "table_error", table ? number_or_null(mode->table_error) : json_null(), &ok);
     put(root, "table_nodes", table ? json_integer(mode->table_nodes) : json_null(), &ok);
+    put(root, "crossings", crossings_array(mode->disk), &ok);
+    put(root, "disk_hit",
+        mode->disk && mode->disk->hit >= 0 ? crossing_object(&mode->disk->crossing[mode->disk->hit], 0) : json_null(),
+        &ok);
 
     char *text = ok ? json_dumps(root, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
     json_decref(root);

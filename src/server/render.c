@@ -99,8 +99,8 @@ double srv_calibrate_seconds_per_step(void)
     sr_camera cam;
     if (sr_camera_from_scene(&s, &cam, NULL) != SR_OK)
         return 2e-7;
-    sr_ray_setup su = {.rg = s.rg, .sky_radius = s.sky.radius};
-    memcpy(su.position, cam.position, sizeof su.position);
+    sr_ray_setup su;
+    sr_ray_setup_from_scene(&s, &cam, &su);
     double best = INFINITY;
     long steps = 0;
     for (int pass = 0; pass < CALIBRATION_PASSES; pass++) {

@@ -180,25 +180,6 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
     return rc;
 }
 
-static char *trace_direction(const sr_scene *s, const double dir[3], sr_error *err, sr_status *st)
-{
-    sr_camera cam;
-    *st = sr_camera_from_scene(s, &cam, err);
-    if (*st != SR_OK)
-        return NULL;
-    sr_ray_setup setup = {.rg = s->rg, .sky_radius = s->sky.radius};
-    memcpy(setup.position, cam.position, sizeof setup.position);
-    memcpy(setup.direction, dir, sizeof setup.direction);
-    sr_ray_result res;
-    *st = sr_trace_ray(&s->integrator, &setup, &res, NULL, NULL, err);
-    if (*st != SR_OK)
-        return NULL;
-    char *json = sr_trace_to_json(&s->integrator, &res, NULL, 0);
-    if (!json)
-        *st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
-    return json;
-}
-
 json_t *trace_run(srv_app *app, const srv_trace_req *tr, srv_problem *pb)
 {
     json_t *results = json_array();
@@ -209,7 +190,7 @@ json_t *trace_run(srv_app *app, const srv_trace_req *tr, srv_problem *pb)
         if (tr->has_pixel)
             st = sr_trace_pixel_json(&tr->scene[k], tr->pixel[0], tr->pixel[1], tr->states, &text, &err);
         else
-            text = trace_direction(&tr->scene[k], tr->direction, &err, &st);
+            st = sr_trace_direction_json(&tr->scene[k], tr->direction, &text, &err);
         if (st != SR_OK) {
             free(text);
             json_decref(results);

@@ -185,7 +185,22 @@ typedef struct {
     double position[3]; /* P; |P| > rg */
     double direction[3];
     double sky_radius; /* R > |P|, or INFINITY */
+    /* A disk's needs (0: none): record where the ray crosses the plane
+     * z = 0 of the hole's axes (sr_ray_result.crossing), and integrate at
+     * least out to keep_until_r before the weak-field tail of a sky at
+     * infinity takes over (so crossings out there are traced too). */
+    int plane_crossings;
+    double keep_until_r;
 } sr_ray_setup;
+
+/* One crossing of the plane z = 0: at in-plane angle psi swept from the eye
+ * (its order is floor(psi / pi)), at radius r. */
+typedef struct {
+    double psi, r;
+} sr_crossing;
+
+/* A ray records at most this many crossings (enough for images of order 8). */
+#define SR_MAX_CROSSINGS 16
 
 typedef struct {
     sr_ray_status status;
@@ -201,6 +216,8 @@ typedef struct {
     double h_max;       /* max |H| along the ray (H = 0 exactly) */
     double h_final;     /* H at the end */
     double r_min;       /* smallest r reached */
+    int n_crossings;    /* setup.plane_crossings: the crossings before the ray ended, in order */
+    sr_crossing crossing[SR_MAX_CROSSINGS];
 } sr_ray_result;
 
 /* One recorded state along a ray (for `symray trace --states`). */
@@ -423,6 +440,27 @@ double sr_disk_emitter_temperature(const sr_scene *s, double r);
  * the eye: sqrt(1 - 3M/r) / (sqrt(1 - rg/r_obs) (1 - Omega lz)). */
 double sr_disk_redshift(double rg, double r, double r_obs, double lz);
 
+/* One crossing of the plane z = 0 as the scene's disk sees it. */
+typedef struct {
+    double psi, r;  /* the in-plane angle swept from the eye (rad) and the radius */
+    double phi;     /* the crossing point's azimuth in the hole's axes, [0, 2 pi) */
+    double g;       /* nu_obs / nu_emit there (inside the annulus; NaN outside) */
+    int inside;     /* disk.inner <= r <= disk.outer */
+    int order;      /* floor(psi / pi), the sky's definition */
+} sr_disk_crossing;
+
+/* What a ray's crossings (sr_ray_result.crossing) meet of the scene's disk. */
+typedef struct {
+    int n;   /* crossings before the ray ended */
+    int hit; /* the crossing that colours the pixel: the first inside one; -1: none */
+    sr_disk_crossing crossing[SR_MAX_CROSSINGS];
+} sr_disk_report;
+
+/* The report of the ray from the scene's eye (unit position e1) along unit
+ * direction d, whose result res holds its crossings and impact parameter. */
+void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
+                        sr_disk_report *out);
+
 /* ---------------------------------------------------------------- camera */
 
 /* Pinhole camera of a static observer (the exact convention). */
@@ -434,6 +472,11 @@ typedef struct {
 } sr_camera;
 
 sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err);
+/* The tracer's setup for a ray from the scene's eye (cam->position): rg,
+ * the sky, and what the scene's disk needs traced (plane crossings out to
+ * its rim). The direction is the caller's. The one place a scene becomes a
+ * setup: render, trace and calibration all start here. */
+void sr_ray_setup_from_scene(const sr_scene *s, const sr_camera *cam, sr_ray_setup *setup);
 /* Direction through image point (x, y) in pixels; the centre of pixel (i, j)
  * is (i + 0.5, j + 0.5); i = 0 left, j = 0 top. */
 void sr_camera_direction(const sr_camera *cam, double x, double y, double d[3]);

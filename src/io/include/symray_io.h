@@ -134,12 +134,17 @@ char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
 /* How a traced pixel was answered: the keys `mode` ("table" | "direct"),
  * `mode_reason` (why the scene's mode was not used, or null), `table_error`
  * (mode table: the table's error estimate, rad for delta >= 1e-5, see
- * sr_table_info; else null) and `table_nodes` (else null). */
+ * sr_table_info; else null) and `table_nodes` (else null). With a disk
+ * (disk non-NULL): `crossings` [{psi (deg), r, inside, g (or null), order}],
+ * every crossing of the plane z = 0 before the ray ended, and `disk_hit`
+ * {psi, r, g, order}, the crossing that coloured the pixel, or null; without
+ * one both are null. */
 typedef struct {
     sr_mode mode;
     const char *mode_reason;
     double table_error;
     long table_nodes;
+    const sr_disk_report *disk;
 } sr_trace_mode;
 
 /* sr_trace_to_json plus the mode keys (mode NULL: direct, no table);
@@ -179,6 +184,9 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
  * malloc'd into *json. */
 sr_status sr_trace_pixel_json(const sr_scene *scene, int i, int j, int max_states, char **json,
                               sr_error *err);
+/* The ray from the scene's eye along direction dir (the hole's axes, any
+ * length), traced directly, as trace JSON (POST /v1/trace's `direction`). */
+sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err);
 /* The same, taking the table from (and leaving it in) tables (NULL: none). */
 sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache *tables, int i, int j,
                                           int max_states, char **json, sr_error *err);
