@@ -61,6 +61,7 @@ add_library(symray_core STATIC
   src/core/camera.c
   src/core/sky.c
   src/core/table_build.c
+  src/core/table_disk.c
   src/core/table_lookup.c
   src/core/table_cache.c
   src/core/render.c
@@ -130,6 +131,10 @@ target_link_libraries(bench_methods PRIVATE symray_bench)
 # Whole frames: mode table against mode direct (issue 3); not a test.
 add_executable(bench_render bench/bench_render.c)
 target_link_libraries(bench_render PRIVATE symray_io)
+
+# A thin-disk frame in mode table against the same camera's sky (issue 13); not a test.
+add_executable(bench_disk bench/bench_disk.c)
+target_link_libraries(bench_disk PRIVATE symray_io symray_bench)
 
 # The reports (issue 5): one function per report in symray_bench, run as
 # `symray bench precision|paper`, and by bench_precision and bench_paper, the

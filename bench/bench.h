@@ -82,6 +82,9 @@ const char *bench_kind_name(bench_kind k);
 /* ---------------------------------------------------------------- helpers */
 
 double bench_cpu_seconds(void);  /* CLOCK_THREAD_CPUTIME_ID */
+/* CPU time of the whole process, all threads (CLOCK_PROCESS_CPUTIME_ID): on
+ * a shared machine wall time also counts other people's work, CPU time much less. */
+double bench_process_cpu_seconds(void);
 double bench_wall_seconds(void); /* CLOCK_MONOTONIC */
 double bench_angle_between(const double a[3], const double b[3]);
 /* Median of n values (sorts v in place). */

@@ -57,7 +57,7 @@ double sr_disk_emitter_temperature(const sr_scene *s, double r)
     if (s->disk.emission == SR_EMISSION_UNIFORM)
         return s->disk.temperature;
     const double M = 0.5 * s->rg;
-    return s->disk.temperature * pow(sr_page_thorne_flux(r / M), 0.25);
+    return s->disk.temperature * sqrt(sqrt(sr_page_thorne_flux(r / M)));
 }
 
 double sr_disk_redshift(double rg, double r, double r_obs, double lz)
@@ -95,28 +95,40 @@ void sr_disk_shading_init(const sr_scene *s, disk_shading *ds)
     ds->scale = exp2(s->camera.exposure) / sr_colour_luminance(ds->colours, s->disk.temperature);
 }
 
-void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
-                        sr_disk_report *out)
+/* The ray's plane: e1 and e2, the unit part of d across e1 (the tracer's construction). */
+static void plane_of(const double e1[3], const double d[3], double e2[3])
 {
-    /* the ray's plane: e1 and e2, the unit part of d across e1 (the tracer's construction) */
-    double e2[3], nr = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2];
+    double nr = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2];
     for (int k = 0; k < 3; k++)
         e2[k] = d[k] - nr * e1[k];
     double np = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
     if (np > 0)
         for (int k = 0; k < 3; k++)
             e2[k] /= np;
-    /* L_z / E of the photon travelling from the disk to the eye: minus the traced ray's */
-    const double lz = -res->b * (e1[0] * e2[1] - e1[1] * e2[0]);
+}
+
+double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi)
+{
+    double e2[3];
+    plane_of(e1, d, e2);
+    const double cs = cos(psi), sn = sin(psi);
+    double phi = atan2(cs * e1[1] + sn * e2[1], cs * e1[0] + sn * e2[0]);
+    return phi < 0 ? phi + 2 * PI : phi;
+}
+
+void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
+                        sr_disk_report *out)
+{
+    /* L_z / E of the photon travelling from the disk to the eye: minus the
+     * traced ray's, b (e1 x e2)_z = (r0 / sqrt(1 - rg / r0)) (e1 x d)_z */
+    const double r0 = s->observer.r, lz = -r0 / sqrt(1.0 - s->rg / r0) * (e1[0] * d[1] - e1[1] * d[0]);
+    (void)res->b;
     out->n = res->n_crossings;
     out->hit = -1;
     for (int k = 0; k < out->n; k++) {
         sr_disk_crossing *c = &out->crossing[k];
         c->psi = res->crossing[k].psi;
         c->r = res->crossing[k].r;
-        const double cs = cos(c->psi), sn = sin(c->psi);
-        double phi = atan2(cs * e1[1] + sn * e2[1], cs * e1[0] + sn * e2[0]);
-        c->phi = phi < 0 ? phi + 2 * PI : phi;
         double half_turns = floor(c->psi / PI);
         c->order = half_turns > 0 ? (half_turns < 1e6 ? (int)half_turns : 1000000) : 0;
         c->inside = c->r >= s->disk.inner && c->r <= s->disk.outer;

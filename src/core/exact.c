@@ -490,3 +490,17 @@ int sr_exact_crossings(double rg, double r0, double R, double b, int outgoing, d
     }
     return n;
 }
+
+/* cos(psi) e1_z + sin(psi) e2_z = 0: an eye in the plane crosses it again
+ * after half a turn. */
+double sr_plane_first_crossing(double e1z, double e2z)
+{
+    if (e1z == 0.0 && e2z == 0.0)
+        return NAN;
+    double a = atan2(-e1z, e2z);
+    while (a <= 0)
+        a += PI_EXACT;
+    while (a > PI_EXACT)
+        a -= PI_EXACT;
+    return a;
+}

@@ -213,41 +213,35 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
 
 /* ------------------------------------------------------------ the disk */
 
-/* What a sample's disk crossings show (the sample's ray along direction d,
- * its result res holding its crossings): opaque, the first crossing inside
- * the annulus is the pixel; transparent, every crossing inside adds its
- * light, screened over what lies behind (under). Returns 1 if the disk
- * coloured the sample (rgb: display values), 0 if it saw none of it. */
-static int shade_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, const float under[3],
-                      float rgb[3])
+/* What a sample's disk crossings show (rep: the sample's ray along
+ * direction d, with a hit): opaque, the first crossing inside the annulus
+ * is the pixel; transparent, every crossing inside adds its light, screened
+ * over what lies behind (under). rgb: display values. */
+static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_report *rep, const float under[3],
+                       float rgb[3])
 {
     const sr_scene *s = c->scene;
-    sr_disk_report rep;
-    sr_disk_report_ray(s, c->e1, d, res, &rep);
-    if (rep.hit < 0)
-        return 0;
-    const sr_disk_crossing *hit = &rep.crossing[rep.hit];
-    if (s->output == SR_OUTPUT_REDSHIFT || s->output == SR_OUTPUT_ORDER ||
-        s->disk.emission == SR_EMISSION_CHECKER) { /* the first crossing inside decides: a colour, not light */
+    const sr_disk_crossing *hit = &rep->crossing[rep->hit];
+    if (s->output == SR_OUTPUT_REDSHIFT || s->output == SR_OUTPUT_ORDER) {
         uint8_t c8[3];
-        if (s->output == SR_OUTPUT_REDSHIFT) {
+        if (s->output == SR_OUTPUT_REDSHIFT)
             redshift_colour(redshift_band(hit->g), c8);
-        } else if (s->output == SR_OUTPUT_ORDER) {
+        else
             sr_order_colour(hit->order, c8);
-        } else {
-            sr_disk_checker(s->rg, hit->r, hit->phi, rgb);
-            return 1;
-        }
         for (int ch = 0; ch < 3; ch++)
             rgb[ch] = c8[ch] / 255.0f;
-        return 1;
+        return;
+    }
+    if (s->disk.emission == SR_EMISSION_CHECKER) {
+        sr_disk_checker(s->rg, hit->r, sr_disk_crossing_phi(c->e1, d, hit->psi), rgb);
+        return;
     }
     double light[3] = {0, 0, 0};
-    for (int k = rep.hit; k < rep.n; k++) {
-        if (!rep.crossing[k].inside)
+    for (int k = rep->hit; k < rep->n; k++) {
+        if (!rep->crossing[k].inside)
             continue;
         double l[3];
-        sr_disk_light(s, &c->shading, rep.crossing[k].r, rep.crossing[k].g, l);
+        sr_disk_light(s, &c->shading, rep->crossing[k].r, rep->crossing[k].g, l);
         for (int ch = 0; ch < 3; ch++)
             light[ch] += l[ch];
         if (s->disk.opacity == SR_OPACITY_OPAQUE)
@@ -258,24 +252,31 @@ static int shade_disk(const render_ctx *c, const double d[3], const sr_ray_resul
         /* opaque: the disk's light alone; transparent: screened over what lies behind */
         rgb[ch] = s->disk.opacity == SR_OPACITY_OPAQUE ? t : 1.0f - (1.0f - under[ch]) * (1.0f - t);
     }
-    return 1;
 }
 
-/* A sample with a disk: what lies behind (the sky, or the shadow), then
- * the disk's crossings over it. */
+/* A sample with a disk: the disk's crossings over what lies behind them
+ * (the sky, or the shadow), which is not looked at where the disk hides it. */
 static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, float rgb[3])
 {
-    float under[3];
-    shade(c, res->status, res->sky, res->swept, under);
-    if (c->scene->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
-        for (int ch = 0; ch < 3; ch++)
-            under[ch] = REDSHIFT_SKY[ch];
-    if (c->scene->output == SR_OUTPUT_ORDER && res->status == SR_RAY_ESCAPED) /* the same palette: the sky's dimmed */
-        for (int ch = 0; ch < 3; ch++)
-            under[ch] *= ORDER_SKY_DIM;
-    if (!shade_disk(c, d, res, under, rgb))
-        for (int ch = 0; ch < 3; ch++)
-            rgb[ch] = under[ch];
+    const sr_scene *s = c->scene;
+    sr_disk_report rep;
+    sr_disk_report_ray(s, c->e1, d, res, &rep);
+    const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
+                                        s->disk.emission == SR_EMISSION_CHECKER);
+    float under[3] = {0, 0, 0};
+    if (!hidden) {
+        shade(c, res->status, res->sky, res->swept, under);
+        if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
+            for (int ch = 0; ch < 3; ch++)
+                under[ch] = REDSHIFT_SKY[ch];
+        if (s->output == SR_OUTPUT_ORDER && res->status == SR_RAY_ESCAPED) /* the same palette: the sky's dimmed */
+            for (int ch = 0; ch < 3; ch++)
+                under[ch] *= ORDER_SKY_DIM;
+    }
+    if (rep.hit < 0)
+        memcpy(rgb, under, sizeof under);
+    else
+        shade_disk(c, d, &rep, under, rgb);
 }
 
 /* Rounds to the nearest byte (halves up: no libm call per channel). */
@@ -657,6 +658,30 @@ static void next_sample(int n, int *i, int *a, int *b)
 
 /* Mode table: row j's samples (pixel by pixel, n x n each) in batches through
  * the table, whose lookups run faster side by side (sr_table_sample_batch). */
+/* A table sample with a disk: its crossings from the table (n of them, in
+ * x), or, where the table cannot answer them (n < 0), the ray traced
+ * (counted in the tally). */
+static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_status fate, const double sky[3],
+                             double swept, int n, const sr_crossing *x, double b, tally *t, float rgb[3])
+{
+    sr_ray_result res;
+    if (n < 0) {
+        sr_ray_setup su = c->setup;
+        memcpy(su.direction, d, sizeof su.direction);
+        sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+        t->rays++;
+        t->steps += res.steps;
+    } else {
+        res.status = fate;
+        res.swept = swept;
+        memcpy(res.sky, sky, sizeof res.sky);
+        res.n_crossings = n;
+        res.b = b;
+        memcpy(res.crossing, x, (size_t)n * sizeof *x);
+    }
+    shade_with_disk(c, d, &res, rgb);
+}
+
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
 {
     const int W = c->cw, n = c->scene->camera.samples;
@@ -669,11 +694,14 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         int m = total - q0 < SR_TABLE_BATCH ? (int)(total - q0) : SR_TABLE_BATCH;
         double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH];
         sr_ray_status fate[SR_TABLE_BATCH];
+        sr_table_disk_batch disk;
         for (int k = 0; k < m; k++) {
             sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
             next_sample(n, &gi, &ga, &gb);
         }
-        if (c->table) {
+        if (c->table && c->disk) {
+            sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &disk);
+        } else if (c->table) {
             sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate);
         } else { /* the whole frame is shadow */
             for (int k = 0; k < m; k++)
@@ -681,7 +709,10 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         }
         for (int k = 0; k < m; k++) {
             float rgb[3];
-            shade(c, fate[k], sky[k], swept[k], rgb);
+            if (c->disk)
+                shade_table_disk(c, d[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t, rgb);
+            else
+                shade(c, fate[k], sky[k], swept[k], rgb);
             for (int ch = 0; ch < 3; ch++)
                 acc[ch] += rgb[ch];
             count(c, t, fate[k], swept[k]);
@@ -735,7 +766,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     int built = 0;
     sr_table_cache *cache = ctl ? ctl->tables : NULL;
     sr_table_info info = {0};
-    if (c.mode == SR_MODE_TABLE && frame_leaves_shadow(&c)) {
+    if (c.mode == SR_MODE_TABLE && (c.disk || frame_leaves_shadow(&c))) { /* a disk may lie in front of the shadow */
         sr_table_spec spec;
         sr_table_spec_from_scene(scene, &spec);
         if ((st = sr_table_acquire(cache, &spec, threads, &c.table, &built, err)) != SR_OK)

@@ -257,11 +257,6 @@ sr_mode sr_scene_effective_mode(const sr_scene *s, const char **reason)
             *reason = "integrator.frame global is traced per pixel: a deflection table lives in one orbit plane";
         return SR_MODE_DIRECT;
     }
-    if (s->mode == SR_MODE_TABLE && s->disk.kind != SR_DISK_NONE) {
-        if (reason)
-            *reason = "a disk is traced per pixel: the table does not yet hold its crossings";
-        return SR_MODE_DIRECT;
-    }
     if (s->mode == SR_MODE_TABLE && sr_output_is_diagnostic(s->output)) {
         if (reason)
             *reason = "output steps, hamiltonian, error and status are per traced ray: rendered direct";

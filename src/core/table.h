@@ -21,4 +21,24 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
                            double (*sky)[3], double *swept, sr_ray_status *status);
 
+/* With a disk (the table's spec.disk): the crossings of z = 0 of the ray
+ * along unit direction d whose fate and swept angle the table gave (status,
+ * swept), into out (SR_MAX_CROSSINGS at most), each with its radius, or NaN
+ * where the table keeps no radius (the ray is nowhere near the annulus
+ * there); *b gets the ray's impact parameter. Returns how many, or -1 when
+ * the table cannot answer for this ray (trace it). */
+int sr_table_crossings(const sr_table *t, const double e1[3], const double d[3], sr_ray_status status,
+                       double swept, sr_crossing *out, double *b);
+
+/* sr_table_sample_batch plus each sample's crossings (sr_table_crossings'
+ * answers: n[k] of them, or -1), in one pass over the batch. */
+typedef struct {
+    int n[SR_TABLE_BATCH];
+    double b[SR_TABLE_BATCH];
+    sr_crossing crossing[SR_TABLE_BATCH][SR_MAX_CROSSINGS];
+} sr_table_disk_batch;
+
+void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
+                                double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk);
+
 #endif

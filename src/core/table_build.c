@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "table_impl.h"
+#include "table_build.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -61,14 +61,12 @@ void sr_table_spec_from_scene(const sr_scene *scene, sr_table_spec *spec)
     spec->sky_radius = scene->sky.radius;
     spec->integrator = scene->integrator;
     spec->tolerance = scene->table_tolerance;
+    if (scene->disk.kind != SR_DISK_NONE) {
+        spec->disk = 1;
+        spec->disk_inner = scene->disk.inner;
+        spec->disk_outer = scene->disk.outer;
+    }
 }
-
-typedef struct {
-    double u, swept, delta;
-    sr_ray_status status;
-    sr_ray_reason reason;
-    long steps;
-} node;
 
 /* Where an interval stands in the refinement. A round marks intervals
  * IV_SPLIT and IV_MERGE, and the rebuild that ends it replaces them. */
@@ -96,28 +94,60 @@ typedef struct {
     interval fit;
 } work_interval;
 
+/* Records a ray's states for the disk's curve: (psi, r) in growing arrays. */
 typedef struct {
-    sr_integration in;
-    double rg, r0, R, beta_c;
-    sr_table *t; /* sin_bc, cos_bc for edge_tangent */
-} builder;
+    double *psi, *r;
+    long n, cap;
+    int failed;
+} state_log;
+
+static int log_state(void *ctx, const sr_ray_state *st)
+{
+    state_log *lg = ctx;
+    if (lg->n == lg->cap) {
+        long cap = lg->cap ? 2 * lg->cap : 1024;
+        double *p = realloc(lg->psi, (size_t)cap * sizeof *p), *r = p ? realloc(lg->r, (size_t)cap * sizeof *r) : NULL;
+        if (p)
+            lg->psi = p;
+        if (!p || !r) {
+            lg->failed = 1;
+            return 1;
+        }
+        lg->r = r;
+        lg->cap = cap;
+    }
+    lg->psi[lg->n] = st->angle;
+    lg->r[lg->n] = st->r;
+    lg->n++;
+    return 0;
+}
 
 /* Traces the node at target abscissa u: the ray from (r0, 0, 0) at angle
- * beta = beta_c + 2 atan(e^u) from the direction to the hole, in the z = 0
- * plane. Its abscissa is then recomputed from the direction as the tracer
- * sees it (normalised), so a pixel with the same direction finds the same u. */
+ * beta = beta_c + side 2 atan(e^u) from the direction to the hole, in the
+ * z = 0 plane. Its abscissa is then recomputed from the direction as the
+ * tracer sees it (normalised), so a pixel with the same direction finds the
+ * same u. With a disk its states become its curve v(psi). */
 static void trace_node(const builder *b, double u, node *out)
 {
-    double beta = b->beta_c + 2.0 * atan(exp(u));
+    double beta = b->beta_c + b->side * 2.0 * atan(exp(u));
     if (beta > PI)
         beta = PI;
-    sr_ray_setup setup = {
-        .rg = b->rg, .position = {b->r0, 0, 0}, .direction = {-cos(beta), sin(beta), 0}, .sky_radius = b->R};
+    if (beta < 0)
+        beta = 0;
+    sr_ray_setup setup = {.rg = b->rg,
+                          .position = {b->r0, 0, 0},
+                          .direction = {-cos(beta), sin(beta), 0},
+                          .sky_radius = b->R,
+                          .keep_until_r = b->disk ? b->disk_outer : 0};
     double dn = sqrt(dot3(setup.direction, setup.direction));
     double n_r = setup.direction[0] / dn, n_perp = fabs(setup.direction[1] / dn);
-    out->u = log(edge_tangent(b->t, n_r, n_perp));
+    out->u = log(b->side * edge_tangent(b->t, n_r, n_perp));
+    out->beta = beta;
+    out->b = b->r0 * n_perp / sqrt(1.0 - b->rg / b->r0);
+    out->curve = NULL;
     sr_ray_result res;
-    if (sr_trace_ray(&b->in, &setup, &res, NULL, NULL, NULL) != SR_OK) {
+    state_log lg = {0};
+    if (sr_trace_ray(&b->in, &setup, &res, b->disk ? log_state : NULL, &lg, NULL) != SR_OK) {
         res.status = SR_RAY_FAILED; /* not reached: the spec was validated */
         res.reason = SR_REASON_NON_FINITE;
     }
@@ -126,6 +156,10 @@ static void trace_node(const builder *b, double u, node *out)
     out->status = res.status;
     out->reason = res.reason;
     out->steps = res.steps;
+    if (b->disk && !lg.failed)
+        out->curve = disk_curve_new(b, out, &res, lg.psi, lg.r, lg.n);
+    free(lg.psi);
+    free(lg.r);
 }
 
 static void trace_batch(const builder *b, node **targets, const double *us, long n, int threads)
@@ -137,11 +171,15 @@ static void trace_batch(const builder *b, node **targets, const double *us, long
 
 /* Monomial coefficients of the polynomial through (x[k], y[k]), k < m
  * (Newton's divided differences, then nested multiplication). */
-static void fit_polynomial(const double *x, const double *y, int m, double c[STENCIL])
+void fit_polynomial(const double *x, const double *y, int m, double c[STENCIL])
 {
     double a[STENCIL];
-    for (int k = 0; k < m; k++)
-        a[k] = y[k];
+    for (int k = 0; k < STENCIL; k++)
+        a[k] = k < m ? y[k] : 0;
+    if (m <= 0) {
+        memset(c, 0, STENCIL * sizeof *c);
+        return;
+    }
     for (int j = 1; j < m; j++)
         for (int k = m - 1; k >= j; k--)
             a[k] = (a[k] - a[k - 1]) / (x[k] - x[k - j]);
@@ -155,7 +193,7 @@ static void fit_polynomial(const double *x, const double *y, int m, double c[STE
     }
 }
 
-static double bar_weight(double delta)
+double bar_weight(double delta)
 {
     double w = BAR_DELTA / fabs(delta);
     return w > 1.0 ? w : 1.0;
@@ -168,19 +206,30 @@ static double bar_weight(double delta)
  * the nodes of a finer neighbour are skipped and a stencil never clusters on
  * one side: clustered nodes amplify the integrator's noise many times over.
  * On a uniform grid these are the STENCIL nearest nodes. */
-static int pick_stencil(const node *nd, long lo, long hi, long i, long idx[STENCIL])
+int pick_stencil(const node *nd, long lo, long hi, long i, long idx[STENCIL], int (*usable)(const node *, void *),
+                 void *ctx)
 {
     long left[STENCIL], right[STENCIL];
     int nl = 0, nr = 0, turn = 0;
-    left[nl++] = i;
-    right[nr++] = i + 1;
+    /* the interval's own ends come first, when usable; else the nearest usable ones */
+    long a = i, z = i + 1;
+    while (a >= lo && usable && !usable(&nd[a], ctx))
+        a--;
+    while (z <= hi && usable && !usable(&nd[z], ctx))
+        z++;
+    if (a >= lo)
+        left[nl++] = a;
+    if (z <= hi)
+        right[nr++] = z;
+    if (nl == 0 && nr == 0)
+        return 0;
     double gap_l = nd[i + 1].u - nd[i].u, gap_r = gap_l;
     while (nl + nr < STENCIL) {
         int took = 0;
         for (int side = 0; side < 2 && !took; side++) {
             if ((turn + side) % 2 == 0) {
-                long at = left[nl - 1], j = at - 1;
-                while (j >= lo && nd[at].u - nd[j].u < 0.75 * gap_l)
+                long at = nl ? left[nl - 1] : z, j = at - 1;
+                while (j >= lo && (nd[at].u - nd[j].u < 0.75 * gap_l || (usable && !usable(&nd[j], ctx))))
                     j--;
                 if (j >= lo) {
                     gap_l = nd[at].u - nd[j].u;
@@ -188,8 +237,8 @@ static int pick_stencil(const node *nd, long lo, long hi, long i, long idx[STENC
                     took = 1;
                 }
             } else {
-                long at = right[nr - 1], j = at + 1;
-                while (j <= hi && nd[j].u - nd[at].u < 0.75 * gap_r)
+                long at = nr ? right[nr - 1] : a, j = at + 1;
+                while (j <= hi && (nd[j].u - nd[at].u < 0.75 * gap_r || (usable && !usable(&nd[j], ctx))))
                     j++;
                 if (j <= hi) {
                     gap_r = nd[j].u - nd[at].u;
@@ -211,8 +260,10 @@ static int pick_stencil(const node *nd, long lo, long hi, long i, long idx[STENC
 }
 
 /* Fits interval i (nodes i, i + 1) through its stencil and measures it at
- * its mid-point. */
-static void fit_interval(const node *nd, const long *run_lo, const long *run_hi, long i, work_interval *w)
+ * its mid-point: the swept angle (escape side) and the disk's v (with a
+ * disk; the capture side has nothing else), the larger miss counting. */
+static void fit_interval(const builder *b, const node *nd, const long *run_lo, const long *run_hi, long i,
+                         work_interval *w)
 {
     interval *f = &w->fit;
     f->u0 = nd[i].u;
@@ -225,32 +276,44 @@ static void fit_interval(const node *nd, const long *run_lo, const long *run_hi,
         w->state = IV_STOPPED;
         return;
     }
-    if (nd[i].status != SR_RAY_ESCAPED || nd[i + 1].status != SR_RAY_ESCAPED) {
-        const node *bad = nd[i].status != SR_RAY_ESCAPED ? &nd[i] : &nd[i + 1];
-        f->status = bad->status; /* a fate boundary: answer the non-escaped side */
+    const sr_ray_status side_status = b->side == SIDE_ESCAPE ? SR_RAY_ESCAPED : SR_RAY_CAPTURED;
+    if (nd[i].status != side_status || nd[i + 1].status != side_status) {
+        const node *bad = nd[i].status != side_status ? &nd[i] : &nd[i + 1];
+        f->status = bad->status; /* a fate boundary: answer the other side */
         f->reason = bad->reason;
         return;
     }
-    long idx[STENCIL];
-    int m = pick_stencil(nd, run_lo[i], run_hi[i], i, idx);
-    double x[STENCIL], y[STENCIL];
-    for (int k = 0; k < m; k++) {
-        x[k] = (nd[idx[k]].u - f->u0) * f->inv_w;
-        y[k] = nd[idx[k]].swept;
+    f->status = side_status;
+    f->reason = b->side == SIDE_ESCAPE ? SR_REASON_NONE : SR_REASON_PHOTON_SPHERE;
+    if (b->side == SIDE_ESCAPE) {
+        long idx[STENCIL];
+        int m = pick_stencil(nd, run_lo[i], run_hi[i], i, idx, NULL, NULL);
+        double x[STENCIL], y[STENCIL];
+        for (int k = 0; k < m; k++) {
+            x[k] = (nd[idx[k]].u - f->u0) * f->inv_w;
+            y[k] = nd[idx[k]].swept;
+        }
+        fit_polynomial(x, y, m, f->c);
+    } else {
+        memset(f->c, 0, sizeof f->c);
     }
-    fit_polynomial(x, y, m, f->c);
-    f->status = SR_RAY_ESCAPED;
-    f->reason = SR_REASON_NONE;
     if (!w->has_mid)
         return;
-    if (w->mid.status != SR_RAY_ESCAPED) { /* unverifiable: answer the check ray's fate */
+    if (w->mid.status != side_status) { /* unverifiable: answer the check ray's fate */
         f->status = w->mid.status;
         f->reason = w->mid.reason;
         w->state = IV_STOPPED;
         return;
     }
-    double got = poly_eval(f, (w->mid.u - f->u0) * f->inv_w);
-    w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
+    if (b->side == SIDE_ESCAPE) {
+        double got = poly_eval(f, (w->mid.u - f->u0) * f->inv_w);
+        w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
+    }
+    if (b->disk) {
+        double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &w->mid);
+        if (e > w->err)
+            w->err = e;
+    }
 }
 
 /* The |delta| = DELTA_FLOOR point: delta(eps) = sin(beta_c + eps)/sin beta_c - 1
@@ -282,36 +345,92 @@ static sr_status check_spec(const sr_table_spec *spec, sr_error *err)
     return SR_OK;
 }
 
-/* Orders the refined intervals for lookup and sizes the lookup cells. */
-static sr_status finish_table(sr_table *t, const node *nd, long n, const work_interval *wi)
+/* Lookup cells over the abscissa for n_iv intervals (nodes nd[0 .. n_iv]):
+ * each cell holds the first interval that reaches it. */
+static sr_status make_cells(const node *nd, long n_iv, const interval *iv, double *lo, double *inv_cell, long *n_cells,
+                            int32_t **cell)
 {
+    double min_w = INFINITY;
+    for (long i = 0; i < n_iv; i++)
+        min_w = fmin(min_w, nd[i + 1].u - nd[i].u);
+    double span = nd[n_iv].u - nd[0].u;
+    double cells = fmin(ceil(span / min_w), CELLS_PER_INTERVAL * (double)n_iv);
+    *n_cells = cells > MAX_CELLS ? MAX_CELLS : cells < 1 ? 1 : (long)cells;
+    *cell = malloc((size_t)(*n_cells + 1) * sizeof **cell);
+    if (!*cell)
+        return SR_ENOMEM;
+    *lo = nd[0].u;
+    *inv_cell = *n_cells / span;
+    long at = 0;
+    for (long k = 0; k <= *n_cells; k++) {
+        double u = *lo + k / *inv_cell;
+        while (at + 1 < n_iv && iv[at + 1].u0 <= u)
+            at++;
+        (*cell)[k] = (int32_t)at;
+    }
+    (*cell)[*n_cells] = (int32_t)(n_iv - 1);
+    return SR_OK;
+}
+
+/* The disk's cells and patches of every interval of one side. */
+static sr_status finish_disk(const builder *b, const node *nd, long n, const long *run_lo, const long *run_hi,
+                             const work_interval *wi, disk_span *spans)
+{
+    for (long i = 0; i + 1 < n; i++) {
+        spans[i] = (disk_span){0, 0};
+        if (wi[i].fit.status == (b->side == SIDE_ESCAPE ? SR_RAY_ESCAPED : SR_RAY_CAPTURED)) {
+            sr_status st = disk_interval_finish(b, nd, run_lo[i], run_hi[i], i, &wi[i].mid, b->t, &spans[i]);
+            if (st != SR_OK)
+                return st;
+        }
+    }
+    return SR_OK;
+}
+
+/* Orders the refined intervals of one side for lookup and sizes the lookup
+ * cells; with a disk, its patches too. */
+static sr_status finish_table(const builder *b, const node *nd, long n, const long *run_lo, const long *run_hi,
+                              const work_interval *wi)
+{
+    sr_table *t = b->t;
+    double err = 0, disk_err = 0;
+    for (long i = 0; i + 1 < n; i++)
+        if (wi[i].fit.status == SR_RAY_ESCAPED || wi[i].fit.status == SR_RAY_CAPTURED) {
+            if (wi[i].err > err && b->side == SIDE_ESCAPE)
+                err = wi[i].err;
+            if (b->disk && wi[i].has_mid) {
+                double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &wi[i].mid);
+                if (e > disk_err)
+                    disk_err = e;
+            }
+        }
+    if (b->side == SIDE_CAPTURE) {
+        t->n_civ = n - 1;
+        t->civ = malloc((size_t)t->n_civ * sizeof *t->civ);
+        t->disk_civ = malloc((size_t)t->n_civ * sizeof *t->disk_civ);
+        t->c_end = malloc((size_t)t->n_civ * sizeof *t->c_end);
+        if (!t->civ || !t->disk_civ || !t->c_end)
+            return SR_ENOMEM;
+        for (long i = 0; i + 1 < n; i++) {
+            t->civ[i] = wi[i].fit;
+            t->c_end[i] = fmax(disk_curve_end(nd[i].curve), disk_curve_end(nd[i + 1].curve));
+        }
+        if (make_cells(nd, t->n_civ, t->civ, &t->c_lo, &t->c_inv_cell, &t->n_ccells, &t->ccell) != SR_OK)
+            return SR_ENOMEM;
+        t->info.capture_nodes = n;
+        t->info.disk_error = fmax(t->info.disk_error, disk_err * DISK_TOLERANCE_SCALE);
+        t->info.bytes += (size_t)t->n_civ * (sizeof *t->civ + sizeof *t->disk_civ + sizeof *t->c_end) +
+                         (size_t)(t->n_ccells + 1) * sizeof *t->ccell;
+        return finish_disk(b, nd, n, run_lo, run_hi, wi, t->disk_civ);
+    }
     t->n_iv = n - 1;
     t->iv = malloc((size_t)t->n_iv * sizeof *t->iv);
-    double min_w = INFINITY;
-    for (long i = 0; i + 1 < n; i++)
-        min_w = fmin(min_w, nd[i + 1].u - nd[i].u);
-    double span = nd[n - 1].u - nd[0].u;
-    double cells = fmin(ceil(span / min_w), CELLS_PER_INTERVAL * (double)t->n_iv);
-    t->n_cells = cells > MAX_CELLS ? MAX_CELLS : cells < 1 ? 1 : (long)cells;
-    t->cell = malloc((size_t)(t->n_cells + 1) * sizeof *t->cell);
-    if (!t->iv || !t->cell)
+    if (!t->iv)
         return SR_ENOMEM;
-    double err = 0;
-    for (long i = 0; i + 1 < n; i++) {
+    for (long i = 0; i + 1 < n; i++)
         t->iv[i] = wi[i].fit;
-        if (wi[i].fit.status == SR_RAY_ESCAPED && wi[i].err > err)
-            err = wi[i].err;
-    }
-    t->u_lo = nd[0].u;
-    t->inv_cell = t->n_cells / span;
-    long at = 0;
-    for (long k = 0; k <= t->n_cells; k++) {
-        double u = t->u_lo + k / t->inv_cell;
-        while (at + 1 < t->n_iv && t->iv[at + 1].u0 <= u)
-            at++;
-        t->cell[k] = (int32_t)at;
-    }
-    t->cell[t->n_cells] = (int32_t)(t->n_iv - 1);
+    if (make_cells(nd, t->n_iv, t->iv, &t->u_lo, &t->inv_cell, &t->n_cells, &t->cell) != SR_OK)
+        return SR_ENOMEM;
     t->t_first = exp(nd[0].u);
     t->t_decided = t->t_first; /* the knife edge: as far as the first nodes are undecided */
     for (long i = 0; i < n; i++)
@@ -323,21 +442,24 @@ static sr_status finish_table(sr_table *t, const node *nd, long n, const work_in
     t->info.nodes = n;
     t->info.intervals = t->n_iv;
     t->info.bytes = sizeof *t + (size_t)t->n_iv * sizeof *t->iv + (size_t)(t->n_cells + 1) * sizeof *t->cell;
-    return SR_OK;
+    if (!b->disk)
+        return SR_OK;
+    t->info.disk_error = fmax(t->info.disk_error, disk_err * DISK_TOLERANCE_SCALE);
+    t->disk_iv = malloc((size_t)t->n_iv * sizeof *t->disk_iv);
+    if (!t->disk_iv)
+        return SR_ENOMEM;
+    t->info.bytes += (size_t)t->n_iv * sizeof *t->disk_iv;
+    return finish_disk(b, nd, n, run_lo, run_hi, wi, t->disk_iv);
 }
 
-/* Runs of escaped nodes: run_lo[i], run_hi[i] bound the run holding node i
- * (for a non-escaped node, itself). */
-static void find_runs(const node *nd, long n, long *run_lo, long *run_hi)
+/* Runs of nodes of one fate (the side's): run_lo[i], run_hi[i] bound the
+ * run holding node i (for a node of another fate, itself). */
+static void find_runs(const node *nd, long n, sr_ray_status fate, long *run_lo, long *run_hi)
 {
     for (long i = 0; i < n; i++)
-        run_lo[i] = (i > 0 && nd[i].status == SR_RAY_ESCAPED && nd[i - 1].status == SR_RAY_ESCAPED)
-                        ? run_lo[i - 1]
-                        : i;
+        run_lo[i] = (i > 0 && nd[i].status == fate && nd[i - 1].status == fate) ? run_lo[i - 1] : i;
     for (long i = n - 1; i >= 0; i--)
-        run_hi[i] = (i + 1 < n && nd[i].status == SR_RAY_ESCAPED && nd[i + 1].status == SR_RAY_ESCAPED)
-                        ? run_hi[i + 1]
-                        : i;
+        run_hi[i] = (i + 1 < n && nd[i].status == fate && nd[i + 1].status == fate) ? run_hi[i + 1] : i;
 }
 
 typedef struct {
@@ -508,8 +630,10 @@ static void rebuild(const build_arrays *a, long n, build_arrays *next)
 /* The refinement loop: trace every interval's mid-point, fit, measure,
  * halve what fails (its mid-point becomes a node, already traced), undo
  * halvings that measure noise, repeat until nothing changes. */
-static sr_status refine(const builder *b, double u_lo, double u_hi, double tol, int threads, sr_table *t)
+static sr_status refine(const builder *b, double u_lo, double u_hi, double tol, int threads)
 {
+    sr_table *t = b->t;
+    const sr_ray_status fate = b->side == SIDE_ESCAPE ? SR_RAY_ESCAPED : SR_RAY_CAPTURED;
     long n = (long)ceil((u_hi - u_lo) / START_SPACING) + 1;
     if (n < 2)
         n = 2;
@@ -518,9 +642,10 @@ static sr_status refine(const builder *b, double u_lo, double u_hi, double tol, 
         goto oom;
     for (;;) {
         trace_missing_mids(b, &a, n, threads, &t->info);
-        find_runs(a.nd, n, a.run_lo, a.run_hi);
-        for (long i = 0; i + 1 < n; i++)
-            fit_interval(a.nd, a.run_lo, a.run_hi, i, &a.wi[i]);
+        find_runs(a.nd, n, fate, a.run_lo, a.run_hi);
+#pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
+        for (long i = 0; i < n - 1; i++)
+            fit_interval(b, a.nd, a.run_lo, a.run_hi, i, &a.wi[i]);
         long merges = mark_merges(a.wi, n);
         long splits = mark_splits(a.wi, n, tol);
         if (splits == 0 && merges == 0)
@@ -534,7 +659,7 @@ static sr_status refine(const builder *b, double u_lo, double u_hi, double tol, 
         memset(&next, 0, sizeof next);
         n = m;
     }
-    sr_status st = finish_table(t, a.nd, n, a.wi);
+    sr_status st = finish_table(b, a.nd, n, a.run_lo, a.run_hi, a.wi);
     free_arrays(&a);
     return st;
 oom:
@@ -565,17 +690,32 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
     t->sin_bc = sin(beta_c);
     t->cos_bc = cos(beta_c);
     t->info.beta_c = beta_c;
+    curve_arena arena = {0};
     builder b = {.in = spec->integrator,
                  .rg = spec->rg,
                  .r0 = spec->observer_r,
                  .R = spec->sky_radius,
                  .beta_c = beta_c,
-                 .t = t};
+                 .t = t,
+                 .side = SIDE_ESCAPE,
+                 .disk = spec->disk,
+                 .disk_inner = spec->disk_inner,
+                 .disk_outer = spec->disk_outer,
+                 .arena = &arena};
     /* u spans the first resolvable ray to the ray looking straight away (beta = pi) */
     double u_lo = log(tan(0.5 * first_epsilon(beta_c))), u_hi = log(tan(0.5 * (PI - beta_c)));
     if (threads <= 0)
         threads = omp_get_max_threads();
-    st = refine(&b, u_lo, u_hi, spec->tolerance, threads, t);
+    st = refine(&b, u_lo, u_hi, spec->tolerance, threads);
+    /* A disk also needs the rays that fall in: an inclined eye sees the
+     * disk's near side in front of the shadow. From inside the photon sphere
+     * they never rise above it, so never reach the disk. */
+    if (st == SR_OK && spec->disk && spec->observer_r >= SR_PHOTON_SPHERE * spec->rg) {
+        b.side = SIDE_CAPTURE;
+        st = refine(&b, u_lo, log(tan(0.5 * beta_c)), spec->tolerance, threads);
+    }
+    disk_arena_free(&arena);
+    t->info.bytes += (size_t)t->n_patches * sizeof *t->patch + (size_t)t->n_slots * sizeof *t->disk_slot;
     if (st != SR_OK) {
         sr_table_free(t);
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory building a deflection table");
@@ -590,5 +730,12 @@ void sr_table_free(sr_table *t)
         return;
     free(t->iv);
     free(t->cell);
+    free(t->disk_iv);
+    free(t->civ);
+    free(t->ccell);
+    free(t->disk_civ);
+    free(t->c_end);
+    free(t->disk_slot);
+    free(t->patch);
     free(t);
 }

@@ -19,7 +19,8 @@ static int spec_equal(const sr_table_spec *a, const sr_table_spec *b)
            a->tolerance == b->tolerance && x->method == y->method && x->frame == y->frame &&
            x->step == y->step && x->tau == y->tau && x->tolerance == y->tolerance &&
            x->iteration_tolerance == y->iteration_tolerance && x->max_iterations == y->max_iterations &&
-           x->max_steps == y->max_steps;
+           x->max_steps == y->max_steps && a->disk == b->disk && a->disk_inner == b->disk_inner &&
+           a->disk_outer == b->disk_outer;
 }
 
 typedef struct pending {

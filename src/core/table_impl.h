@@ -8,6 +8,7 @@
 #ifndef SR_TABLE_IMPL_H
 #define SR_TABLE_IMPL_H
 
+#include <math.h>
 #include <stdint.h>
 
 #include "lru.h"
@@ -18,6 +19,80 @@
  * reach the double-precision floor at spacing 0.06 in u with 8 points, 0.03
  * with 6, while 4 points are still 2e-9 off at 0.016. */
 #define STENCIL 8 /* poly_eval is written out for 8 */
+
+/* ------------------------------------------------------------ the disk
+ * (table_disk.c builds it, table_lookup.c reads it; docs/table.md, "The
+ * disk"). A ray's distance is kept as v = b / r, a function of the abscissa
+ * and of the in-plane angle psi swept from the eye: smooth even for rays
+ * through the hole or straight away from it (b -> 0), where r(psi) is not.
+ * Psi is cut into cells: uniform cells DISK_H wide, and below DISK_H
+ * geometric ones halving toward psi = 0 (rays with small b sweep little).
+ * A patch is v over one cell and one interval: degree 7 in each argument. */
+#define DISK_H (3.14159265358979323846 / 16)
+#define DISK_GEOMETRIC 16 /* cell c in 1..16: [H 2^(c-17), H 2^(c-16)); cell 0: [0, H 2^-16) */
+#define DISK_DEG 8        /* coefficients per argument */
+/* A cell's slot: a patch index, or one of these. */
+#define DISK_OUT (-1)   /* nothing of the disk there: no ray between the nodes comes near the annulus */
+#define DISK_TRACE (-2) /* the nodes do not cover the cell: the ray is traced */
+
+typedef struct {
+    double c[DISK_DEG][DISK_DEG]; /* v = sum_k X^k sum_p c[k][p] t^p, X and t in [0, 1] */
+} disk_patch;
+
+/* One interval's cells: slots disk_slot[first .. first + n); beyond n nothing. */
+typedef struct {
+    int32_t first, n;
+} disk_span;
+
+/* The cell holding psi >= 0, and psi's place t in [0, 1) within it. */
+static inline int disk_cell(double psi, double *t)
+{
+    if (!(psi > 0)) {
+        *t = 0;
+        return 0;
+    }
+    if (psi >= DISK_H) {
+        double q = psi / DISK_H, n = floor(q);
+        *t = q - n;
+        return n < 1e8 ? DISK_GEOMETRIC + (int)n : INT32_MAX;
+    }
+    int e;
+    double m = frexp(psi / DISK_H, &e); /* psi / H = m 2^e, m in [0.5, 1), e <= 0 */
+    if (DISK_GEOMETRIC + e >= 1) {
+        *t = 2.0 * m - 1.0;
+        return DISK_GEOMETRIC + e;
+    }
+    *t = ldexp(psi / DISK_H, DISK_GEOMETRIC);
+    return 0;
+}
+
+static inline void disk_cell_bounds(int c, double *lo, double *hi)
+{
+    if (c == 0) {
+        *lo = 0;
+        *hi = ldexp(DISK_H, -DISK_GEOMETRIC);
+    } else if (c <= DISK_GEOMETRIC) {
+        *lo = ldexp(DISK_H, c - DISK_GEOMETRIC - 1);
+        *hi = ldexp(DISK_H, c - DISK_GEOMETRIC);
+    } else {
+        *lo = (c - DISK_GEOMETRIC) * DISK_H;
+        *hi = *lo + DISK_H;
+    }
+}
+
+/* Estrin's scheme in t within each power of X (eight independent chains),
+ * then in X: short dependency chains, as poly_eval. */
+static inline double disk_patch_eval(const disk_patch *p, double X, double t)
+{
+    const double t2 = t * t, t4 = t2 * t2;
+    double q[DISK_DEG];
+    for (int k = 0; k < DISK_DEG; k++) {
+        const double *c = p->c[k];
+        q[k] = (c[0] + c[1] * t + (c[2] + c[3] * t) * t2) + (c[4] + c[5] * t + (c[6] + c[7] * t) * t2) * t4;
+    }
+    const double X2 = X * X, X4 = X2 * X2;
+    return (q[0] + q[1] * X + (q[2] + q[3] * X) * X2) + (q[4] + q[5] * X + (q[6] + q[7] * X) * X2) * X4;
+}
 
 /* One interval between two nodes, as the lookup reads it. */
 typedef struct {
@@ -38,6 +113,19 @@ struct sr_table {
     interval *iv;
     int32_t *cell; /* n_cells + 1 entries */
     sr_table_info info;
+    /* the disk (spec.disk): per interval of iv its cells; the capture side
+     * of the edge has intervals of its own, over u = ln tan((beta_c - beta)/2) */
+    disk_span *disk_iv;
+    long n_civ, n_ccells;
+    double c_lo, c_inv_cell;
+    interval *civ; /* status captured; c unused */
+    int32_t *ccell;
+    disk_span *disk_civ;
+    double *c_end; /* per capture interval: the swept angle where its rays reach r = 1.5 rg (the larger end's) */
+    int32_t *disk_slot;
+    long n_slots;
+    disk_patch *patch;
+    long n_patches;
     /* cache bookkeeping, guarded by the cache's mutex (table_cache.c) */
     int refs, cached;
     lru_node lru; /* in the cache's list of held tables while cached */

@@ -10,22 +10,28 @@
 
 #include "table_impl.h"
 
-static const interval *find_interval(const sr_table *t, double u)
+/* The interval holding u among iv's, through its uniform lookup cells. */
+static long find_in(const interval *iv, const int32_t *cell, long n_cells, double lo_u, double inv_cell, double u)
 {
-    long k = (long)((u - t->u_lo) * t->inv_cell);
+    long k = (long)((u - lo_u) * inv_cell);
     if (!(k >= 0))
         k = 0;
-    if (k >= t->n_cells)
-        k = t->n_cells - 1;
-    long lo = t->cell[k], hi = t->cell[k + 1];
+    if (k >= n_cells)
+        k = n_cells - 1;
+    long lo = cell[k], hi = cell[k + 1];
     while (lo < hi) { /* the last interval starting at or below u */
         long mid = (lo + hi + 1) / 2;
-        if (t->iv[mid].u0 <= u)
+        if (iv[mid].u0 <= u)
             lo = mid;
         else
             hi = mid - 1;
     }
-    return &t->iv[lo];
+    return lo;
+}
+
+static const interval *find_interval(const sr_table *t, double u)
+{
+    return &t->iv[find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u)];
 }
 
 /* swept (and fate) as the table knows it at edge tangent tt. */
@@ -132,10 +138,18 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
  * sample is one long chain of dependent steps (sqrt, divide, log, search,
  * polynomial, sincos, divide) that keeps the CPU waiting; run one stage for
  * many samples at once and their chains overlap. Same results, bit for bit. */
-void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status)
+static int crossings_of(const sr_table *t, const double e1[3], double e2z, double tt, sr_ray_status status,
+                        double swept, double u, long k, double b, sr_crossing *out);
+static double impact_of(const sr_table *t, double n_perp);
+
+/* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
+ * the geometry and edge tangents, already at hand). */
+static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
+                         double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
 {
     double n_r[SR_TABLE_BATCH], n_perp[SR_TABLE_BATCH], e2[SR_TABLE_BATCH][3], u[SR_TABLE_BATCH];
+    double tt[SR_TABLE_BATCH];
+    long ivk[SR_TABLE_BATCH];
     for (int k = 0; k < n; k++) {
         n_r[k] = dot3(d[k], e1);
         for (int i = 0; i < 3; i++)
@@ -151,18 +165,19 @@ void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const d
         }
     } else {
         for (int k = 0; k < n; k++) {
-            double tt = edge_tangent(t, n_r[k], n_perp[k]);
-            status[k] = !(tt > -t->t_decided) ? SR_RAY_CAPTURED
-                        : tt < t->t_first     ? SR_RAY_UNDECIDED
-                                              : SR_RAY_ESCAPED;
-            u[k] = tt;
+            tt[k] = edge_tangent(t, n_r[k], n_perp[k]);
+            status[k] = !(tt[k] > -t->t_decided) ? SR_RAY_CAPTURED
+                        : tt[k] < t->t_first     ? SR_RAY_UNDECIDED
+                                                 : SR_RAY_ESCAPED;
+            u[k] = tt[k];
         }
         for (int k = 0; k < n; k++)
             if (status[k] == SR_RAY_ESCAPED)
                 u[k] = log(u[k]);
         for (int k = 0; k < n; k++)
             if (status[k] == SR_RAY_ESCAPED) {
-                const interval *iv = find_interval(t, u[k]);
+                ivk[k] = find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u[k]);
+                const interval *iv = &t->iv[ivk[k]];
                 status[k] = iv->status;
                 if (iv->status == SR_RAY_ESCAPED)
                     swept[k] = poly_eval(iv, (u[k] - iv->u0) * iv->inv_w);
@@ -178,9 +193,106 @@ void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const d
             for (int i = 0; i < 3; i++)
                 sky[k][i] = c * e1[i] + s * e2[k][i];
         }
+    if (!disk)
+        return;
+    for (int k = 0; k < n; k++) {
+        disk->b[k] = impact_of(t, n_perp[k]);
+        disk->n[k] = t->flat || !t->spec.disk || !(n_perp[k] > 0)
+                         ? 0
+                         : crossings_of(t, e1, e2[k][2] / n_perp[k], tt[k], status[k], swept[k], u[k], ivk[k],
+                                        disk->b[k], disk->crossing[k]);
+    }
 }
 
-void sr_table_ray(const sr_table *t, const double position[3], const double direction[3], sr_ray_result *out)
+/* The crossings of a ray whose geometry is known: e1 and e2z (the z part
+ * of its unit direction across e1), its edge tangent tt, fate, swept angle
+ * and impact parameter b; escaped, also its abscissa u and interval k (the
+ * sky's lookup found them). See sr_table_crossings. */
+static int crossings_of(const sr_table *t, const double e1[3], double e2z, double tt, sr_ray_status status,
+                        double swept, double u, long k, double b, sr_crossing *out)
+{
+    const double psi0 = sr_plane_first_crossing(e1[2], e2z);
+    if (isnan(psi0))
+        return 0;
+    double end;
+    const interval *iv;
+    const disk_span *span;
+    int captured = 0;
+    if (status == SR_RAY_ESCAPED) {
+        if (!(psi0 < swept))
+            return 0;
+        iv = &t->iv[k];
+        span = &t->disk_iv[k];
+        end = swept;
+    } else if (status == SR_RAY_CAPTURED && t->n_civ > 0 && tt < -t->t_decided) {
+        u = log(-tt);
+        k = find_in(t->civ, t->ccell, t->n_ccells, t->c_lo, t->c_inv_cell, u);
+        iv = &t->civ[k];
+        if (iv->status != SR_RAY_CAPTURED)
+            return 0;
+        span = &t->disk_civ[k];
+        end = t->c_end[k];
+        captured = 1;
+    } else {
+        return 0; /* the knife edge, failed rays: no disk is claimed */
+    }
+    const double X = (u - iv->u0) * iv->inv_w, v_photon = b / (SR_PHOTON_SPHERE * t->spec.rg);
+    int n = 0;
+    for (double psi = psi0; psi < end && n < SR_MAX_CROSSINGS; psi += 3.14159265358979323846) {
+        double tc;
+        int c = disk_cell(psi, &tc);
+        int32_t slot = c < span->n ? t->disk_slot[span->first + c] : DISK_OUT;
+        if (slot == DISK_TRACE)
+            return -1;
+        double r = NAN;
+        if (slot >= 0) {
+            double v = disk_patch_eval(&t->patch[slot], X, tc);
+            if (captured && v > v_photon)
+                break; /* the ray fell below the photon sphere before it got here */
+            r = b / v;
+        }
+        out[n++] = (sr_crossing){psi, r};
+    }
+    return n;
+}
+
+static double impact_of(const sr_table *t, double n_perp)
+{
+    return t->r0 * n_perp / sqrt(1.0 - t->spec.rg / t->r0);
+}
+
+void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
+                           double (*sky)[3], double *swept, sr_ray_status *status)
+{
+    sample_batch(t, e1, n, d, sky, swept, status, NULL);
+}
+
+void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
+                                double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
+{
+    sample_batch(t, e1, n, d, sky, swept, status, disk);
+}
+
+int sr_table_crossings(const sr_table *t, const double e1[3], const double d[3], sr_ray_status status,
+                       double swept, sr_crossing *out, double *b)
+{
+    double n_r = dot3(d, e1), e2[3];
+    for (int i = 0; i < 3; i++)
+        e2[i] = d[i] - n_r * e1[i];
+    double n_perp = sqrt(dot3(e2, e2));
+    *b = impact_of(t, n_perp);
+    if (!t->spec.disk || t->flat || !(n_perp > 0))
+        return 0;
+    double tt = edge_tangent(t, n_r, n_perp), u = 0;
+    long k = 0;
+    if (status == SR_RAY_ESCAPED) {
+        u = log(tt);
+        k = find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u);
+    }
+    return crossings_of(t, e1, e2[2] / n_perp, tt, status, swept, u, k, *b, out);
+}
+
+int sr_table_ray(const sr_table *t, const double position[3], const double direction[3], sr_ray_result *out)
 {
     memset(out, 0, sizeof *out);
     double r0 = sqrt(dot3(position, position)), dn = sqrt(dot3(direction, direction));
@@ -201,6 +313,14 @@ void sr_table_ray(const sr_table *t, const double position[3], const double dire
     out->status = sr_table_sample(t, e1, d, out->sky, &out->swept, &out->reason);
     if (out->status != SR_RAY_ESCAPED)
         out->sky[0] = out->sky[1] = out->sky[2] = NAN;
+    if (t->spec.disk) {
+        double b;
+        int n = sr_table_crossings(t, e1, d, out->status, out->swept, out->crossing, &b);
+        out->n_crossings = n > 0 ? n : 0;
+        if (n < 0)
+            return -1;
+    }
+    return 0;
 }
 
 void sr_table_get_info(const sr_table *t, sr_table_info *info)

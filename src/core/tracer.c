@@ -345,22 +345,6 @@ static sr_status start(ray *r, const sr_integration *in, const sr_ray_setup *set
     return SR_OK;
 }
 
-/* The in-plane angle of the first crossing of z = 0 ahead of the eye, in
- * (0, pi]: where cos(psi) e1_z + sin(psi) e2_z = 0 (an eye in the plane
- * crosses it again after half a turn). NaN when the orbit plane is the
- * plane z = 0 itself: the ray never crosses it. */
-static double first_crossing(const double e1[3], const double e2[3])
-{
-    if (e1[2] == 0.0 && e2[2] == 0.0)
-        return NAN;
-    double a = atan2(-e1[2], e2[2]);
-    while (a <= 0)
-        a += PI;
-    while (a > PI)
-        a -= PI;
-    return a;
-}
-
 /* Model only what the scene needs: no hole means straight lines, and the
  * closed form needs no steps at all. Returns 1 if it answered the ray. */
 static int closed_form(ray *r)
@@ -380,7 +364,7 @@ static int closed_form(ray *r)
         out->reason = st == SR_RAY_CAPTURED ? SR_REASON_PHOTON_SPHERE : SR_REASON_KNIFE_EDGE;
     }
     if (r->crossings && st != SR_RAY_UNDECIDED) {
-        double psi0 = first_crossing(r->e1, r->e2), psi[SR_MAX_CROSSINGS], rr[SR_MAX_CROSSINGS];
+        double psi0 = sr_plane_first_crossing(r->e1[2], r->e2[2]), psi[SR_MAX_CROSSINGS], rr[SR_MAX_CROSSINGS];
         int n = isnan(psi0) ? 0
                             : sr_exact_crossings(rg, r->r0, r->R, out->b, r->n_r >= 0, psi0, SR_MAX_CROSSINGS, psi, rr);
         for (int k = 0; k < n; k++)
@@ -449,7 +433,7 @@ static int initial_state(ray *r, sr_state_fn on_state, void *ctx)
     r->ctx = ctx;
     r->track_pos = frame == SR_FRAME_GLOBAL || on_state != NULL;
     if (r->crossings) {
-        r->psi_next = first_crossing(e1, e2);
+        r->psi_next = sr_plane_first_crossing(e1[2], e2[2]);
         r->above = e1[2] > 0 || (e1[2] == 0 && e2[2] > 0);
         if (frame == SR_FRAME_PLANAR && isnan(r->psi_next))
             r->crossings = 0;

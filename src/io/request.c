@@ -221,7 +221,9 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
     return *json ? SR_OK : sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
 }
 
-/* Mode table: the pixel looked up in the observer's table; nothing traced. */
+/* Mode table: the pixel looked up in the observer's table; nothing traced.
+ * Returns SR_OK with *json NULL when the table cannot answer the pixel's
+ * disk crossings: the caller traces it. */
 static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_ray_setup *setup,
                                   char **json, sr_error *err)
 {
@@ -232,11 +234,18 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     if (st != SR_OK)
         return st;
     sr_ray_result res;
-    sr_table_ray(table, setup->position, setup->direction, &res);
+    int answered = sr_table_ray(table, setup->position, setup->direction, &res) == 0;
     sr_table_info info;
     sr_table_get_info(table, &info);
     sr_table_release(tables, table);
+    if (!answered)
+        return SR_OK;
     sr_trace_mode mode = {.mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes};
+    sr_disk_report disk;
+    if (scene->disk.kind != SR_DISK_NONE) {
+        disk_report(scene, setup, &res, &disk);
+        mode.disk = &disk;
+    }
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
     return *json ? SR_OK : sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the trace JSON");
 }
@@ -271,9 +280,14 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
 
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN};
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
-        if (max_states == 0)
-            return table_pixel_json(scene, tables, &setup, json, err);
-        mode.mode_reason = "states need a traced ray: this pixel was traced directly";
+        if (max_states == 0) {
+            st = table_pixel_json(scene, tables, &setup, json, err);
+            if (st != SR_OK || *json)
+                return st;
+            mode.mode_reason = "the table does not cover this pixel's disk crossings: it was traced directly";
+        } else {
+            mode.mode_reason = "states need a traced ray: this pixel was traced directly";
+        }
     }
 
     sr_ray_result res;

@@ -45,14 +45,22 @@ static double first_psi(const double e1[3], const double e2[3])
 }
 
 typedef struct {
-    long rays, crossings, fates_checked;
+    long rays, crossings, fates_checked, traced;
     double worst_r, worst_g; /* in the bar's unit, relative */
     long fate_mismatch, count_mismatch;
 } tally;
 
-/* Every n x n-th pixel of the scene traced direct and compared with exact. */
+/* Every n x n-th pixel of the scene answered as its mode does (direct:
+ * traced; table: looked up in the observer's table, traced only where the
+ * table says it cannot answer) and compared with exact. */
 static void compare_with_exact(const sr_scene *s, int n, tally *t)
 {
+    sr_table *table = NULL;
+    if (s->mode == SR_MODE_TABLE) {
+        sr_table_spec spec;
+        sr_table_spec_from_scene(s, &spec);
+        CHECK(sr_table_build(&spec, 2, &table, NULL) == SR_OK);
+    }
     sr_camera cam;
     CHECK(sr_camera_from_scene(s, &cam, NULL) == SR_OK);
     sr_ray_setup su;
@@ -67,7 +75,10 @@ static void compare_with_exact(const sr_scene *s, int n, tally *t)
             sr_camera_direction(&cam, (b + 0.5) * cam.width / n, (a + 0.5) * cam.height / n, d);
             memcpy(su.direction, d, sizeof d);
             sr_ray_result res;
-            CHECK(sr_trace_ray(&s->integrator, &su, &res, NULL, NULL, NULL) == SR_OK);
+            if (!table || sr_table_ray(table, su.position, su.direction, &res) != 0) {
+                CHECK(sr_trace_ray(&s->integrator, &su, &res, NULL, NULL, NULL) == SR_OK);
+                t->traced += table != NULL;
+            }
             t->rays++;
             if (fabs(res.delta) < 1e-6 || res.status == SR_RAY_UNDECIDED)
                 continue; /* the knife edge */
@@ -91,7 +102,7 @@ static void compare_with_exact(const sr_scene *s, int n, tally *t)
                     fprintf(stderr, "  exact only: psi %.17g r %.17g (delta %.3g status %d swept %.17g r_min %g)\n", psi[k], rr[k], res.delta, res.status, res.swept, res.r_min);
                 }
             for (int k = shared; k < res.n_crossings; k++)
-                if (!(res.crossing[k].r > s->disk.outer)) {
+                if (!(res.crossing[k].r > s->disk.outer) && !isnan(res.crossing[k].r)) { /* NaN: the table knows no radius, far from the disk */
                     t->count_mismatch++;
                     fprintf(stderr, "  traced only: psi %.17g r %.17g (delta %.3g status %d swept %.17g)\n", res.crossing[k].psi, res.crossing[k].r, res.delta, res.status, res.swept);
                 }
@@ -100,10 +111,22 @@ static void compare_with_exact(const sr_scene *s, int n, tally *t)
             sr_disk_report_ray(s, e1, d, &res, &rep);
             const double unit = bar_unit(res.delta);
             for (int k = 0; k < m; k++) {
+                if (isnan(res.crossing[k].r)) { /* the table keeps no radius here: it must be far from the annulus */
+                    if (rr[k] > s->disk.inner / 1.2 && rr[k] < s->disk.outer * 1.2)
+                        t->fate_mismatch++;
+                    CHECK_NEAR(res.crossing[k].psi, psi[k], 1e-9);
+                    continue;
+                }
                 t->crossings++;
-                double rel = fabs(res.crossing[k].r - rr[k]) / rr[k] / unit;
-                if (rel > t->worst_r)
+                /* the bar is on the disk's hits: radii near the annulus (far out, a
+                 * table's radius only needs to say it is far) */
+                int near_disk = rr[k] > s->disk.inner / 2 && rr[k] < s->disk.outer * 2;
+                double rel = near_disk || !table ? fabs(res.crossing[k].r - rr[k]) / rr[k] / unit : 0;
+                if (rel > t->worst_r) {
                     t->worst_r = rel;
+                    if (getenv("DISK_DEBUG") && rel > 1e-7)
+                        fprintf(stderr, "    worst: psi %.6f r %.10f exact %.10f delta %.3g b %.6f status %d\n", psi[k], res.crossing[k].r, rr[k], res.delta, res.b, res.status);
+                }
                 CHECK_NEAR(res.crossing[k].psi, psi[k], 1e-9);
                 /* the fate (inside the annulus or not), away from the edges */
                 const double edge = 1e-6 * unit;
@@ -123,6 +146,7 @@ static void compare_with_exact(const sr_scene *s, int n, tally *t)
                 }
             }
         }
+    sr_table_free(table);
 }
 
 /* The issue's bar: radii and shifts within 1e-7 (relative, in the bar's
@@ -274,7 +298,12 @@ TEST(the_far_side_of_the_disk_shows_above_the_shadow)
             continue;
         const sr_disk_crossing *h = &rep.crossing[rep.hit];
         /* the eye sits at phi = 0: the far side is phi = 180 degrees */
-        if (h->order == 0 && fabs(h->phi - PI) < 0.1)
+        double d[3];
+        sr_camera_direction(&cam, PW / 2.0, y, d);
+        double dn = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), e1[3];
+        for (int k = 0; k < 3; k++)
+            d[k] /= dn, e1[k] = cam.position[k] / s.observer.r;
+        if (h->order == 0 && fabs(sr_disk_crossing_phi(e1, d, h->psi) - PI) < 0.1)
             far_side++;
     }
     printf("  shadow top at y = %.1f; %d of the 14 pixels above it show the far side\n", top, far_side);
@@ -318,10 +347,30 @@ TEST(an_order_1_ring_of_disk_light_lies_just_outside_the_shadow_where_the_near_s
     CHECK(seen >= angles / 2);
 }
 
+TEST(table_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_every_inclination)
+{
+    const double eyes[][2] = {{2, 120}, {6, 110}, {20, 70}, {1000, 2.2}};
+    const double inclinations[] = {0, 30, 60, 80, 89};
+    for (size_t e = 0; e < sizeof eyes / sizeof eyes[0]; e++)
+        for (size_t i = 0; i < sizeof inclinations / sizeof inclinations[0]; i++) {
+            sr_scene s;
+            disk_scene(&s, eyes[e][0], inclinations[i], eyes[e][1], 64, 64);
+            s.mode = SR_MODE_TABLE;
+            tally t = {0};
+            compare_with_exact(&s, 40, &t);
+            printf("  table, r0 %6g theta %2g: %ld rays (%ld traced), %ld crossings, worst r %.2g g %.2g (bar units), "
+                   "%ld count and %ld fate mismatches of %ld\n",
+                   eyes[e][0], inclinations[i], t.rays, t.traced, t.crossings, t.worst_r, t.worst_g, t.count_mismatch,
+                   t.fate_mismatch, t.fates_checked);
+            meets_the_bar(&t);
+        }
+}
+
 int main(void)
 {
     RUN(direct_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_every_inclination);
     RUN(the_global_frame_finds_the_same_crossings_by_the_sign_of_z);
+    RUN(table_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_every_inclination);
     RUN(the_approaching_left_side_is_brighter_and_bluer_than_the_receding_right);
     RUN(the_far_side_of_the_disk_shows_above_the_shadow);
     RUN(an_order_1_ring_of_disk_light_lies_just_outside_the_shadow_where_the_near_side_leaves_it_open);

@@ -202,6 +202,13 @@ typedef struct {
 /* A ray records at most this many crossings (enough for images of order 8). */
 #define SR_MAX_CROSSINGS 16
 
+/* The in-plane angle, in (0, pi], at which a ray in the plane of e1 (the
+ * eye's unit position) and e2 (the unit direction across e1 its ray turns
+ * toward) first meets z = 0, from their z parts; later crossings follow
+ * every pi. NaN when the orbit plane is z = 0 itself. The one rule the
+ * tracer and the table share. */
+double sr_plane_first_crossing(double e1z, double e2z);
+
 typedef struct {
     sr_ray_status status;
     sr_ray_reason reason;
@@ -443,7 +450,6 @@ double sr_disk_redshift(double rg, double r, double r_obs, double lz);
 /* One crossing of the plane z = 0 as the scene's disk sees it. */
 typedef struct {
     double psi, r;  /* the in-plane angle swept from the eye (rad) and the radius */
-    double phi;     /* the crossing point's azimuth in the hole's axes, [0, 2 pi) */
     double g;       /* nu_obs / nu_emit there (inside the annulus; NaN outside) */
     int inside;     /* disk.inner <= r <= disk.outer */
     int order;      /* floor(psi / pi), the sky's definition */
@@ -460,6 +466,9 @@ typedef struct {
  * direction d, whose result res holds its crossings and impact parameter. */
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
                         sr_disk_report *out);
+/* The azimuth in [0, 2 pi), in the hole's axes, of the point at in-plane
+ * angle psi on the ray from the eye (unit position e1) along unit direction d. */
+double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi);
 
 /* ---------------------------------------------------------------- camera */
 
@@ -619,6 +628,10 @@ typedef struct {
     double rg, observer_r, sky_radius;
     sr_integration integrator; /* frame must be planar */
     double tolerance;          /* table_tolerance (rad, in the unit above) */
+    /* A disk's crossings (disk 0: none): where rays cross z = 0 near the
+     * annulus [disk_inner, disk_outer], on both sides of the shadow's edge. */
+    int disk;
+    double disk_inner, disk_outer;
 } sr_table_spec;
 
 void sr_table_spec_from_scene(const sr_scene *scene, sr_table_spec *spec);
@@ -637,6 +650,12 @@ typedef struct {
     long rays;        /* rays traced to build it: nodes + mid-point checks */
     long steps;       /* their steps */
     size_t bytes;     /* memory it holds */
+    /* With a disk (spec.disk): the largest measured error of a crossing's
+     * radius (relative, in the bar's unit max(1, 1e-5/|delta|)), the nodes
+     * on the capture side of the edge, and the patches of v(beta, psi). */
+    double disk_error;
+    long capture_nodes;
+    long patches;
 } sr_table_info;
 
 /* Builds a table (threads: as sr_render_control). rg = 0 gives an empty
@@ -649,10 +668,12 @@ const sr_table_spec *sr_table_get_spec(const sr_table *t);
 
 /* The ray from position (|position| = the table's observer_r) along
  * direction, as the table answers it: status, reason, sky, swept, b, delta
- * filled; steps and evaluations 0 (nothing traced); h_max, h_final, r_min NaN.
+ * filled; steps and evaluations 0 (nothing traced); h_max, h_final, r_min NaN;
+ * with a disk (spec.disk), the crossings too (a radius NaN where the table
+ * keeps none: the ray is nowhere near the annulus there). Returns 0, or -1
+ * when the table cannot answer this ray's crossings (trace it instead).
  * Never allocates. */
-void sr_table_ray(const sr_table *t, const double position[3], const double direction[3],
-                  sr_ray_result *out);
+int sr_table_ray(const sr_table *t, const double position[3], const double direction[3], sr_ray_result *out);
 
 /* A cache of tables: thread-safe (one mutex), bounded (tables it holds take
  * at most max_bytes; the least recently used go first), keyed by the whole

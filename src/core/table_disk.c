@@ -1,0 +1,419 @@
+/* table_disk.c — the disk in the deflection table: each traced ray's
+ * v(psi) = b / r cell by cell (from its own states, then the orbit equation
+ * continued a little past its end so that neighbours can be interpolated),
+ * and per interval and cell a patch of v over (u, psi) through the stencil's
+ * nodes, kept only where the rays between the nodes come near the annulus;
+ * the error of those patches measured against each interval's check ray
+ * (docs/table.md, "The disk"). Owns the curves' memory (the builder's arena)
+ * and appends the patches to the table. Must not: know pixels, colours or
+ * the cache; trace rays (table_build.c does).
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "table_build.h"
+
+static const double PI = 3.14159265358979323846;
+
+/* The band of v / b = 1 / r a cell must reach to get a patch: the annulus
+ * widened by this factor each way (the rays between two nodes lie between
+ * theirs only roughly). The check compares within a narrower one. */
+#define BAND_MARGIN 1.5
+#define CHECK_MARGIN 1.2
+/* The error of a cell the check ray finds near the annulus but the patches
+ * skipped: large, so the interval is halved. */
+#define MISSED 1e3
+/* The orbit equation continued past a ray's end: escaped rays until psi is
+ * CONTINUE_TURNS half turns on (or u falls to -CONTINUE_U_NEG / rg, where
+ * the equation turns stiff for small b), captured ones until u = CONTINUE_U_POS / rg. */
+#define CONTINUE_TURNS 2
+#define CONTINUE_U_NEG 0.5
+#define CONTINUE_U_POS 2.0
+#define CONTINUE_MAX_STEPS 200000
+/* Local interpolation in the states: degree 5 through the 6 nearest. */
+#define LOCAL 6
+
+struct disk_curve {
+    disk_curve *next; /* the arena's list */
+    double b;
+    double end;  /* psi where the ray ends: escaped, its swept angle; captured, where it reaches r = 1.5 rg */
+    double real; /* up to here the curve is the ray's own states; beyond, the orbit equation continued */
+    int n;       /* cells [0, n) are covered */
+    double (*poly)[DISK_DEG];
+};
+
+void disk_arena_free(curve_arena *a)
+{
+    while (a->head) {
+        disk_curve *c = a->head;
+        a->head = c->next;
+        free(c->poly);
+        free(c);
+    }
+}
+
+double disk_curve_end(const disk_curve *c)
+{
+    return c ? c->end : 0.0;
+}
+
+/* A growing list of (psi, v). */
+typedef struct {
+    double *psi, *v;
+    long n, cap;
+} samples;
+
+static int push(samples *s, double psi, double v)
+{
+    if (s->n == s->cap) {
+        long cap = s->cap ? 2 * s->cap : 1024;
+        double *p = realloc(s->psi, (size_t)cap * sizeof *p);
+        if (!p)
+            return 0;
+        s->psi = p;
+        double *q = realloc(s->v, (size_t)cap * sizeof *q);
+        if (!q)
+            return 0;
+        s->v = q;
+        s->cap = cap;
+    }
+    s->psi[s->n] = psi;
+    s->v[s->n] = v;
+    s->n++;
+    return 1;
+}
+
+/* Lagrange through the LOCAL samples around index k (psi[k] <= x), and its
+ * derivative in *dv (NULL: not wanted). */
+static double local_value(const samples *s, long k, double x, double *dv)
+{
+    long a = k - LOCAL / 2 + 1;
+    if (a > s->n - LOCAL)
+        a = s->n - LOCAL;
+    if (a < 0)
+        a = 0;
+    long z = a + LOCAL < s->n ? a + LOCAL : s->n;
+    double v = 0, d = 0;
+    for (long i = a; i < z; i++) {
+        double li = 1, dli = 0;
+        for (long j = a; j < z; j++) {
+            if (j == i)
+                continue;
+            double w = 1.0 / (s->psi[i] - s->psi[j]);
+            dli = dli * (x - s->psi[j]) * w + li * w;
+            li *= (x - s->psi[j]) * w;
+        }
+        v += li * s->v[i];
+        d += dli * s->v[i];
+    }
+    if (dv)
+        *dv = d;
+    return v;
+}
+
+/* The Taylor coefficients a[0..TAYLOR] of the orbit v'' = -v + k v^2
+ * (k = (3/2) rg / b, v = b u) at a point where v and v' are given:
+ * (n + 1)(n + 2) a[n + 2] = -a[n] + k sum_i a[i] a[n - i]. */
+#define TAYLOR 16
+static void taylor(double k, double v, double dv, double a[TAYLOR + 1])
+{
+    a[0] = v;
+    a[1] = dv;
+    for (int n = 0; n + 2 <= TAYLOR; n++) {
+        double conv = 0;
+        for (int i = 0; i <= n; i++)
+            conv += a[i] * a[n - i];
+        a[n + 2] = (-a[n] + k * conv) / ((n + 1.0) * (n + 2.0));
+    }
+}
+
+static double taylor_at(const double a[TAYLOR + 1], double h, double *dv)
+{
+    double v = a[TAYLOR], d = TAYLOR * a[TAYLOR];
+    for (int n = TAYLOR - 1; n >= 0; n--) {
+        v = v * h + a[n];
+        if (n >= 1)
+            d = d * h + n * a[n];
+    }
+    *dv = d;
+    return v;
+}
+
+/* Continues the orbit from the last sample until psi_stop, or until u
+ * leaves [u_lo, u_hi] (1 / length), by its Taylor series (the equation is a
+ * polynomial: the series is cheap and as exact as the step allows), pushing
+ * samples a SUBSTEPS-th of a step apart for the local interpolation. */
+#define SUBSTEPS 8
+static void continue_orbit(samples *s, double b, double rg, double psi_stop, double u_lo, double u_hi)
+{
+    long last = s->n - 1;
+    double psi = s->psi[last], v = s->v[last];
+    double dv = 0; /* v' at the last sample: the local interpolant's, or the ray's invariant */
+    if (s->n >= LOCAL)
+        local_value(s, last, psi, &dv);
+    else if (s->n >= 2)
+        dv = (s->v[last] - s->v[last - 1]) / (s->psi[last] - s->psi[last - 1]);
+    double w2 = 1.0 - v * v + rg / b * v * v * v; /* (v')^2 */
+    if (w2 > 1e-4) /* away from a turning point the invariant is the sharper */
+        dv = copysign(sqrt(w2), dv);
+    const double k = 1.5 * rg / b;
+    for (long step = 0; step < CONTINUE_MAX_STEPS && psi < psi_stop; step++) {
+        double a[TAYLOR + 1];
+        taylor(k, v, dv, a);
+        /* the step whose last term is below rounding */
+        double scale = fabs(a[0]) + fabs(a[1]) + 1e-300, h = DISK_H / 2;
+        if (a[TAYLOR] != 0)
+            h = fmin(h, 0.5 * pow(1e-16 * scale / fabs(a[TAYLOR]), 1.0 / TAYLOR));
+        for (int j = 1; j <= SUBSTEPS; j++) {
+            double dd, vv = taylor_at(a, h * j / SUBSTEPS, &dd), u = vv / b;
+            if (!(u >= u_lo && u <= u_hi) || !push(s, psi + h * j / SUBSTEPS, vv))
+                return;
+            if (j == SUBSTEPS)
+                v = vv, dv = dd;
+        }
+        psi += h;
+    }
+}
+
+/* Chebyshev points of the first kind on [0, 1]. */
+static void cheb_points(double t[DISK_DEG])
+{
+    for (int m = 0; m < DISK_DEG; m++)
+        t[m] = 0.5 * (1.0 - cos(PI * (m + 0.5) / DISK_DEG));
+}
+
+disk_curve *disk_curve_new(const builder *bd, const node *nd, const sr_ray_result *res, const double *psi,
+                           const double *r, long n)
+{
+    const double b = nd->b, rg = bd->rg;
+    if (!(b > 0) || n < 1)
+        return NULL;
+    samples s = {0};
+    int ok = 1;
+    if (!(psi[0] <= 0))
+        ok = push(&s, 0.0, b / bd->r0);
+    long cross = -1; /* the last state at or above the photon sphere, before the ray fell below it */
+    for (long k = 0; k < n && ok; k++) {
+        if (s.n > 0 && !(psi[k] > s.psi[s.n - 1]))
+            continue;
+        ok = push(&s, psi[k], b / r[k]);
+        if (r[k] >= SR_PHOTON_SPHERE * rg)
+            cross = s.n - 1;
+    }
+    disk_curve *c = ok ? calloc(1, sizeof *c) : NULL;
+    if (!c) {
+        free(s.psi);
+        free(s.v);
+        return NULL;
+    }
+    c->b = b;
+    c->real = s.psi[s.n - 1];
+    if (res->status == SR_RAY_ESCAPED) {
+        c->end = res->swept;
+    } else if (res->status == SR_RAY_CAPTURED && cross >= 0 && cross + 1 < s.n) {
+        /* where v / b crosses 1 / 1.5 rg, linearly between the two states */
+        double v0 = s.v[cross], v1 = s.v[cross + 1], vc = b / (SR_PHOTON_SPHERE * rg);
+        c->end = s.psi[cross] + (s.psi[cross + 1] - s.psi[cross]) * (vc - v0) / (v1 - v0);
+    } else {
+        c->end = c->real;
+    }
+    if (res->status == SR_RAY_ESCAPED)
+        continue_orbit(&s, b, rg, fmax(c->end, c->real) + CONTINUE_TURNS * PI, -CONTINUE_U_NEG / rg, INFINITY);
+    else if (res->status == SR_RAY_CAPTURED)
+        continue_orbit(&s, b, rg, INFINITY, -INFINITY, CONTINUE_U_POS / rg);
+    /* the cells the samples cover, each a degree-7 polynomial in t through
+     * Chebyshev points valued by local interpolation in the samples */
+    const double data_end = s.psi[s.n - 1];
+    int cells = 0;
+    for (;; cells++) {
+        double lo, hi;
+        disk_cell_bounds(cells, &lo, &hi);
+        if (hi > data_end)
+            break;
+    }
+    c->poly = cells > 0 ? malloc((size_t)cells * sizeof *c->poly) : NULL;
+    if (cells > 0 && !c->poly)
+        cells = 0;
+    double tm[DISK_DEG];
+    cheb_points(tm);
+    long k = 0;
+    for (int cell = 0; cell < cells; cell++) {
+        double lo, hi, y[DISK_DEG];
+        disk_cell_bounds(cell, &lo, &hi);
+        for (int m = 0; m < DISK_DEG; m++) {
+            double x = lo + tm[m] * (hi - lo);
+            while (k + 1 < s.n && s.psi[k + 1] <= x)
+                k++;
+            y[m] = local_value(&s, k, x, NULL);
+        }
+        fit_polynomial(tm, y, DISK_DEG, c->poly[cell]);
+    }
+    c->n = cells;
+    free(s.psi);
+    free(s.v);
+#pragma omp critical(disk_arena)
+    {
+        c->next = bd->arena->head;
+        bd->arena->head = c;
+    }
+    return c;
+}
+
+static double curve_value(const disk_curve *c, int cell, double t)
+{
+    const double *p = c->poly[cell];
+    double q = p[DISK_DEG - 1];
+    for (int j = DISK_DEG - 2; j >= 0; j--)
+        q = q * t + p[j];
+    return q;
+}
+
+/* ------------------------------------------------------------ the cells */
+
+typedef enum { CELL_OUT, CELL_TRACE, CELL_PATCH } cell_kind;
+
+static int covers(const node *n, void *ctx)
+{
+    return n->curve && n->curve->n > *(const int *)ctx;
+}
+
+/* Cell c of interval i: nothing of the disk there, a patch (into *patch),
+ * or not answerable (some ray between the nodes may be near the annulus
+ * there, but the nodes' curves do not cover the cell). */
+static cell_kind decide_cell(const builder *b, const node *nd, long lo, long hi, long i, const node *mid, int c,
+                             disk_patch *patch)
+{
+    const node *rays[3] = {&nd[i], &nd[i + 1], mid};
+    double clo, chi;
+    disk_cell_bounds(c, &clo, &chi);
+    int valid = 0, with_data = 0;
+    for (int k = 0; k < 3; k++)
+        if (rays[k]->curve && clo < rays[k]->curve->end)
+            valid = 1;
+    if (!valid)
+        return CELL_OUT; /* every ray has ended by then */
+    /* near the annulus: the spread of 1/r across the three rays meets the band */
+    const double band_lo = 1.0 / (b->disk_outer * BAND_MARGIN), band_hi = BAND_MARGIN / b->disk_inner;
+    int near = 0;
+    for (int s = 0; s <= DISK_DEG && !near; s++) {
+        double t = (double)s / DISK_DEG, ulo = INFINITY, uhi = -INFINITY;
+        for (int k = 0; k < 3; k++) {
+            const disk_curve *cv = rays[k]->curve;
+            if (!cv || cv->n <= c)
+                continue;
+            double u = curve_value(cv, c, t) / cv->b;
+            ulo = fmin(ulo, u);
+            uhi = fmax(uhi, u);
+            with_data = 1;
+        }
+        near = ulo <= band_hi && uhi >= band_lo;
+    }
+    if (!with_data)
+        return CELL_TRACE;
+    if (!near)
+        return CELL_OUT;
+    long idx[STENCIL];
+    int m = pick_stencil(nd, lo, hi, i, idx, covers, &c);
+    if (m < DISK_DEG)
+        return CELL_TRACE;
+    const double u0 = nd[i].u, inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
+    double x[STENCIL], y[STENCIL], a[STENCIL];
+    for (int k = 0; k < m; k++)
+        x[k] = (nd[idx[k]].u - u0) * inv_w;
+    for (int p = 0; p < DISK_DEG; p++) {
+        for (int k = 0; k < m; k++)
+            y[k] = nd[idx[k]].curve->poly[c][p];
+        fit_polynomial(x, y, m, a);
+        for (int k = 0; k < DISK_DEG; k++)
+            patch->c[k][p] = a[k];
+    }
+    return CELL_PATCH;
+}
+
+/* The cells interval i may need: as far as its rays' curves reach. */
+static int interval_cells(const node *nd, long i, const node *mid)
+{
+    int n = 0;
+    const node *rays[3] = {&nd[i], &nd[i + 1], mid};
+    for (int k = 0; k < 3; k++)
+        if (rays[k]->curve && rays[k]->curve->n > n)
+            n = rays[k]->curve->n;
+    return n;
+}
+
+double disk_interval_error(const builder *b, const node *nd, long lo, long hi, long i, const node *mid)
+{
+    const disk_curve *mc = mid->curve;
+    if (!mc)
+        return -1;
+    const double X = (mid->u - nd[i].u) / (nd[i + 1].u - nd[i].u), unit = bar_weight(mid->delta);
+    const double check_lo = 1.0 / (b->disk_outer * CHECK_MARGIN), check_hi = CHECK_MARGIN / b->disk_inner;
+    double err = -1;
+    int n = interval_cells(nd, i, mid);
+    for (int c = 0; c < n && c < mc->n; c++) {
+        disk_patch p;
+        cell_kind kind = decide_cell(b, nd, lo, hi, i, mid, c, &p);
+        double clo, chi;
+        disk_cell_bounds(c, &clo, &chi);
+        for (int s = 0; s < DISK_DEG; s++) {
+            double t = (s + 0.5) / DISK_DEG, psi = clo + t * (chi - clo);
+            if (psi >= mc->end || psi > mc->real)
+                break;
+            double v = curve_value(mc, c, t), u = v / mc->b;
+            if (!(u >= check_lo && u <= check_hi))
+                continue;
+            /* a cell the check ray finds near the annulus must be answered */
+            double e = kind == CELL_PATCH ? fabs(disk_patch_eval(&p, X, t) - v) / fabs(v)
+                       : kind == CELL_OUT   ? MISSED
+                                            : 0; /* traced: as good as the tracer */
+            e = e / unit / DISK_TOLERANCE_SCALE;
+            if (e > err)
+                err = e;
+        }
+    }
+    return err;
+}
+
+sr_status disk_interval_finish(const builder *b, const node *nd, long lo, long hi, long i, const node *mid,
+                               sr_table *t, disk_span *span)
+{
+    int n = interval_cells(nd, i, mid);
+    int32_t *slots = n > 0 ? malloc((size_t)n * sizeof *slots) : NULL;
+    if (n > 0 && !slots)
+        return SR_ENOMEM;
+    int used = 0;
+    for (int c = 0; c < n; c++) {
+        disk_patch p;
+        cell_kind kind = decide_cell(b, nd, lo, hi, i, mid, c, &p);
+        slots[c] = kind == CELL_OUT ? DISK_OUT : DISK_TRACE;
+        if (kind == CELL_PATCH) {
+            if (t->n_patches % 256 == 0) {
+                disk_patch *np = realloc(t->patch, (size_t)(t->n_patches + 256) * sizeof *np);
+                if (!np) {
+                    free(slots);
+                    return SR_ENOMEM;
+                }
+                t->patch = np;
+            }
+            t->patch[t->n_patches] = p;
+            slots[c] = (int32_t)t->n_patches++;
+        }
+        if (kind != CELL_OUT)
+            used = c + 1;
+    }
+    if (used > 0) {
+        int32_t *ns = realloc(t->disk_slot, (size_t)(t->n_slots + used) * sizeof *ns);
+        if (!ns) {
+            free(slots);
+            return SR_ENOMEM;
+        }
+        t->disk_slot = ns;
+        memcpy(t->disk_slot + t->n_slots, slots, (size_t)used * sizeof *slots);
+    }
+    *span = (disk_span){(int32_t)t->n_slots, used};
+    t->n_slots += used;
+    t->info.patches = t->n_patches;
+    free(slots);
+    return SR_OK;
+}
