@@ -119,12 +119,13 @@ double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi)
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
                         sr_disk_report *out)
 {
+    out->n = res->n_crossings;
+    out->hit = -1;
+    if (out->n == 0)
+        return;
     /* L_z / E of the photon travelling from the disk to the eye: minus the
      * traced ray's, b (e1 x e2)_z = (r0 / sqrt(1 - rg / r0)) (e1 x d)_z */
     const double r0 = s->observer.r, lz = -r0 / sqrt(1.0 - s->rg / r0) * (e1[0] * d[1] - e1[1] * d[0]);
-    (void)res->b;
-    out->n = res->n_crossings;
-    out->hit = -1;
     for (int k = 0; k < out->n; k++) {
         sr_disk_crossing *c = &out->crossing[k];
         c->psi = res->crossing[k].psi;

@@ -92,6 +92,7 @@ typedef struct {
     double parent_err; /* the error measured on the interval this one halves; <0: none */
     double err;        /* measured at mid, in the bar's unit; <0: not verified */
     interval fit;
+    disk_error_memo disk_memo; /* the disk's last measurement (copied with the interval) */
 } work_interval;
 
 /* Records a ray's states for the disk's curve: (psi, r) in growing arrays. */
@@ -310,7 +311,7 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
         w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
     }
     if (b->disk) {
-        double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &w->mid);
+        double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &w->mid, &w->disk_memo);
         if (e > w->err)
             w->err = e;
     }
@@ -399,7 +400,8 @@ static sr_status finish_table(const builder *b, const node *nd, long n, const lo
             if (wi[i].err > err && b->side == SIDE_ESCAPE)
                 err = wi[i].err;
             if (b->disk && wi[i].has_mid) {
-                double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &wi[i].mid);
+                disk_error_memo memo = wi[i].disk_memo; /* the last round's: nothing changed since */
+                double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &wi[i].mid, &memo);
                 if (e > disk_err)
                     disk_err = e;
             }

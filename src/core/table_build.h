@@ -65,9 +65,20 @@ disk_curve *disk_curve_new(const builder *b, const node *nd, const sr_ray_result
 void disk_arena_free(curve_arena *a);
 /* Where the curve's ray ends (its swept angle, or where it fell below the photon sphere); 0 for NULL. */
 double disk_curve_end(const disk_curve *c);
+/* The last error an interval measured and what it depended on (its cells'
+ * kinds and stencils, its check ray): a refinement round that changed
+ * none of it need not measure again. */
+typedef struct {
+    int valid;
+    uint64_t key;
+    double err;
+} disk_error_memo;
+
 /* The disk's error on interval i of the run [lo, hi] (nodes i and i + 1,
- * check ray mid), in the table tolerance's unit; -1 if nothing was checked. */
-double disk_interval_error(const builder *b, const node *nd, long lo, long hi, long i, const node *mid);
+ * check ray mid), in the table tolerance's unit; -1 if nothing was checked.
+ * memo (NULL: none) remembers it across rounds. */
+double disk_interval_error(const builder *b, const node *nd, long lo, long hi, long i, const node *mid,
+                           disk_error_memo *memo);
 /* The final cells and patches of interval i into t (its span into *span). */
 sr_status disk_interval_finish(const builder *b, const node *nd, long lo, long hi, long i, const node *mid,
                                sr_table *t, disk_span *span);

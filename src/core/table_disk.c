@@ -9,6 +9,8 @@
  * the cache; trace rays (table_build.c does).
  */
 #include <math.h>
+#include <pthread.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -21,6 +23,9 @@ static const double PI = 3.14159265358979323846;
  * theirs only roughly). The check compares within a narrower one. */
 #define BAND_MARGIN 1.5
 #define CHECK_MARGIN 1.2
+/* A patch's span of 1/r (its three rays') is widened by this share of
+ * itself: the lookup skips a patch whose span misses the annulus. */
+#define PATCH_SPAN_PAD 0.25
 /* The error of a cell the check ray finds near the annulus but the patches
  * skipped: large, so the interval is halved. */
 #define MISSED 1e3
@@ -41,6 +46,7 @@ struct disk_curve {
     double real; /* up to here the curve is the ray's own states; beyond, the orbit equation continued */
     int n;       /* cells [0, n) are covered */
     double (*poly)[DISK_DEG];
+    double (*urange)[2]; /* per cell, the least and greatest 1/r sampled on it */
 };
 
 void disk_arena_free(curve_arena *a)
@@ -49,6 +55,7 @@ void disk_arena_free(curve_arena *a)
         disk_curve *c = a->head;
         a->head = c->next;
         free(c->poly);
+        free(c->urange);
         free(c);
     }
 }
@@ -84,15 +91,20 @@ static int push(samples *s, double psi, double v)
     return 1;
 }
 
-/* Lagrange through the LOCAL samples around index k (psi[k] <= x), and its
- * derivative in *dv (NULL: not wanted). */
-static double local_value(const samples *s, long k, double x, double *dv)
+/* The first of the LOCAL samples around index k (psi[k] <= x). */
+static long local_window(const samples *s, long k)
 {
     long a = k - LOCAL / 2 + 1;
     if (a > s->n - LOCAL)
         a = s->n - LOCAL;
-    if (a < 0)
-        a = 0;
+    return a < 0 ? 0 : a;
+}
+
+/* Lagrange through the LOCAL samples around index k (psi[k] <= x), and its
+ * derivative in *dv (NULL: not wanted). */
+static double local_value(const samples *s, long k, double x, double *dv)
+{
+    long a = local_window(s, k);
     long z = a + LOCAL < s->n ? a + LOCAL : s->n;
     double v = 0, d = 0;
     for (long i = a; i < z; i++) {
@@ -176,11 +188,56 @@ static void continue_orbit(samples *s, double b, double rg, double psi_stop, dou
     }
 }
 
-/* Chebyshev points of the first kind on [0, 1]. */
-static void cheb_points(double t[DISK_DEG])
+/* The barycentric form of the same interpolant (one window's weights,
+ * worked out once for the many points a window serves). */
+typedef struct {
+    long a, z;
+    double w[LOCAL];
+} window;
+
+static void window_at(const samples *s, long a, window *win)
+{
+    win->a = a;
+    win->z = a + LOCAL < s->n ? a + LOCAL : s->n;
+    for (long i = a; i < win->z; i++) {
+        double p = 1;
+        for (long j = a; j < win->z; j++)
+            if (j != i)
+                p *= s->psi[i] - s->psi[j];
+        win->w[i - a] = 1.0 / p;
+    }
+}
+
+static double window_value(const samples *s, const window *win, double x)
+{
+    double num = 0, den = 0;
+    for (long i = win->a; i < win->z; i++) {
+        double dx = x - s->psi[i];
+        if (dx == 0)
+            return s->v[i];
+        double q = win->w[i - win->a] / dx;
+        num += q * s->v[i];
+        den += q;
+    }
+    return num / den;
+}
+
+/* Chebyshev points of the first kind on [0, 1], and the matrix that turns
+ * values there into monomial coefficients in t (the same for every cell). */
+static double CHEB_T[DISK_DEG], CHEB_FIT[DISK_DEG][DISK_DEG];
+static pthread_once_t cheb_once = PTHREAD_ONCE_INIT;
+
+static void cheb_init(void)
 {
     for (int m = 0; m < DISK_DEG; m++)
-        t[m] = 0.5 * (1.0 - cos(PI * (m + 0.5) / DISK_DEG));
+        CHEB_T[m] = 0.5 * (1.0 - cos(PI * (m + 0.5) / DISK_DEG));
+    for (int m = 0; m < DISK_DEG; m++) {
+        double e[DISK_DEG] = {0}, col[DISK_DEG];
+        e[m] = 1;
+        fit_polynomial(CHEB_T, e, DISK_DEG, col);
+        for (int p = 0; p < DISK_DEG; p++)
+            CHEB_FIT[p][m] = col[p];
+    }
 }
 
 disk_curve *disk_curve_new(const builder *bd, const node *nd, const sr_ray_result *res, const double *psi,
@@ -233,21 +290,40 @@ disk_curve *disk_curve_new(const builder *bd, const node *nd, const sr_ray_resul
             break;
     }
     c->poly = cells > 0 ? malloc((size_t)cells * sizeof *c->poly) : NULL;
-    if (cells > 0 && !c->poly)
+    c->urange = cells > 0 ? malloc((size_t)cells * sizeof *c->urange) : NULL;
+    if (cells > 0 && (!c->poly || !c->urange))
         cells = 0;
-    double tm[DISK_DEG];
-    cheb_points(tm);
+    pthread_once(&cheb_once, cheb_init);
     long k = 0;
+    window win = {.a = -1};
     for (int cell = 0; cell < cells; cell++) {
         double lo, hi, y[DISK_DEG];
         disk_cell_bounds(cell, &lo, &hi);
         for (int m = 0; m < DISK_DEG; m++) {
-            double x = lo + tm[m] * (hi - lo);
+            double x = lo + CHEB_T[m] * (hi - lo);
             while (k + 1 < s.n && s.psi[k + 1] <= x)
                 k++;
-            y[m] = local_value(&s, k, x, NULL);
+            long a = local_window(&s, k);
+            if (a != win.a)
+                window_at(&s, a, &win);
+            y[m] = window_value(&s, &win, x);
         }
-        fit_polynomial(tm, y, DISK_DEG, c->poly[cell]);
+        for (int p = 0; p < DISK_DEG; p++) {
+            double acc = 0;
+            for (int m = 0; m < DISK_DEG; m++)
+                acc += CHEB_FIT[p][m] * y[m];
+            c->poly[cell][p] = acc;
+        }
+        c->urange[cell][0] = INFINITY;
+        c->urange[cell][1] = -INFINITY;
+        for (int q = 0; q <= DISK_DEG; q++) {
+            const double *p = c->poly[cell], t = (double)q / DISK_DEG;
+            double v = p[DISK_DEG - 1];
+            for (int j = DISK_DEG - 2; j >= 0; j--)
+                v = v * t + p[j];
+            c->urange[cell][0] = fmin(c->urange[cell][0], v / b);
+            c->urange[cell][1] = fmax(c->urange[cell][1], v / b);
+        }
     }
     c->n = cells;
     free(s.psi);
@@ -278,11 +354,11 @@ static int covers(const node *n, void *ctx)
     return n->curve && n->curve->n > *(const int *)ctx;
 }
 
-/* Cell c of interval i: nothing of the disk there, a patch (into *patch),
- * or not answerable (some ray between the nodes may be near the annulus
- * there, but the nodes' curves do not cover the cell). */
-static cell_kind decide_cell(const builder *b, const node *nd, long lo, long hi, long i, const node *mid, int c,
-                             disk_patch *patch)
+/* Cell c of interval i: nothing of the disk there, a patch (through the
+ * stencil it returns in idx), or not answerable (some ray between the nodes
+ * may be near the annulus there, but the nodes' curves do not cover it). */
+static cell_kind classify_cell(const builder *b, const node *nd, long lo, long hi, long i, const node *mid, int c,
+                               long idx[STENCIL])
 {
     const node *rays[3] = {&nd[i], &nd[i + 1], mid};
     double clo, chi;
@@ -293,42 +369,52 @@ static cell_kind decide_cell(const builder *b, const node *nd, long lo, long hi,
             valid = 1;
     if (!valid)
         return CELL_OUT; /* every ray has ended by then */
-    /* near the annulus: the spread of 1/r across the three rays meets the band */
+    /* near the annulus: the span of 1/r the three rays cover on the cell meets the band */
     const double band_lo = 1.0 / (b->disk_outer * BAND_MARGIN), band_hi = BAND_MARGIN / b->disk_inner;
-    int near = 0;
-    for (int s = 0; s <= DISK_DEG && !near; s++) {
-        double t = (double)s / DISK_DEG, ulo = INFINITY, uhi = -INFINITY;
-        for (int k = 0; k < 3; k++) {
-            const disk_curve *cv = rays[k]->curve;
-            if (!cv || cv->n <= c)
-                continue;
-            double u = curve_value(cv, c, t) / cv->b;
-            ulo = fmin(ulo, u);
-            uhi = fmax(uhi, u);
-            with_data = 1;
-        }
-        near = ulo <= band_hi && uhi >= band_lo;
+    double ulo = INFINITY, uhi = -INFINITY;
+    for (int k = 0; k < 3; k++) {
+        const disk_curve *cv = rays[k]->curve;
+        if (!cv || cv->n <= c)
+            continue;
+        ulo = fmin(ulo, cv->urange[c][0]);
+        uhi = fmax(uhi, cv->urange[c][1]);
+        with_data = 1;
     }
+    const int near = ulo <= band_hi && uhi >= band_lo;
     if (!with_data)
         return CELL_TRACE;
     if (!near)
         return CELL_OUT;
-    long idx[STENCIL];
-    int m = pick_stencil(nd, lo, hi, i, idx, covers, &c);
-    if (m < DISK_DEG)
-        return CELL_TRACE;
+    return pick_stencil(nd, lo, hi, i, idx, covers, &c) < DISK_DEG ? CELL_TRACE : CELL_PATCH;
+}
+
+/* The patch of cell c through the stencil idx of interval i (mid: its
+ * check ray), with the span of 1/r its rays cover. */
+static void fit_patch(const node *nd, long i, const node *mid, const long idx[STENCIL], int c, disk_patch *patch)
+{
+    const node *rays[3] = {&nd[i], &nd[i + 1], mid};
+    patch->u_lo = INFINITY;
+    patch->u_hi = -INFINITY;
+    for (int k = 0; k < 3; k++)
+        if (rays[k]->curve && rays[k]->curve->n > c) {
+            patch->u_lo = fmin(patch->u_lo, rays[k]->curve->urange[c][0]);
+            patch->u_hi = fmax(patch->u_hi, rays[k]->curve->urange[c][1]);
+        }
+    /* the rays between the three stray a little beyond their span */
+    double pad = PATCH_SPAN_PAD * (patch->u_hi - patch->u_lo) + PATCH_SPAN_PAD * fabs(patch->u_hi);
+    patch->u_lo -= pad;
+    patch->u_hi += pad;
     const double u0 = nd[i].u, inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
     double x[STENCIL], y[STENCIL], a[STENCIL];
-    for (int k = 0; k < m; k++)
+    for (int k = 0; k < STENCIL; k++)
         x[k] = (nd[idx[k]].u - u0) * inv_w;
     for (int p = 0; p < DISK_DEG; p++) {
-        for (int k = 0; k < m; k++)
+        for (int k = 0; k < STENCIL; k++)
             y[k] = nd[idx[k]].curve->poly[c][p];
-        fit_polynomial(x, y, m, a);
+        fit_polynomial(x, y, STENCIL, a);
         for (int k = 0; k < DISK_DEG; k++)
-            patch->c[k][p] = a[k];
+            patch->c[p][k] = a[k];
     }
-    return CELL_PATCH;
 }
 
 /* The cells interval i may need: as far as its rays' curves reach. */
@@ -342,20 +428,69 @@ static int interval_cells(const node *nd, long i, const node *mid)
     return n;
 }
 
-double disk_interval_error(const builder *b, const node *nd, long lo, long hi, long i, const node *mid)
+/* FNV-1a over a double's bits. */
+static uint64_t mix(uint64_t h, double x)
+{
+    uint64_t bits;
+    memcpy(&bits, &x, sizeof bits);
+    for (int k = 0; k < 8; k++) {
+        h ^= (bits >> (8 * k)) & 0xff;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+double disk_interval_error(const builder *b, const node *nd, long lo, long hi, long i, const node *mid,
+                           disk_error_memo *memo)
 {
     const disk_curve *mc = mid->curve;
     if (!mc)
         return -1;
+    /* what the error depends on: the cells' kinds and stencils, the check
+     * ray: the same as last round, the same error */
+    int n = interval_cells(nd, i, mid);
+    if (n > mc->n)
+        n = mc->n;
+    cell_kind *kinds = malloc((size_t)(n > 0 ? n : 1) * sizeof *kinds);
+    long (*sten)[STENCIL] = malloc((size_t)(n > 0 ? n : 1) * sizeof *sten);
+    if (!kinds || !sten) {
+        free(kinds);
+        free(sten);
+        return MISSED; /* out of memory: the interval is halved, never passed unchecked */
+    }
+    uint64_t key = mix(mix(mix(14695981039346656037ull, mid->u), nd[i].u), nd[i + 1].u);
+    for (int c = 0; c < n; c++) {
+        kinds[c] = classify_cell(b, nd, lo, hi, i, mid, c, sten[c]);
+        key = mix(key, (double)kinds[c]);
+        if (kinds[c] == CELL_PATCH)
+            for (int k = 0; k < STENCIL; k++)
+                key = mix(key, nd[sten[c][k]].u);
+    }
+    if (memo && memo->valid && memo->key == key) {
+        free(kinds);
+        free(sten);
+        return memo->err;
+    }
+    /* the patch at the check ray's abscissa is the stencil's Lagrange
+     * combination of the nodes' own cells: no patch need be fitted */
     const double X = (mid->u - nd[i].u) / (nd[i + 1].u - nd[i].u), unit = bar_weight(mid->delta);
+    const double inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
     const double check_lo = 1.0 / (b->disk_outer * CHECK_MARGIN), check_hi = CHECK_MARGIN / b->disk_inner;
     double err = -1;
-    int n = interval_cells(nd, i, mid);
-    for (int c = 0; c < n && c < mc->n; c++) {
-        disk_patch p;
-        cell_kind kind = decide_cell(b, nd, lo, hi, i, mid, c, &p);
-        double clo, chi;
+    for (int c = 0; c < n; c++) {
+        double clo, chi, L[STENCIL];
         disk_cell_bounds(c, &clo, &chi);
+        if (kinds[c] == CELL_PATCH) {
+            double x[STENCIL];
+            for (int k = 0; k < STENCIL; k++)
+                x[k] = (nd[sten[c][k]].u - nd[i].u) * inv_w;
+            for (int k = 0; k < STENCIL; k++) {
+                L[k] = 1;
+                for (int j = 0; j < STENCIL; j++)
+                    if (j != k)
+                        L[k] *= (X - x[j]) / (x[k] - x[j]);
+            }
+        }
         for (int s = 0; s < DISK_DEG; s++) {
             double t = (s + 0.5) / DISK_DEG, psi = clo + t * (chi - clo);
             if (psi >= mc->end || psi > mc->real)
@@ -364,13 +499,26 @@ double disk_interval_error(const builder *b, const node *nd, long lo, long hi, l
             if (!(u >= check_lo && u <= check_hi))
                 continue;
             /* a cell the check ray finds near the annulus must be answered */
-            double e = kind == CELL_PATCH ? fabs(disk_patch_eval(&p, X, t) - v) / fabs(v)
-                       : kind == CELL_OUT   ? MISSED
-                                            : 0; /* traced: as good as the tracer */
+            double e = 0; /* traced: as good as the tracer */
+            if (kinds[c] == CELL_OUT) {
+                e = MISSED;
+            } else if (kinds[c] == CELL_PATCH) {
+                double got = 0;
+                for (int k = 0; k < STENCIL; k++)
+                    got += L[k] * curve_value(nd[sten[c][k]].curve, c, t);
+                e = fabs(got - v) / fabs(v);
+            }
             e = e / unit / DISK_TOLERANCE_SCALE;
             if (e > err)
                 err = e;
         }
+    }
+    free(kinds);
+    free(sten);
+    if (memo) {
+        memo->valid = 1;
+        memo->key = key;
+        memo->err = err;
     }
     return err;
 }
@@ -385,9 +533,11 @@ sr_status disk_interval_finish(const builder *b, const node *nd, long lo, long h
     int used = 0;
     for (int c = 0; c < n; c++) {
         disk_patch p;
-        cell_kind kind = decide_cell(b, nd, lo, hi, i, mid, c, &p);
+        long idx[STENCIL];
+        cell_kind kind = classify_cell(b, nd, lo, hi, i, mid, c, idx);
         slots[c] = kind == CELL_OUT ? DISK_OUT : DISK_TRACE;
         if (kind == CELL_PATCH) {
+            fit_patch(nd, i, mid, idx, c, &p);
             if (t->n_patches % 256 == 0) {
                 disk_patch *np = realloc(t->patch, (size_t)(t->n_patches + 256) * sizeof *np);
                 if (!np) {

@@ -10,6 +10,7 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <string.h>
 
 #include "lru.h"
 #include "table.h"
@@ -36,7 +37,8 @@
 #define DISK_TRACE (-2) /* the nodes do not cover the cell: the ray is traced */
 
 typedef struct {
-    double c[DISK_DEG][DISK_DEG]; /* v = sum_k X^k sum_p c[k][p] t^p, X and t in [0, 1] */
+    double c[DISK_DEG][DISK_DEG]; /* v = sum_p t^p sum_k c[p][k] X^k, X and t in [0, 1] */
+    double u_lo, u_hi;            /* 1/r of the rays between the nodes lies within these (with a margin) */
 } disk_patch;
 
 /* One interval's cells: slots disk_slot[first .. first + n); beyond n nothing. */
@@ -80,18 +82,26 @@ static inline void disk_cell_bounds(int c, double *lo, double *hi)
     }
 }
 
-/* Estrin's scheme in t within each power of X (eight independent chains),
- * then in X: short dependency chains, as poly_eval. */
+/* Horner in t over all eight powers of X at once, two at a time in the
+ * compiler's vector type (SSE2: every x86-64 has it; each lane's sums and
+ * products are the scalar ones, so the bytes do not depend on the CPU),
+ * then Estrin's scheme in X. */
+typedef double disk_v2 __attribute__((vector_size(16), may_alias));
+
 static inline double disk_patch_eval(const disk_patch *p, double X, double t)
 {
-    const double t2 = t * t, t4 = t2 * t2;
-    double q[DISK_DEG];
-    for (int k = 0; k < DISK_DEG; k++) {
-        const double *c = p->c[k];
-        q[k] = (c[0] + c[1] * t + (c[2] + c[3] * t) * t2) + (c[4] + c[5] * t + (c[6] + c[7] * t) * t2) * t4;
+    const disk_v2 tv = {t, t};
+    const disk_v2 *r = (const disk_v2 *)p->c[DISK_DEG - 1]; /* rows are 16-byte aligned: 8 doubles each */
+    disk_v2 q0 = r[0], q1 = r[1], q2 = r[2], q3 = r[3];
+    for (int j = DISK_DEG - 2; j >= 0; j--) {
+        r = (const disk_v2 *)p->c[j];
+        q0 = q0 * tv + r[0];
+        q1 = q1 * tv + r[1];
+        q2 = q2 * tv + r[2];
+        q3 = q3 * tv + r[3];
     }
     const double X2 = X * X, X4 = X2 * X2;
-    return (q[0] + q[1] * X + (q[2] + q[3] * X) * X2) + (q[4] + q[5] * X + (q[6] + q[7] * X) * X2) * X4;
+    return (q0[0] + q0[1] * X + (q1[0] + q1[1] * X) * X2) + (q2[0] + q2[1] * X + (q3[0] + q3[1] * X) * X2) * X4;
 }
 
 /* One interval between two nodes, as the lookup reads it. */

@@ -237,6 +237,7 @@ static int crossings_of(const sr_table *t, const double e1[3], double e2z, doubl
         return 0; /* the knife edge, failed rays: no disk is claimed */
     }
     const double X = (u - iv->u0) * iv->inv_w, v_photon = b / (SR_PHOTON_SPHERE * t->spec.rg);
+    const double u_outer = 1.0 / t->spec.disk_outer, u_inner = 1.0 / t->spec.disk_inner;
     int n = 0;
     for (double psi = psi0; psi < end && n < SR_MAX_CROSSINGS; psi += 3.14159265358979323846) {
         double tc;
@@ -245,7 +246,7 @@ static int crossings_of(const sr_table *t, const double e1[3], double e2z, doubl
         if (slot == DISK_TRACE)
             return -1;
         double r = NAN;
-        if (slot >= 0) {
+        if (slot >= 0 && t->patch[slot].u_hi >= u_outer && t->patch[slot].u_lo <= u_inner) {
             double v = disk_patch_eval(&t->patch[slot], X, tc);
             if (captured && v > v_photon)
                 break; /* the ray fell below the photon sphere before it got here */
