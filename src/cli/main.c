@@ -317,6 +317,9 @@ static void describe_mode(const sr_render_stats *stats, char *out, size_t cap)
                  stats->mode_reason ? stats->mode_reason : "", stats->mode_reason ? ")" : "");
     else if (stats->table_nodes == 0)
         snprintf(out, cap, "mode table (no table needed)");
+    else if (isfinite(stats->disk_error))
+        snprintf(out, cap, "mode table (%ld nodes, error %.2g, disk error %.2g, %s)", stats->table_nodes,
+                 stats->table_error, stats->disk_error, stats->table_cached ? "cached" : "built");
     else
         snprintf(out, cap, "mode table (%ld nodes, error %.2g, %s)", stats->table_nodes, stats->table_error,
                  stats->table_cached ? "cached" : "built");

@@ -834,6 +834,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->mode = c.mode;
         stats->mode_reason = mode_reason;
         stats->table_error = c.mode != SR_MODE_TABLE ? NAN : c.table ? info.error : 0.0;
+        stats->disk_error = c.mode != SR_MODE_TABLE || !c.disk ? NAN : c.table ? info.disk_error : 0.0;
         stats->table_nodes = c.table ? info.nodes : 0;
         stats->table_cached = c.table != NULL && !built;
         stats->orders = orders;

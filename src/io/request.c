@@ -212,7 +212,7 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
     if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
         return st;
     sr_disk_report disk;
-    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN};
+    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, &setup, &res, &disk);
         mode.disk = &disk;
@@ -240,7 +240,8 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     sr_table_release(tables, table);
     if (!answered)
         return SR_OK;
-    sr_trace_mode mode = {.mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes};
+    sr_trace_mode mode = {
+        .mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes, .disk_error = info.disk_error};
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, setup, &res, &disk);
@@ -278,7 +279,7 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
     sr_ray_setup_from_scene(scene, &cam, &setup);
     sr_camera_direction(&cam, i + 0.5, j + 0.5, setup.direction);
 
-    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN};
+    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
         if (max_states == 0) {
             st = table_pixel_json(scene, tables, &setup, json, err);

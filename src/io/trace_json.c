@@ -170,7 +170,7 @@ char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
 char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
                             const sr_ray_state *states, size_t n_states, const sr_trace_mode *mode)
 {
-    const sr_trace_mode direct = {.mode = SR_MODE_DIRECT, .table_error = NAN};
+    const sr_trace_mode direct = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (!mode)
         mode = &direct;
     const int table = mode->mode == SR_MODE_TABLE;
@@ -201,6 +201,7 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     put(root, "mode_reason", name_or_null(mode->mode_reason), &ok);
     put(root, "table_error", table ? number_or_null(mode->table_error) : json_null(), &ok);
     put(root, "table_nodes", table ? json_integer(mode->table_nodes) : json_null(), &ok);
+    put(root, "disk_error", table && mode->disk ? number_or_null(mode->disk_error) : json_null(), &ok);
     put(root, "crossings", crossings_array(mode->disk), &ok);
     put(root, "disk_hit",
         mode->disk && mode->disk->hit >= 0 ? crossing_object(&mode->disk->crossing[mode->disk->hit], 0) : json_null(),

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #define EXPOSED_HEADERS                                                                      \
-    "ETag, Content-Location, Location, Retry-After, Server-Timing, X-Cache, X-Table-Error, " \
+    "ETag, Content-Location, Location, Retry-After, Server-Timing, X-Cache, X-Table-Error, X-Disk-Error, " \
     "X-Symray-Mode, X-Symray-Mode-Reason, X-Symray-Rays, X-Symray-Steps"
 
 const char *request_header(const srv_request *r, const char *name)

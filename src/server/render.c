@@ -405,6 +405,7 @@ static void add_stats(sr_render_stats *sum, const sr_render_stats *s)
     sum->mode_reason = s->mode_reason;
     if (s->table_nodes) { /* the first piece built or found the table */
         sum->table_error = s->table_error;
+        sum->disk_error = s->disk_error;
         sum->table_nodes = s->table_nodes;
         sum->table_cached |= s->table_cached;
     }
@@ -434,7 +435,7 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     piece_progress pp = {.progress = progress, .ctx = progress_ctx};
     sr_render_control ctl = {.progress = progress_of_piece, .ctx = &pp, .cancel = &t->cancel,
                              .threads = app->threads, .tables = app->tables, .skip_legend = 1};
-    sr_render_stats sum = {.table_error = NAN};
+    sr_render_stats sum = {.table_error = NAN, .disk_error = NAN};
     double rendering = 0;
     int rc = 0;
     for (int y = 0; rc == 0 && y < h; y += rows) {

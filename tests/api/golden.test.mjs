@@ -224,6 +224,12 @@ const SCENES = [
   ['error', 'output=error&camera.width=48&camera.height=27'],
   ['status', 'output=status&camera.width=48&camera.height=27'],
   ['crop', 'camera.width=200&camera.height=120&crop.x=50&crop.y=30&crop.width=64&crop.height=40&sky.kind=four-color'],
+  ['disk', 'disk.kind=thin&observer.r=30&observer.theta=80&camera.fov=70'],
+  ['disk-checker-direct', 'disk.kind=thin&disk.emission=checker&mode=direct&observer.r=30&observer.theta=80&camera.fov=70&camera.width=48&camera.height=27'],
+  ['disk-transparent', 'disk.kind=thin&disk.opacity=transparent&observer.r=20&observer.theta=60&camera.fov=80&sky.kind=grid'],
+  ['disk-uniform', 'disk.kind=thin&disk.emission=uniform&disk.temperature=6000&camera.exposure=-1&observer.theta=88'],
+  ['disk-redshift', 'disk.kind=thin&output=redshift&observer.r=30&observer.theta=80&camera.fov=70'],
+  ['disk-order', 'disk.kind=thin&output=order&observer.r=6&observer.theta=45&camera.fov=120'],
 ];
 const SIZE = 'camera.width=96&camera.height=54';
 
@@ -239,7 +245,7 @@ describe('pixels match tests/golden/pixels.json', () => {
       assert.equal(r.status, 0, `${name}: ${r.stderr}`);
       const img = decodePngRgb(r.stdout);
       got[name] = `${img.width}x${img.height} ${sha(img.rgb)}`;
-      if (['default', 'four-color', 'order', 'crop'].includes(name)) {
+      if (['default', 'four-color', 'order', 'crop', 'disk'].includes(name)) {
         const res = await fetch(`${d.url}/v1/render.png?${query}`);
         assert.equal(res.status, 200, name);
         const h = decodePngRgb(Buffer.from(await res.arrayBuffer()));

@@ -542,6 +542,7 @@ typedef struct {
     sr_mode mode;            /* the mode that rendered */
     const char *mode_reason; /* why a table scene rendered direct (static text), or NULL */
     double table_error;      /* mode table: the table's error estimate (rad, see sr_table_info); else NaN */
+    double disk_error;       /* mode table with a disk: the disk's estimate (sr_table_info.disk_error); else NaN */
     long table_nodes;        /* mode table: nodes in the table (0: none was needed) */
     int table_cached;        /* mode table: 1 if the table came from the cache, not built */
     uint64_t orders;         /* output order: bit k, some sample has order k (63: 63 or more) */

@@ -138,13 +138,15 @@ char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
  * (disk non-NULL): `crossings` [{psi (deg), r, inside, g (or null), order}],
  * every crossing of the plane z = 0 before the ray ended, and `disk_hit`
  * {psi, r, g, order}, the crossing that coloured the pixel, or null; without
- * one both are null. */
+ * one both are null. `disk_error`: mode table with a disk, the table's error
+ * estimate for crossing radii (relative, in the bar's unit); else null. */
 typedef struct {
     sr_mode mode;
     const char *mode_reason;
     double table_error;
     long table_nodes;
     const sr_disk_report *disk;
+    double disk_error; /* mode table with a disk: the table's disk estimate (key `disk_error`); else NaN */
 } sr_trace_mode;
 
 /* sr_trace_to_json plus the mode keys (mode NULL: direct, no table);
