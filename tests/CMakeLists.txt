@@ -87,13 +87,21 @@ endif()
 # and ctest counts it as skipped.
 find_program(NODE_EXECUTABLE node)
 set(SYMRAY_WEB_SERVE $<TARGET_FILE:symray>) # ui.test.mjs runs `symray serve`
-if(NODE_EXECUTABLE)
-  add_test(NAME web COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/ui.test.mjs)
-else()
-  add_test(NAME web COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node not found")
-endif()
-set_tests_properties(web PROPERTIES LABELS web TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIP: "
-  ENVIRONMENT "SYMRAY_SERVE=${SYMRAY_WEB_SERVE};SCREENSHOTS=${CMAKE_BINARY_DIR}/web-screenshots")
+# web: ui.test.mjs (loading, rendering, errors, presets, looking, tracing,
+# uploads); web_author: author.test.mjs (the page as an outreach author uses
+# it: the disk, embeds, words, keyboard, slow work, phones).
+foreach(web_test web:ui web_author:author)
+  string(REPLACE ":" ";" web_pair ${web_test})
+  list(GET web_pair 0 web_name)
+  list(GET web_pair 1 web_file)
+  if(NODE_EXECUTABLE)
+    add_test(NAME ${web_name} COMMAND ${NODE_EXECUTABLE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/${web_file}.test.mjs)
+  else()
+    add_test(NAME ${web_name} COMMAND ${CMAKE_COMMAND} -E echo "SKIP: node not found")
+  endif()
+  set_tests_properties(${web_name} PROPERTIES LABELS web TIMEOUT 300 SKIP_REGULAR_EXPRESSION "SKIP: "
+    ENVIRONMENT "SYMRAY_SERVE=${SYMRAY_WEB_SERVE};SCREENSHOTS=${CMAKE_BINARY_DIR}/web-screenshots")
+endforeach()
 
 # The page's view maths (web/view.mjs) under node, no browser: yaw, pitch and
 # roll against camera.forward/up, pixel directions, and the canonical query

@@ -7,7 +7,7 @@
  * hold a range or default of its own (slider spans are page layout).
  */
 import { $, el, idOf } from './dom.mjs';
-import { params, integrators, followingTau, tauFollows, fitsFrame } from './params.mjs';
+import { params, integrators, following, follows, followers, fitsFrame } from './params.mjs';
 import { DERIVED, fmt, viewDigits, wrap180 } from './view.mjs';
 import { fieldError } from './problems.mjs';
 
@@ -45,6 +45,15 @@ const LAYOUT = [
     ['sky.kind', 'Sky'],
     ['sky.image', 'Stored sky'],
     ['sky.radius', 'Sky radius'],
+  ] },
+  { id: 'g-disk', legend: 'Accretion disk', rows: [
+    ['disk.kind', 'Disk'],
+    ['disk.inner', 'Inner radius'],
+    ['disk.outer', 'Outer radius'],
+    ['disk.emission', 'Light'],
+    ['disk.temperature', 'Hottest temperature'],
+    ['disk.opacity', 'Opacity'],
+    ['camera.exposure', 'Exposure'],
   ] },
   { id: 'g-integrator', legend: 'Integrator', rows: [
     ['integrator.method', 'Method'],
@@ -209,12 +218,13 @@ export function buildControls(hooks) {
 }
 
 /* Sets field `path` to `text` and shows it in its control (unless the
- * change came from that control: from = 'input', 'select' or 'slider'). A τ
- * that followed rg keeps following it. */
+ * change came from that control: from = 'input', 'select' or 'slider'). A
+ * field that followed rg by the table's rule (τ, the disk's radii) keeps
+ * following it. */
 export function setValue(path, text, from) {
-  const followed = path === 'rg' && tauFollows(values);
+  const followed = followers().filter(p => params.get(p).follows.field === path && follows(p, values));
   values[path] = text === undefined || text === null ? '' : String(text);
-  if (followed && Number.isFinite(followingTau(values.rg))) setValue('integrator.tau', fmt(followingTau(values.rg), 12), 'rg');
+  for (const p of followed) if (Number.isFinite(following(p, values))) setValue(p, fmt(following(p, values), 12), path);
   const input = document.getElementById(idOf(path));
   if (input && from !== 'input' && from !== 'select') {
     if (input.tagName === 'SELECT' && ![...input.options].some(o => o.value === values[path]) && values[path] !== '')
@@ -255,6 +265,8 @@ function applyVisibility() {
   show('integrator.iteration_tolerance', !!m.implicit);
   show('integrator.max_iterations', !!m.implicit);
   show('table_tolerance', values.mode === 'table');
+  const disk = values['disk.kind'] !== undefined && values['disk.kind'] !== 'none';
+  for (const [p] of LAYOUT.find(g => g.id === 'g-disk').rows) if (p !== 'disk.kind') show(p, disk);
   const tau = document.querySelector('.field[data-path="integrator.tau"] .name');
   if (tau) tau.textContent = m.adaptive ? 'First step τ' : (values['integrator.step'] === 'hybrid' ? 'Base step τ' : 'Step τ');
   const frame = document.getElementById(idOf('integrator.frame'));

@@ -86,18 +86,24 @@ export function fitsFrame(name, frame) {
   return !m || !Array.isArray(m.frames) || m.frames.includes(frame);
 }
 
-/* The step the service uses when integrator.tau is not given: the rule the
- * service publishes on the field (x-symray-follows: per_unit x rg, when_zero
- * without a hole, at most maximum), applied here so the τ field can show it
- * the moment rg changes. NaN when the service publishes no such rule. */
-export function followingTau(rg) {
-  const f = params.get('integrator.tau') && params.get('integrator.tau').follows;
-  if (!f || f.field !== 'rg' || !(Number(rg) >= 0)) return NaN;
-  return Number(rg) > 0 ? Math.min(f.per_unit * Number(rg), f.maximum ?? Infinity) : f.when_zero;
+/* The value field `path` takes when it is not given: the rule the service
+ * publishes on it (x-symray-follows: per_unit x the field it follows, e.g.
+ * rg, when_zero without one, at most maximum), applied here so the field can
+ * show it the moment rg changes (integrator.tau, disk.inner, disk.outer).
+ * NaN when the service publishes no such rule for it. */
+export function following(path, v) {
+  const f = params.get(path) && params.get(path).follows;
+  const x = f && Number(v[f.field]);
+  if (!f || !(x >= 0)) return NaN;
+  return x > 0 ? Math.min(f.per_unit * x, f.maximum ?? Infinity) : f.when_zero;
 }
 
-/* Does values `v` hold the τ that follows rg (so it is not sent)? */
-export function tauFollows(v) {
-  const want = followingTau(v.rg), t = Number(v['integrator.tau']);
+/* Does values `v` hold field `path` at the value that follows its rule (so
+ * it is not sent)? */
+export function follows(path, v) {
+  const want = following(path, v), t = Number(v[path]);
   return Number.isFinite(want) && Math.abs(t - want) <= 1e-9 * want;
 }
+
+/* The fields that follow another by such a rule. */
+export const followers = () => [...params.values()].filter(i => i.follows).map(i => i.path);

@@ -1,5 +1,6 @@
 /* plots.mjs — the trace panel's drawings on canvas: the ray in its orbit
- * plane (horizon, photon sphere, the eye) and |H| along it on a log axis,
+ * plane (horizon, photon sphere, the eye, the disk and where the ray
+ * crosses its plane) and |H| along it on a log axis,
  * one colour per method (by its place in the registry), and the number
  * format of the panel.
  * Must not: fetch, or read the page's state (it draws what it is given).
@@ -18,6 +19,11 @@ export const fmtNum = x => {
   const a = Math.abs(x);
   return a !== 0 && (a < 1e-3 || a >= 1e6) ? x.toExponential(2) : x.toPrecision(6).replace(/\.?0+$/, '');
 };
+
+/* A length for a person: in units of rg (the hole's size) when there is a
+ * hole, as the scene gives it in flat space. */
+export const fmtLength = (x, rg) => (x === null || x === undefined ? '—' :
+  Number(rg) > 0 ? `${fmtNum(x / Number(rg))} rg` : fmtNum(x));
 
 /* 1, 2 or 5 times a power of ten near x. */
 function niceStep(x) {
@@ -66,6 +72,7 @@ export function drawPath(canvas, results, v, near) {
     st.forEach((s, n) => { const a = s.angle * RAD; const x = X(s.r * Math.cos(a)), y = Y(s.r * Math.sin(a)); n ? g.lineTo(x, y) : g.moveTo(x, y); });
     g.stroke();
   }
+  drawCrossings(g, results, v, X, Y);
   if (r0 < R) {
     g.fillStyle = '#fff';
     g.beginPath(); g.arc(X(r0), Y(0), 3.5, 0, 2 * Math.PI); g.fill();
@@ -74,6 +81,40 @@ export function drawPath(canvas, results, v, near) {
   }
   g.fillStyle = 'rgba(230,235,245,0.8)'; g.font = '12px system-ui, sans-serif';
   g.fillText(`rings every ${fmtNum(grid)} (rg = ${fmtNum(rg)})`, 8, h - 8);
+}
+
+/* Where each ray crosses the disk's plane (z = 0): the plane meets the
+ * orbit plane along one line, so the disk's annulus shows as two segments
+ * of it (drawn where a ray crossed); every crossing a ring in the method's
+ * colour, filled when it is inside the annulus, and the crossing that
+ * coloured the pixel (disk_hit) circled in white. */
+export const DISK_COLOUR = '#ffbe6e';
+function drawCrossings(g, results, v, X, Y) {
+  const inner = Number(v['disk.inner']), outer = Number(v['disk.outer']);
+  const all = results.flatMap(r => (r.crossings || []).map(c => ({ c, m: r.method })));
+  if (!all.length) return;
+  const at = (rr, psi) => [X(rr * Math.cos(psi * RAD)), Y(rr * Math.sin(psi * RAD))];
+  if (inner > 0 && outer > inner) {
+    const psi0 = all[0].c.psi;
+    g.strokeStyle = DISK_COLOUR; g.lineWidth = 4; g.lineCap = 'round';
+    for (const side of [0, 180]) {
+      g.beginPath(); g.moveTo(...at(inner, psi0 + side)); g.lineTo(...at(outer, psi0 + side)); g.stroke();
+    }
+    g.lineCap = 'butt';
+  }
+  g.lineWidth = 1.5;
+  for (const { c, m } of all) {
+    const [x, y] = at(c.r, c.psi);
+    g.strokeStyle = colourOf(m); g.fillStyle = colourOf(m);
+    g.beginPath(); g.arc(x, y, 4.5, 0, 2 * Math.PI);
+    if (c.inside) g.fill(); else g.stroke();
+  }
+  g.strokeStyle = '#fff'; g.lineWidth = 2;
+  for (const r of results) {
+    if (!r.disk_hit) continue;
+    const [x, y] = at(r.disk_hit.r, r.disk_hit.psi);
+    g.beginPath(); g.arc(x, y, 8, 0, 2 * Math.PI); g.stroke();
+  }
 }
 
 /* |H| on a log axis against the step number, one line per method. */

@@ -1,5 +1,6 @@
 /* presets.mjs — the page's content: the scenes its preset buttons set (the
- * paper's figures, the nested-images zoom, the defaults), the values the
+ * paper's figures, the nested-images zoom, the thin disk and its photon
+ * ring, the defaults), the values the
  * page starts from, and the methods it first offers to compare.
  * Presets name scene values on purpose; everything else is the table's
  * defaults (params.mjs).
@@ -18,6 +19,18 @@ import { pushHistory } from './look.mjs';
 const PAPER = { rg: '0.5', 'observer.r': '10', 'camera.fov': '60', 'integrator.method': 's4',
                 'integrator.step': 'fixed', 'integrator.tau': '0.01' };
 
+/* The thin disk of issue 13's picture. */
+const DISK = { 'disk.kind': 'thin', 'observer.r': '30', 'observer.theta': '80', 'camera.fov': '70' };
+
+/* Values `d` zoomed e^π toward the right-hand edge of the shadow, the edge
+ * 30 % from the image's left. */
+function zoomedOnEdge(d) {
+  const fov = Number(d['camera.fov']) / Math.exp(Math.PI);
+  d['camera.fov'] = fmt(fov, 8);
+  d['view.yaw'] = fmt(shadowRadius(d) + 0.2 * fov, 12);
+  return d;
+}
+
 /* Where the page starts, and every preset with it: the table's defaults,
  * rendered from a deflection table (fast at any size) unless a scene asks
  * otherwise. */
@@ -35,15 +48,20 @@ function presetValues(name) {
     case 'fig9':
       /* Fig. 9: the same, against the four-colour sky of Fig. 7. */
       return Object.assign(d, PAPER, { 'sky.kind': 'four-color' });
-    case 'nested': {
+    case 'nested':
       /* Fig. 10: zoomed e^π toward the shadow's edge, where the sky is seen
-       * again after each extra half turn; the edge sits 30 % from the left. */
-      Object.assign(d, { 'sky.kind': 'four-color', 'camera.samples': '2' });
-      const fov = Number(d['camera.fov']) / Math.exp(Math.PI);
-      d['camera.fov'] = fmt(fov, 8);
-      d['view.yaw'] = fmt(shadowRadius(d) + 0.2 * fov, 12);
-      return d;
-    }
+       * again after each extra half turn. */
+      return zoomedOnEdge(Object.assign(d, { 'sky.kind': 'four-color', 'camera.samples': '2' }));
+    case 'disk':
+      /* Issue 13's picture: a thin Page-Thorne disk seen from 10° above its
+       * plane, the approaching side (left) brighter and bluer, the far side
+       * lifted above the shadow. */
+      return Object.assign(d, DISK);
+    case 'ring':
+      /* The same disk, zoomed e^π toward the shadow's edge: the thin
+       * subrings of disk light whose rays went half a turn and more round
+       * the hole ("Next nested image" goes a ring deeper). */
+      return zoomedOnEdge(Object.assign(d, DISK, { 'camera.samples': '2' }));
     default:
       return d;
   }

@@ -196,6 +196,8 @@ async function showImage(result, v, seconds) {
   if (mode) parts.push(mode === 'table' ? `deflection table${table ? ` (${table[1]})` : ''}` : `every pixel traced${why ? ` (${why})` : ''}`);
   const err = parseFloat(h.get('X-Table-Error')); /* the table's error bound, radians on the sky */
   if (Number.isFinite(err)) parts.push(`table error ≤ ${err.toExponential(1)} rad`);
+  const diskErr = parseFloat(h.get('X-Disk-Error')); /* the disk's radii from the table, relative */
+  if (Number.isFinite(diskErr)) parts.push(`disk error ≤ ${diskErr.toExponential(1)} (relative)`);
   const nrays = Number(h.get('X-Symray-Rays')), nsteps = Number(h.get('X-Symray-Steps'));
   if (nrays > 0) parts.push(`${fmtCount(nrays)} rays, ${fmtCount(nsteps)} steps`);
   if (isCacheHit(h)) parts.push('from the cache');

@@ -11,7 +11,7 @@ import { values } from './controls.mjs';
 import { angleBetween, sceneJson } from './view.mjs';
 import { problemOf, problemText, showProblem } from './problems.mjs';
 import { displayed } from './render.mjs';
-import { colourOf, drawH, drawPath, fmtNum } from './plots.mjs';
+import { colourOf, drawH, drawPath, fmtLength, fmtNum } from './plots.mjs';
 
 /* States per ray asked for the plots (at most the server's max-trace-states). */
 const PLOT_STATES = 500;
@@ -103,7 +103,15 @@ const TRACE_ROWS = [
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
+  ['crossings', 'Crossings of the disk plane'], ['disk_hit', 'Disk hit r, g, order'], ['disk_error', 'Disk error estimate'],
 ];
+
+/* Rows that only some scenes have (the table's, the disk's): shown when a method reports them. */
+const OPTIONAL_ROWS = new Set(['mode', 'table_error', 'crossings', 'disk_hit', 'disk_error']);
+
+/* A crossing list or a disk hit for the table. */
+const crossingsText = (cs, rg) => (cs.length ? `${cs.length}: ${cs.map(c => `r ${fmtLength(c.r, rg)}${c.inside ? ' (disk)' : ''}`).join(', ')}` : 'none');
+const hitText = (h, rg) => (h ? `${fmtLength(h.r, rg)}, ${h.g === null ? '—' : fmtNum(h.g)}, ${h.order}` : 'none');
 
 function showTrace(results, i, j, v) {
   const ok = results.filter(r => r && !r.detail && r.status);
@@ -112,9 +120,15 @@ function showTrace(results, i, j, v) {
   const ref = ok.find(r => integrators.get(r.method) && integrators.get(r.method).closed_form);
   const fate = main ? `${main.status}${main.reason ? ` (${main.reason})` : ''}` : 'no result';
   const order = main && main.order !== null && main.order !== undefined ? `, image order ${main.order}` : '';
-  $('#trace-summary').textContent = `Pixel (${i}, ${j}): ${fate}${order}` +
+  const hit = main && main.disk_hit;
+  const diskText = hit ? `its light comes from the disk at r = ${fmtLength(hit.r, v.rg)}` +
+    (hit.g !== null ? `, shifted by g = ${fmtNum(hit.g)}` : '') + ` (image order ${hit.order})` : '';
+  const skyText = `${fate}${order}` +
     (main && main.sky ? `, reaching the sky at θ = ${fmtNum(main.sky.theta)}°, φ = ${fmtNum(main.sky.phi)}°` : '') +
-    (main && main.swept !== null ? ` after sweeping ${fmtNum(main.swept)}°.` : '.');
+    (main && main.swept !== null ? ` after sweeping ${fmtNum(main.swept)}°` : '');
+  /* An opaque disk ends the ray where it meets it: what lies beyond is not seen. */
+  $('#trace-summary').textContent = `Pixel (${i}, ${j}): ` + (hit && v['disk.opacity'] !== 'transparent'
+    ? `${diskText}; traced on through the disk, the ray is ${skyText}.` : `${skyText}${hit ? `; ${diskText}` : ''}.`);
   const thead = $('#trace-table thead'), tbody = $('#trace-table tbody');
   thead.replaceChildren(el('tr', {}, el('th', { scope: 'col', text: 'Method' }),
     ...results.map(r => el('th', { scope: 'col' }, el('span', { class: 'swatch', style: `background:${colourOf(r.method)}` }), ' ', r.method || r.title || '?'))));
@@ -127,10 +141,13 @@ function showTrace(results, i, j, v) {
         if (!ref || r === ref || !r.sky || !ref.sky || !r.sky.direction || !ref.sky.direction) return '—';
         return fmtNum(angleBetween(r.sky.direction, ref.sky.direction));
       }
+      if (key === 'crossings') return Array.isArray(r.crossings) ? crossingsText(r.crossings, v.rg) : '—';
+      if (key === 'disk_hit') return hitText(r.disk_hit, v.rg);
       return fmtNum(r[key]);
     });
     if (key === 'error' && !ref) continue;
-    if ((key === 'mode' || key === 'table_error') && results.every(r => !r || r[key] === undefined || r[key] === null)) continue;
+    if (OPTIONAL_ROWS.has(key) && results.every(r => !r || r[key] === undefined || r[key] === null ||
+        (key === 'crossings' && !r.crossings.length))) continue;
     const name = key === 'error' ? `${label} ${ref.method} (°)` : label;
     tbody.append(el('tr', {}, el('th', { scope: 'row', text: name }), ...cells.map(c => el('td', { text: c }))));
   }

@@ -24,7 +24,7 @@
  * tilts the camera's top to the right. With ψ = α = ρ = 0 the page sends
  * neither vector (the service's defaults). The inverse is viewFromVectors.
  */
-import { params, tauFollows } from './params.mjs';
+import { params, follows } from './params.mjs';
 
 /* Page-only fields: the view direction relative to looking at the hole.
  * They become camera.forward and camera.up (viewVectors). */
@@ -177,7 +177,7 @@ function sceneEntries(v) {
     t = String(t).trim();
     if (info.type === 'number' && info.nullable && t === '') t = 'inf';
     if (t === '' && info.type !== 'string') continue;
-    if (path === 'integrator.tau' && tauFollows(v)) continue; /* the service's own */
+    if (info.follows && follows(path, v)) continue; /* the service's own */
     if (!isDefault(info, t)) out.push([path, t]);
   }
   if (Number(v['view.yaw'] || 0) || Number(v['view.pitch'] || 0) || Number(v['view.roll'] || 0)) {

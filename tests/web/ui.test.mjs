@@ -1,131 +1,27 @@
-/* ui.test.mjs — the web page (web/) in a real browser: Debian's chromium,
- * headless, driven by playwright-core, against a live `symray serve` on
- * 127.0.0.1 with a free port. Run: node --test tests/web/ui.test.mjs
- *
- *   SYMRAY_SERVE  the daemon binary `symray` (`symray serve` is run); default
- *                 build/symray
- *   CHROMIUM      the browser (default /usr/bin/chromium)
- *   SCREENSHOTS   where screenshots and the daemon's log go (default $TMPDIR/symray-web)
- *
- * Without chromium or without node_modules (npm ci here) it prints a SKIP
- * line and passes: ctest reads that line (SKIP_REGULAR_EXPRESSION).
+/* ui.test.mjs — the web page (web/) in a real browser (browser.mjs: Debian's
+ * chromium through playwright-core against a live `symray serve`): loading,
+ * rendering, errors, presets, looking around, tracing, uploads, phones.
+ * Run: node --test tests/web/ui.test.mjs (environment: browser.mjs).
  */
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn } from 'node:child_process';
-import fs from 'node:fs';
-import os from 'node:os';
 import path from 'node:path';
-import zlib from 'node:zlib';
-import { fileURLToPath } from 'node:url';
+import * as browser from './browser.mjs';
 
-const here = path.dirname(fileURLToPath(import.meta.url));
-const root = path.resolve(here, '../..');
-const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
-const SERVE = process.env.SYMRAY_SERVE || path.join(root, 'build', 'symray');
-const SHOTS = process.env.SCREENSHOTS || path.join(os.tmpdir(), 'symray-web');
-const WEB_DIR = path.join(root, 'web');
+const { skip, SHOTS, UPLOAD_TOKEN, makePng } = browser;
+let session, base, page, consoleErrors = [];
 
-let chromium = null, why = '';
-if (!fs.existsSync(CHROMIUM)) why = `no browser at ${CHROMIUM} (apt-get install -y chromium)`;
-else {
-  try { ({ chromium } = await import('playwright-core')); } catch (e) { why = `playwright-core is not installed (npm ci in tests/web): ${e.message}`; }
-}
-if (why) console.log(`SKIP: ${why}`);
-const skip = why || false;
-
-let daemon, base, dataDir, browser, page;
-const consoleErrors = [];
-
-/* The operator's upload token, in the daemon's --admin-token-file. */
-const UPLOAD_TOKEN = 'symray-web-test-token-0123456789';
-
-/* Starts the daemon on a free port and reads its URL from stderr. */
-function startDaemon() {
-  dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'symray-web-data-'));
-  fs.writeFileSync(path.join(dataDir, 'tokens'), `operator ${UPLOAD_TOKEN}\n`);
-  const args = ['--bind', '127.0.0.1', '--port', '0', '--web-dir', WEB_DIR, '--data-dir', dataDir,
-    '--admin-token-file', path.join(dataDir, 'tokens')];
-  const serve = path.basename(SERVE) === 'symray' ? [SERVE, 'serve', ...args] : [SERVE, ...args];
-  daemon = spawn(serve[0], serve.slice(1), { stdio: ['ignore', 'ignore', 'pipe'] });
-  let log = '';
-  return new Promise((ok, bad) => {
-    const timer = setTimeout(() => bad(new Error(`the daemon printed no URL in 15 s:\n${log}`)), 15000);
-    const file = fs.createWriteStream(path.join(SHOTS, 'daemon.log'));
-    daemon.stderr.on('data', d => {
-      log += d;
-      file.write(d);
-      const m = /listening on (http:\/\/\S+?)\/?\s/.exec(log);
-      if (m && !base) { base = m[1] + '/'; clearTimeout(timer); ok(); }
-    });
-    daemon.on('exit', code => { clearTimeout(timer); if (!base) bad(new Error(`the daemon exited (${code}):\n${log}`)); });
-  });
-}
-
-/* The image element's state, read in the page. */
-const imageState = () => page.evaluate(() => {
-  const i = document.querySelector('#view');
-  return { src: i.getAttribute('src') || '', complete: i.complete, w: i.naturalWidth, h: i.naturalHeight };
-});
-
-/* Waits until the view shows an image other than `oldSrc`, loaded and non-empty. */
-async function nextImage(oldSrc, timeout = 60000) {
-  await page.waitForFunction(old => {
-    const i = document.querySelector('#view');
-    return i.getAttribute('src') && i.getAttribute('src') !== old && i.complete && i.naturalWidth > 0 &&
-      document.querySelector('#busy').hidden;
-  }, oldSrc, { timeout });
-  return imageState();
-}
-
+const imageState = () => browser.imageState(page);
+const nextImage = (oldSrc, timeout) => browser.nextImage(page, oldSrc, timeout);
 const value = sel => page.$eval(sel, e => e.value);
-
-/* A w x h RGB PNG, a smooth colour field (an equirectangular sky). */
-function makePng(w, h) {
-  const crcTable = Array.from({ length: 256 }, (_, n) => {
-    let c = n;
-    for (let k = 0; k < 8; k++) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
-    return c >>> 0;
-  });
-  const crc = buf => { let c = 0xffffffff; for (const b of buf) c = crcTable[(c ^ b) & 0xff] ^ (c >>> 8); return (c ^ 0xffffffff) >>> 0; };
-  const chunk = (type, data) => {
-    const len = Buffer.alloc(4); len.writeUInt32BE(data.length);
-    const td = Buffer.concat([Buffer.from(type, 'ascii'), data]);
-    const c = Buffer.alloc(4); c.writeUInt32BE(crc(td));
-    return Buffer.concat([len, td, c]);
-  };
-  const ihdr = Buffer.alloc(13);
-  ihdr.writeUInt32BE(w, 0); ihdr.writeUInt32BE(h, 4); ihdr[8] = 8; ihdr[9] = 2;
-  const raw = Buffer.alloc((3 * w + 1) * h);
-  for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) {
-    const o = y * (3 * w + 1) + 1 + 3 * x;
-    raw[o] = (255 * x / w) | 0; raw[o + 1] = (255 * y / h) | 0; raw[o + 2] = 160;
-  }
-  return Buffer.concat([Buffer.from([137, 80, 78, 71, 13, 10, 26, 10]), chunk('IHDR', ihdr),
-    chunk('IDAT', zlib.deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
-}
 
 before(async () => {
   if (skip) return;
-  fs.mkdirSync(SHOTS, { recursive: true });
-  await startDaemon();
-  browser = await chromium.launch({ executablePath: CHROMIUM, headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage', '--disable-background-networking',
-      '--disable-component-update', '--disable-sync', '--no-first-run', '--disable-default-apps'] });
-  page = await browser.newPage({ viewport: { width: 1366, height: 900 } });
-  page.on('console', m => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-  page.on('pageerror', e => consoleErrors.push(`page error: ${e.message}`));
+  session = await browser.startSession();
+  ({ base, page, consoleErrors } = session);
 });
 
-after(async () => {
-  if (browser) await browser.close();
-  if (daemon && daemon.exitCode === null) {
-    const exited = new Promise(ok => daemon.on('exit', ok));
-    daemon.kill('SIGTERM');
-    await exited;
-  }
-  if (dataDir) fs.rmSync(dataDir, { recursive: true, force: true });
-});
+after(async () => { if (session) await session.stop(); });
 
 test('the page loads from the daemon, builds its controls from /openapi.json and shows the default view', { skip }, async () => {
   await page.goto(base);

@@ -1,0 +1,129 @@
+/* author.test.mjs — the page as an outreach author and a student use it, in
+ * a real browser (browser.mjs): the thin disk's controls, presets and trace,
+ * embeds that work, the trace plots, words and units, the keyboard, slow
+ * work, phones, presets that explain themselves and the first view.
+ * Run: node --test tests/web/author.test.mjs (environment: browser.mjs).
+ */
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import path from 'node:path';
+import * as browser from './browser.mjs';
+
+const { skip, SHOTS } = browser;
+let session, base, page;
+
+const imageState = () => browser.imageState(page);
+const nextImage = (oldSrc, timeout) => browser.nextImage(page, oldSrc, timeout);
+const value = sel => page.$eval(sel, e => e.value);
+const shown = sel => page.$eval(sel, e => !e.closest('[hidden]'));
+
+/* Loads the page at `hash` and waits for its first image. */
+async function open(hash = '') {
+  await page.goto('about:blank');
+  await page.goto(base + hash);
+  return nextImage('');
+}
+
+/* Clicks preset `name` and waits for its image. */
+async function preset(name) {
+  const before = await imageState();
+  await page.click(`button[data-preset="${name}"]`);
+  return nextImage(before.src);
+}
+
+/* Clicks image point (fx, fy) (fractions of its size) and waits for the trace table. */
+async function traceAt(fx, fy) {
+  const box = await page.locator('#view').boundingBox();
+  await page.mouse.click(box.x + box.width * fx, box.y + box.height * fy);
+  await page.waitForFunction(() => document.querySelector('#trace-panel').getAttribute('aria-busy') === 'false' &&
+    document.querySelectorAll('#trace-table tbody tr').length > 5, null, { timeout: 60000 });
+}
+
+/* The trace table as {row label: [cells]}. */
+const traceRows = () => page.$$eval('#trace-table tbody tr', trs => Object.fromEntries(trs.map(tr =>
+  [tr.querySelector('th').textContent, [...tr.querySelectorAll('td')].map(td => td.textContent)])));
+
+/* How many pixels of canvas `sel` are within `tol` of colour `rgb`. */
+const pixelsOf = (sel, rgb, tol = 14) => page.$eval(sel, (c, [rgb, tol]) => {
+  const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+  let n = 0;
+  for (let k = 0; k < d.length; k += 4)
+    if (Math.abs(d[k] - rgb[0]) <= tol && Math.abs(d[k + 1] - rgb[1]) <= tol && Math.abs(d[k + 2] - rgb[2]) <= tol) n++;
+  return n;
+}, [rgb, tol]);
+
+before(async () => {
+  if (skip) return;
+  session = await browser.startSession({ log: 'daemon-author.log' });
+  ({ base, page } = session);
+});
+
+after(async () => { if (session) await session.stop(); });
+
+/* ---------------------------------------------------------------- the disk */
+
+test('the disk\'s controls come from the parameter table and show only with a disk', { skip }, async () => {
+  await open();
+  const doc = await (await fetch(base + 'openapi.json')).json();
+  const table = Object.fromEntries(doc.paths['/v1/render.png'].get.parameters.map(p => [p.name, p.schema]));
+  assert.deepEqual(await page.$$eval('#f-disk-kind option', os => os.map(o => o.value)), table['disk.kind'].enum);
+  assert.deepEqual(await page.$$eval('#f-disk-emission option', os => os.map(o => o.value)), table['disk.emission'].enum);
+  assert.equal(await page.$eval('#f-disk-temperature', e => e.max), String(table['disk.temperature'].maximum));
+  assert.equal(await page.$eval('#f-camera-exposure', e => e.min), String(table['camera.exposure'].minimum));
+  for (const id of ['#f-disk-inner', '#f-disk-outer', '#f-disk-temperature', '#f-camera-exposure']) assert.equal(await shown(id), false, id);
+  const before = await imageState();
+  await page.selectOption('#f-disk-kind', 'thin');
+  await nextImage(before.src);
+  for (const id of ['#f-disk-inner', '#f-disk-outer', '#f-disk-emission', '#f-disk-temperature', '#f-disk-opacity', '#f-camera-exposure'])
+    assert.equal(await shown(id), true, id);
+  /* The radii follow rg by the table's rule (x-symray-follows) until typed, and are then not sent. */
+  assert.equal(Number(await value('#f-disk-inner')), table['disk.inner']['x-symray-follows'].per_unit);
+  await page.fill('#f-rg', '2');
+  assert.equal(Number(await value('#f-disk-inner')), 2 * table['disk.inner']['x-symray-follows'].per_unit);
+  assert.equal(Number(await value('#f-disk-outer')), 2 * table['disk.outer']['x-symray-follows'].per_unit);
+  await page.waitForFunction(() => /rg=2/.test(document.querySelector('#embed-url').value), null, { timeout: 20000 });
+  assert.doesNotMatch(await value('#embed-url'), /disk\.inner|disk\.outer/);
+});
+
+test('"Thin disk" renders issue 13\'s scene and the page shows the table\'s disk error', { skip }, async () => {
+  await open();
+  await preset('disk');
+  assert.equal(await page.$eval('#view', i => i.dataset.query), 'camera.fov=70&disk.kind=thin&observer.r=30&observer.theta=80');
+  const res = await fetch(`${base}v1/render.png?camera.fov=70&disk.kind=thin&observer.r=30&observer.theta=80`);
+  const err = parseFloat(res.headers.get('x-disk-error'));
+  assert.ok(Number.isFinite(err), 'the service sends X-Disk-Error');
+  assert.match(await page.textContent('#render-info'), new RegExp(`disk error ≤ ${err.toExponential(1).replace('+', '\\+')}`));
+  await page.screenshot({ path: path.join(SHOTS, 'disk.png') });
+});
+
+test('"Photon ring zoom" is the disk zoomed e^π toward the shadow\'s edge', { skip }, async () => {
+  await preset('ring');
+  assert.equal(await value('#f-disk-kind'), 'thin');
+  const fov = Number(await value('#f-camera-fov')), yaw = Number(await value('#f-view-yaw'));
+  assert.ok(Math.abs(fov - 70 / Math.exp(Math.PI)) < 1e-6, `fov ${fov}`);
+  /* The shadow's edge for r = 30 rg: sin ψ = (3√3/2)/30 · √(1 − 1/30). */
+  const edge = Math.asin(1.5 * Math.sqrt(3) / 30 * Math.sqrt(29 / 30)) * 180 / Math.PI;
+  assert.ok(yaw > edge && yaw < edge + fov / 2, `yaw ${yaw}, edge ${edge}`);
+  await page.screenshot({ path: path.join(SHOTS, 'ring.png') });
+});
+
+test('a traced ray that meets the disk shows its crossings, on the plot and in the table', { skip }, async () => {
+  await preset('disk');
+  await traceAt(200 / 640, 200 / 360); /* below the hole, left: the near side of the disk */
+  const [, i, j] = /^Pixel \((\d+), (\d+)\)/.exec(await page.textContent('#trace-summary')).map(Number);
+  const res = await fetch(base + 'v1/trace', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ disk: { kind: 'thin' }, observer: { r: 30, theta: 80 }, camera: { fov: 70 }, pixel: [i, j], methods: ['exact'], states: 50 }) });
+  const exact = (await res.json()).results[0];
+  assert.ok(exact.disk_hit, `pixel (${i}, ${j}) meets the disk`);
+  const r = exact.disk_hit.r.toPrecision(6).replace(/\.?0+$/, ''), g = exact.disk_hit.g.toPrecision(6).replace(/\.?0+$/, '');
+  const rows = await traceRows();
+  const col = (await page.$$eval('#trace-table thead th', ths => ths.map(t => t.textContent.trim()))).indexOf('exact') - 1;
+  assert.equal(rows['Crossings of the disk plane'][col], `${exact.crossings.length}: ` +
+    exact.crossings.map(c => `r ${c.r.toPrecision(6).replace(/\.?0+$/, '')} rg${c.inside ? ' (disk)' : ''}`).join(', '));
+  assert.equal(rows['Disk hit r, g, order'][col], `${r} rg, ${g}, ${exact.disk_hit.order}`);
+  assert.match(await page.textContent('#trace-summary'), /from the disk at r = [0-9.]+ rg, shifted by g = [0-9.]+ \(image order 0\)/);
+  /* The annulus, edge-on, and the hit's white ring are drawn. */
+  assert.ok(await pixelsOf('#path-plot', [0xff, 0xbe, 0x6e]) > 20, 'the disk\'s bars');
+  assert.ok(await pixelsOf('#path-plot', [255, 255, 255], 4) > 20, 'the hit\'s ring');
+  await page.screenshot({ path: path.join(SHOTS, 'disk-trace.png'), fullPage: true });
+});
