@@ -8,8 +8,7 @@ import { $ } from './dom.mjs';
 import { params } from './params.mjs';
 import { values, num, setView } from './controls.mjs';
 import { RAD, baseFrame, cameraOf, directionAt, shadowRadius, yawPitchOf } from './view.mjs';
-import { applyPreview, displayed, scheduleRender } from './render.mjs';
-import { updateEmbed } from './embed.mjs';
+import { applyPreview, controlsChanged, displayed, scheduleRender } from './render.mjs';
 import { tracePixel } from './trace.mjs';
 
 const viewHistory = [];  // earlier views for "Back", the latest last
@@ -108,7 +107,7 @@ export function setupLook() {
       const k = pinch.d0 / Math.max(1, spread());
       setView({ 'camera.fov': clampFov(2 * Math.atan(pinch.t0 * k) / RAD) });
       applyPreview();
-      updateEmbed();
+      controlsChanged();
       return;
     }
     if (!drag) return;
@@ -131,7 +130,7 @@ export function setupLook() {
     Object.assign(values, saved);
     setView(next);
     applyPreview();
-    updateEmbed();
+    controlsChanged();
   });
   const end = e => {
     touches.delete(e.pointerId);

@@ -12,7 +12,7 @@ import { buildControls, onValues, setValue, values } from './controls.mjs';
 import { showMessage } from './problems.mjs';
 import { loadSkies, uploadWidget } from './skies.mjs';
 import { applyPreview, cancelCurrent, scheduleRender, showBusy } from './render.mjs';
-import { copyFrom } from './embed.mjs';
+import { copyFrom, embedDiffers } from './embed.mjs';
 import { loadHash } from './hash.mjs';
 import { buildTraceMethods, refreshTraceMethods, setupTrace } from './trace.mjs';
 import { refreshLook, setupLook } from './look.mjs';
@@ -57,7 +57,8 @@ async function start() {
   await loadSkies();
   for (const b of document.querySelectorAll('[data-preset]')) b.addEventListener('click', () => applyPreset(b.dataset.preset));
   for (const b of document.querySelectorAll('button.copy')) b.addEventListener('click', () => copyFrom(b.dataset.copy, b));
-  $('#cancel').addEventListener('click', () => { cancelCurrent(); showBusy(false); $('#render-info').textContent = 'Render cancelled.'; });
+  $('#cancel').addEventListener('click', () => { cancelCurrent(); showBusy(false); $('#render-info').textContent = 'Render cancelled.';
+    embedDiffers('The render of the changed controls was cancelled.'); });
   window.addEventListener('resize', applyPreview);
   setupLook();
   setupTrace();

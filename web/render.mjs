@@ -8,11 +8,12 @@
  * Must not: estimate a cost or know a limit (the service answers both).
  */
 import { $ } from './dom.mjs';
-import { params } from './params.mjs';
+import { params, integrators } from './params.mjs';
 import { values } from './controls.mjs';
 import { DERIVED, cameraOf, dot, queryOf, sceneJson } from './view.mjs';
-import { clearErrors, problemOf, showMessage, showProblem } from './problems.mjs';
-import { updateEmbed } from './embed.mjs';
+import { clearErrors, problemOf, problemText, showMessage, showProblem } from './problems.mjs';
+import { embedAlt, embedDiffers, showEmbed } from './embed.mjs';
+import { captionOf } from './caption.mjs';
 import { saveHash } from './hash.mjs';
 
 /* {values, W, H} of the image on screen, or null before the first. */
@@ -36,9 +37,16 @@ const pace = {};
 export function scheduleRender(delay) {
   clearTimeout(renderTimer);
   saveHash();
-  updateEmbed();
+  controlsChanged();
   applyPreview();
   renderTimer = setTimeout(render, delay);
+}
+
+/* The controls changed (or may have): the embed panel says whether they
+ * differ from the image on screen. */
+export function controlsChanged() {
+  const same = displayed && queryOf(values) === queryOf(displayed.values);
+  embedDiffers(same ? '' : 'The controls have changed: their view is being rendered.');
 }
 
 /* Aborts the render in flight, and DELETEs its job. */
@@ -93,6 +101,9 @@ async function render() {
     let result;
     if (est.problem) result = est; /* the scene itself is refused: the same problem a render gives */
     else if (wantsJob(est)) {
+      const secs = predictSeconds(est);
+      embedDiffers(est.admitted ? `The estimate (/v1/estimate) puts this view at ${fmtSeconds(secs)}, too slow for one request: it renders as a job.`
+        : 'This view is over the service\'s budget for one request (/v1/estimate): it renders as a job.');
       if (!est.admitted) showBusy(true, 0, 'Too large to render at once: rendering as a job…');
       result = await renderJob(v, token);
       if (!result.problem && !est.admitted) result.tooCostlyForGet = true;
@@ -109,6 +120,7 @@ async function render() {
       $('#view').style.transform = '';
       $('#view').classList.add('stale');
       showProblem(result.problem);
+      embedDiffers(`The controls are not a scene the service renders: ${problemText(result.problem)}`);
       return;
     }
     learnPace(est, result);
@@ -116,6 +128,7 @@ async function render() {
   } catch (e) {
     if (e.name === 'AbortError' || token !== current) return;
     showMessage(`The service could not be reached (${e.message}). Is symray serve running?`);
+    embedDiffers('The service could not be reached for the changed controls.');
   } finally {
     clearTimeout(busyTimer);
     if (token === current) { showBusy(false); current = null; }
@@ -180,13 +193,16 @@ async function showImage(result, v, seconds) {
   displayed = { values: v, W: Number(v['camera.width']), H: Number(v['camera.height']) };
   img.dataset.query = queryOf(v); /* which scene is on screen (the browser test reads it) */
   $('#viewport').style.aspectRatio = `${displayed.W} / ${displayed.H}`;
-  img.alt = describeScene(v);
   clearErrors();
   applyPreview();
   const h = result.headers;
-  const canon = h.get('Content-Location') || result.canonical;
-  if (canon && !result.tooCostlyForGet) updateEmbed(canon);
-  else updateEmbed(null, result.tooCostlyForGet);
+  /* What was rendered has an address: the service's, or (never reached: it
+   * always sends one) the query of the values rendered. */
+  const canon = h.get('Content-Location') || result.canonical || '/v1/render.png?' + queryOf(v);
+  const caption = captionOf(v);
+  showCaption(caption);
+  showEmbed(canon, { W: displayed.W, H: displayed.H, alt: caption, bytesUrl: url, tooCostly: !!result.tooCostlyForGet });
+  centreOrder(v);
   const parts = [`${displayed.W} × ${displayed.H}`];
   const server = serverTiming(h) ?? result.renderMs;
   parts.push(server !== null && server !== undefined ? `rendered in ${fmtSeconds(server / 1000)}` : fmtSeconds(seconds));
@@ -214,10 +230,28 @@ const isCacheHit = h => /hit/i.test(h.get('X-Cache') || '');
 const fmtCount = n => (n >= 1e6 ? `${(n / 1e6).toFixed(n >= 1e7 ? 0 : 1)} M` : n >= 1e4 ? `${Math.round(n / 1e3)} k` : String(n));
 const fmtSeconds = s => (s < 1 ? `${Math.round(s * 1000)} ms` : `${s.toFixed(s < 10 ? 2 : 1)} s`);
 
-function describeScene(v) {
-  const sky = v['sky.kind'] === 'image' ? `the stored sky “${v['sky.image']}”` : `the ${v['sky.kind']} sky`;
-  return `A black hole with rg = ${v.rg} seen from r = ${v['observer.r']}, θ = ${v['observer.theta']}°, ` +
-    `φ = ${v['observer.phi']}°, field of view ${v['camera.fov']}°, against ${sky}.`;
+/* The caption under the image, its alt text and the embed snippet's alt: one text. */
+function showCaption(text) {
+  $('#caption').textContent = text;
+  $('#view').alt = text;
+  embedAlt(text);
+}
+
+/* A zoomed view's caption names the image order at its centre: one ray
+ * traced by the registry's closed form (no states). */
+async function centreOrder(v) {
+  const ref = [...integrators.values()].find(m => m.closed_form);
+  const def = params.get('camera.fov') && Number(params.get('camera.fov').def);
+  if (!ref || !(Number(v['camera.fov']) < def / 4) || !(Number(v.rg) > 0)) return;
+  const W = Number(v['camera.width']), H = Number(v['camera.height']);
+  try {
+    const res = await fetch('v1/trace', { method: 'POST', headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify(Object.assign(sceneJson(v), { pixel: [Math.floor(W / 2), Math.floor(H / 2)], methods: [ref.name], states: 0 })) });
+    if (!res.ok) return;
+    const r = (await res.json()).results.find(x => x.method === ref.name);
+    const order = r && (r.disk_hit ? r.disk_hit.order : r.order);
+    if (Number.isInteger(order) && displayed && displayed.values === v) showCaption(captionOf(v, order));
+  } catch (e) { /* the caption stays without the order */ }
 }
 
 /* The busy overlay: on or off, progress 0–1 (null: unknown), a line of text. */

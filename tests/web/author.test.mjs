@@ -81,8 +81,9 @@ test('the disk\'s controls come from the parameter table and show only with a di
   await page.fill('#f-rg', '2');
   assert.equal(Number(await value('#f-disk-inner')), 2 * table['disk.inner']['x-symray-follows'].per_unit);
   assert.equal(Number(await value('#f-disk-outer')), 2 * table['disk.outer']['x-symray-follows'].per_unit);
-  await page.waitForFunction(() => /rg=2/.test(document.querySelector('#embed-url').value), null, { timeout: 20000 });
-  assert.doesNotMatch(await value('#embed-url'), /disk\.inner|disk\.outer/);
+  const query = await page.evaluate(() => window.symray.queryOf(window.symray.values));
+  assert.match(query, /(^|&)rg=2(&|$)/);
+  assert.doesNotMatch(query, /disk\.inner|disk\.outer/);
 });
 
 test('"Thin disk" renders issue 13\'s scene and the page shows the table\'s disk error', { skip }, async () => {
@@ -126,4 +127,57 @@ test('a traced ray that meets the disk shows its crossings, on the plot and in t
   assert.ok(await pixelsOf('#path-plot', [0xff, 0xbe, 0x6e]) > 20, 'the disk\'s bars');
   assert.ok(await pixelsOf('#path-plot', [255, 255, 255], 4) > 20, 'the hit\'s ring');
   await page.screenshot({ path: path.join(SHOTS, 'disk-trace.png'), fullPage: true });
+});
+
+/* ---------------------------------------------------- 1. embeds that work */
+
+test('the embed panel offers only the address of the image on screen: not a refused value, an unrendered sky or a cancelled render', { skip }, async () => {
+  await open();
+  const url0 = await value('#embed-url');
+  assert.equal(url0, `${base}v1/render.png`);
+  assert.equal(await shown('#embed-differs'), false);
+  /* A value the service refuses (422). */
+  await page.fill('#f-camera-fov', '500');
+  await page.waitForFunction(() => document.querySelector('#f-camera-fov-error').textContent !== '', null, { timeout: 15000 });
+  assert.equal(await value('#embed-url'), url0);
+  assert.match(await page.textContent('#embed-differs'), /not a scene the service renders: .*camera\.fov/);
+  /* A stored sky on a server that has none (422). */
+  await page.fill('#f-camera-fov', '60');
+  await page.selectOption('#f-sky-kind', 'image');
+  await page.waitForFunction(() => /sky\.image/.test(document.querySelector('#embed-differs').textContent), null, { timeout: 15000 });
+  assert.equal(await value('#embed-url'), url0);
+  const before = await imageState();
+  await page.selectOption('#f-sky-kind', 'stars');
+  await nextImage(before.src);
+  assert.equal(await shown('#embed-differs'), false);
+  /* A render of minutes, cancelled. */
+  await page.selectOption('#f-mode', 'direct');
+  await page.fill('#f-camera-width', '1920');
+  await page.fill('#f-camera-height', '1080');
+  await page.waitForFunction(() => !document.querySelector('#busy').hidden, null, { timeout: 15000 });
+  await page.click('#cancel');
+  await page.waitForFunction(() => document.querySelector('#busy').hidden, null, { timeout: 15000 });
+  assert.equal(await value('#embed-url'), url0);
+  assert.doesNotMatch(await value('#embed-img') + await value('#embed-curl'), /mode=direct|1920/);
+});
+
+test('the snippet sizes itself, its alt is the caption, its address is the page\'s own origin, and Download PNG gives the bytes on screen', { skip }, async () => {
+  await open('#camera.fov=45');
+  const url = await value('#embed-url');
+  assert.equal(new URL(url).origin, new URL(base).origin);
+  assert.equal(url, `${base}v1/render.png?camera.fov=45`);
+  const caption = (await page.textContent('#caption')).trim();
+  assert.ok(caption.length > 40, caption);
+  const snippet = await value('#embed-img');
+  const esc = caption.replace(/&/g, '&amp;').replace(/"/g, '&quot;');
+  assert.equal(snippet, `<img src="${url.replace(/&/g, '&amp;')}" width="640" height="360" style="width: 100%; height: auto" alt="${esc}">`);
+  assert.equal(await page.getAttribute('#view', 'alt'), caption);
+  /* Visitors must reach the address: on 127.0.0.1 they cannot, and the panel says so. */
+  assert.match(await page.textContent('#embed-reach'), /this computer only .*visitors of your page cannot reach it/);
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#embed-download')]);
+  assert.equal(download.suggestedFilename(), 'symray.png');
+  const fs = await import('node:fs');
+  const got = fs.readFileSync(await download.path());
+  const want = Buffer.from(await (await fetch(url)).arrayBuffer());
+  assert.ok(got.equals(want), `download ${got.length} bytes, the URL's ${want.length}`);
 });

@@ -48,7 +48,7 @@ test('changing a control renders a new image, and the embed URL serves that imag
   assert.ok(after.w > 0);
   const url = await value('#embed-url');
   assert.equal(url, `${base}v1/render.png?camera.fov=45`);
-  assert.match(await value('#embed-img'), /^<img src="[^"]+camera\.fov=45" width="640" height="360" alt="[^"]+">$/);
+  assert.match(await value('#embed-img'), /^<img src="[^"]+camera\.fov=45" width="640" height="360" style="width: 100%; height: auto" alt="[^"]+">$/);
   assert.match(await value('#embed-curl'), /^curl -o symray\.png '.+camera\.fov=45'$/);
   const res = await fetch(url);
   assert.equal(res.status, 200);
@@ -285,6 +285,7 @@ test('the step τ follows rg until the user types one, as the service does', { s
 });
 
 test('a diagnostic output is traced per pixel and the page says why', { skip }, async () => {
+  await page.goto('about:blank'); /* a new hash alone would not reload the page */
   await page.goto(base + '#camera.width=160&camera.height=90');
   const first = await nextImage('');
   await page.selectOption('#f-output', 'steps');
