@@ -8,8 +8,16 @@
 import { integrators } from './params.mjs';
 import { RAD } from './view.mjs';
 
-const METHOD_COLOURS = ['#ffb000', '#4cc9f0', '#f72585', '#80ed99', '#c77dff', '#ff7b00', '#90e0ef', '#e9ff70', '#f4a261'];
-export const colourOf = name => METHOD_COLOURS[Math.max(0, [...integrators.keys()].indexOf(name)) % METHOD_COLOURS.length];
+/* One colour per method of the registry, in its order: eleven from the
+ * Okabe-Ito and Paul Tol sets, chosen so that every pair stays apart (CIE
+ * ΔE ≥ 10) for normal vision and under protanopia, deuteranopia and
+ * tritanopia (Machado et al. 2009), and bright on the dark plots. A
+ * registry longer than the list draws the later methods dashed. */
+const METHOD_COLOURS = ['#999933', '#ffaabb', '#ddcc77', '#ee3377', '#56b4e9', '#cc79a7', '#dddddd', '#d55e00',
+  '#bbcc33', '#ee8866', '#99ddff'];
+const placeOf = name => Math.max(0, [...integrators.keys()].indexOf(name));
+export const colourOf = name => METHOD_COLOURS[placeOf(name) % METHOD_COLOURS.length];
+const dashOf = name => (placeOf(name) >= METHOD_COLOURS.length ? [6, 3] : []);
 
 /* A trace value for a person: integers grouped, others to 6 digits. */
 export const fmtNum = x => {
@@ -67,11 +75,12 @@ export function drawPath(canvas, results, v, near) {
   for (const r of results) {
     const st = (r.states || []).filter(s => Number.isFinite(s.r) && Number.isFinite(s.angle));
     if (st.length < 2) continue;
-    g.strokeStyle = colourOf(r.method);
+    g.strokeStyle = colourOf(r.method); g.setLineDash(dashOf(r.method));
     g.beginPath();
     st.forEach((s, n) => { const a = s.angle * RAD; const x = X(s.r * Math.cos(a)), y = Y(s.r * Math.sin(a)); n ? g.lineTo(x, y) : g.moveTo(x, y); });
     g.stroke();
   }
+  g.setLineDash([]);
   drawCrossings(g, results, v, X, Y);
   if (r0 < R) {
     g.fillStyle = '#fff';
@@ -145,11 +154,12 @@ export function drawH(canvas, results) {
   g.fillText('step', w - Rm - 28, h - 6);
   g.lineWidth = 1.5;
   for (const s of series) {
-    g.strokeStyle = colourOf(s.m);
+    g.strokeStyle = colourOf(s.m); g.setLineDash(dashOf(s.m));
     g.beginPath();
     s.pts.forEach((p, n) => { const x = X(p.step), y = Y(Math.log10(Math.max(floor, Math.abs(p.H)))); n ? g.lineTo(x, y) : g.moveTo(x, y); });
     g.stroke();
   }
+  g.setLineDash([]);
   let ly = T + 12;
   g.fillStyle = 'rgba(5,6,10,0.8)'; g.fillRect(w - Rm - 124, T + 1, 120, 15 * series.length + 6);
   for (const s of series) {

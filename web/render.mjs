@@ -20,6 +20,10 @@ import { saveHash } from './hash.mjs';
 export let displayed = null;
 
 let current = null;   // the render in flight: {ctl, job, started}
+const shownHooks = [];  // called with the values of each new image on screen
+
+/* Calls fn(values) whenever a new image is on screen (the trace panel follows it). */
+export function onShown(fn) { shownHooks.push(fn); }
 let renderTimer = 0;
 let objectUrl = null;
 
@@ -203,6 +207,7 @@ async function showImage(result, v, seconds) {
   showCaption(caption);
   showEmbed(canon, { W: displayed.W, H: displayed.H, alt: caption, bytesUrl: url, tooCostly: !!result.tooCostlyForGet });
   centreOrder(v);
+  for (const fn of shownHooks) fn(v);
   const parts = [`${displayed.W} × ${displayed.H}`];
   const server = serverTiming(h) ?? result.renderMs;
   parts.push(server !== null && server !== undefined ? `rendered in ${fmtSeconds(server / 1000)}` : fmtSeconds(seconds));

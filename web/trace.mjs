@@ -8,9 +8,9 @@
 import { $, el } from './dom.mjs';
 import { integrators, fitsFrame, limits } from './params.mjs';
 import { values } from './controls.mjs';
-import { angleBetween, sceneJson } from './view.mjs';
+import { angleBetween, queryOf, sceneJson } from './view.mjs';
 import { problemOf, problemText, showProblem } from './problems.mjs';
-import { displayed } from './render.mjs';
+import { displayed, onShown } from './render.mjs';
 import { colourOf, drawH, drawPath, fmtLength, fmtNum } from './plots.mjs';
 
 /* States per ray asked for the plots (at most the server's max-trace-states). */
@@ -28,7 +28,7 @@ export function buildTraceMethods(pick) {
   for (const n of integrators.keys()) {
     const id = 'tm-' + n.replace(/[^a-zA-Z0-9]+/g, '-');
     const cb = el('input', { type: 'checkbox', id, value: n, checked: pick.has(n) });
-    cb.addEventListener('change', () => { if (lastTrace) tracePixel(lastTrace.p, lastTrace.values); });
+    cb.addEventListener('change', () => { if (lastTrace) tracePixel(lastTrace.p); });
     fs.append(el('label', { for: id, class: 'chip' }, cb, el('span', { class: 'swatch', style: `background:${colourOf(n)}` }), n));
   }
   refreshTraceMethods();
@@ -45,8 +45,19 @@ export function refreshTraceMethods() {
   }
 }
 
-/* The "Near the hole" / "Whole ray" toggle of the path plot. */
+/* A new image is on screen: a ray traced in another scene is out of date
+ * (its marker goes, its results are marked and offered to trace again). */
+function sceneShown(v) {
+  if (!lastTrace || queryOf(lastTrace.values) === queryOf(v)) return;
+  $('#marker').hidden = true;
+  $('#trace-body').classList.add('stale');
+  $('#trace-stale').hidden = false;
+}
+
+/* The "Near the hole" / "Whole ray" toggle of the path plot, and "Trace again". */
 export function setupTrace() {
+  onShown(sceneShown);
+  $('#trace-again').addEventListener('click', () => { if (lastTrace) tracePixel(lastTrace.p); });
   $('#path-zoom').addEventListener('click', e => {
     pathNear = !pathNear;
     e.currentTarget.setAttribute('aria-pressed', String(pathNear));
@@ -69,6 +80,8 @@ export async function tracePixel(p, v) {
   const i = Math.max(0, Math.min(W - 1, Math.floor(p.px))), j = Math.max(0, Math.min(H - 1, Math.floor(p.py)));
   lastTrace = { p, values: v };
   placeMarker(i, j, W, H);
+  $('#trace-body').classList.remove('stale');
+  $('#trace-stale').hidden = true;
   /* Every method must integrate in the scene's frame, or the service refuses the whole trace. */
   const methods = [...document.querySelectorAll('#trace-methods input:checked')].map(c => c.value)
     .filter(n => fitsFrame(n, v['integrator.frame']));

@@ -125,7 +125,7 @@ test('a traced ray that meets the disk shows its crossings, on the plot and in t
   assert.match(await page.textContent('#trace-summary'), /from the disk at r = [0-9.]+ rg, shifted by g = [0-9.]+ \(image order 0\)/);
   /* The annulus, edge-on, and the hit's white ring are drawn. */
   assert.ok(await pixelsOf('#path-plot', [0xff, 0xbe, 0x6e]) > 20, 'the disk\'s bars');
-  assert.ok(await pixelsOf('#path-plot', [255, 255, 255], 4) > 20, 'the hit\'s ring');
+  assert.ok(await pixelsOf('#path-plot', [255, 255, 255], 4) > 80, 'the hit\'s ring (and the eye)');
   await page.screenshot({ path: path.join(SHOTS, 'disk-trace.png'), fullPage: true });
 });
 
@@ -180,4 +180,55 @@ test('the snippet sizes itself, its alt is the caption, its address is the page\
   const got = fs.readFileSync(await download.path());
   const want = Buffer.from(await (await fetch(url)).arrayBuffer());
   assert.ok(got.equals(want), `download ${got.length} bytes, the URL's ${want.length}`);
+});
+
+/* ------------------------------------------------------ 3. the trace plots */
+
+/* CIE L*a*b* of an sRGB colour seen with normal vision ('n') or, by Machado
+ * et al.'s (2009) full-severity matrices, protanopia, deuteranopia or tritanopia. */
+const VISION = {
+  n: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+  p: [[0.152286, 1.052583, -0.204868], [0.114503, 0.786281, 0.099216], [-0.003882, -0.048116, 1.051998]],
+  d: [[0.367322, 0.860646, -0.227968], [0.280085, 0.672501, 0.047413], [-0.011820, 0.042940, 0.968881]],
+  t: [[1.255528, -0.076749, -0.178779], [-0.078411, 0.930809, 0.147602], [0.004733, 0.691367, 0.303900]],
+};
+function labSeen(rgb, kind) {
+  const lin = rgb.map(c => { c /= 255; return c <= 0.04045 ? c / 12.92 : ((c + 0.055) / 1.055) ** 2.4; });
+  const [r, g, b] = VISION[kind].map(row => Math.max(0, Math.min(1, row[0] * lin[0] + row[1] * lin[1] + row[2] * lin[2])));
+  const f = t => (t > 0.008856 ? Math.cbrt(t) : 7.787 * t + 16 / 116);
+  const X = (0.4124 * r + 0.3576 * g + 0.1805 * b) / 0.95047, Y = 0.2126 * r + 0.7152 * g + 0.0722 * b;
+  const Z = (0.0193 * r + 0.1192 * g + 0.9505 * b) / 1.08883;
+  return [116 * f(Y) - 16, 500 * (f(X) - f(Y)), 200 * (f(Y) - f(Z))];
+}
+
+test('every method of the registry has its own colour, told apart by colour-blind eyes too', { skip }, async () => {
+  await open();
+  const registry = (await (await fetch(base + 'v1/integrators')).json()).integrators.map(m => m.name);
+  const swatches = await page.$$eval('#trace-methods label', ls => ls.map(l => [l.querySelector('input').value,
+    getComputedStyle(l.querySelector('.swatch')).backgroundColor.match(/\d+/g).slice(0, 3).map(Number)]));
+  assert.deepEqual(swatches.map(s => s[0]), registry);
+  for (let a = 0; a < swatches.length; a++) for (let b = a + 1; b < swatches.length; b++)
+    for (const kind of Object.keys(VISION)) {
+      const [la, lb] = [labSeen(swatches[a][1], kind), labSeen(swatches[b][1], kind)];
+      const dE = Math.hypot(la[0] - lb[0], la[1] - lb[1], la[2] - lb[2]);
+      assert.ok(dE >= 10, `${swatches[a][0]} and ${swatches[b][0]}: ΔE ${dE.toFixed(1)} (${kind})`);
+    }
+});
+
+test('after the scene changes the old trace is marked out of date, and "Trace again" traces the view on screen', { skip }, async () => {
+  await traceAt(0.62, 0.45);
+  assert.equal(await shown('#marker'), true);
+  assert.equal(await shown('#trace-stale'), false);
+  await preset('fig9');
+  assert.equal(await shown('#marker'), false);
+  assert.equal(await shown('#trace-stale'), true);
+  assert.equal(await page.$eval('#trace-body', b => b.classList.contains('stale')), true);
+  await page.click('#trace-again');
+  await page.waitForFunction(() => document.querySelector('#trace-stale').hidden &&
+    document.querySelector('#trace-panel').getAttribute('aria-busy') === 'false' && /^Pixel/.test(document.querySelector('#trace-summary').textContent),
+  null, { timeout: 60000 });
+  assert.equal(await shown('#marker'), true);
+  assert.equal(await page.$eval('#trace-body', b => b.classList.contains('stale')), false);
+  /* The trace is of the scene on screen: its rg is the preset's. */
+  assert.match(await page.$eval('#view', i => i.dataset.query), /rg=0\.5/);
 });
