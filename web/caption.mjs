@@ -26,7 +26,7 @@ export function choiceName(path, value) {
 /* What the sky of values `v` is, for a sentence. */
 function skyWords(v) {
   if (v['sky.kind'] === 'image') return `the stored panorama “${v['sky.image']}”`;
-  return `the ${choiceName('sky.kind', v['sky.kind'])}`.replace(/^the the /i, 'the ');
+  return `the sky “${choiceName('sky.kind', v['sky.kind'])}”`;
 }
 
 /* The caption of the scene in values `v`; `centreOrder`, when known, is the
@@ -35,12 +35,13 @@ export function captionOf(v, centreOrder) {
   const rg = Number(v.rg), r = Number(v['observer.r']), fov = Number(v['camera.fov']);
   const out = v.output || 'image';
   const where = rg > 0 ? `from ${words(r / rg)} rg` : `from r = ${words(r)}`;
-  if (!(rg > 0)) return `Flat space (rg = 0): no black hole, the ${skyWords(v).replace(/^the /, '')} seen straight ${where}, a ${words(fov)}° view.`;
+  if (!(rg > 0)) return `Flat space (rg = 0): no black hole, ${skyWords(v)} seen along straight rays, a ${words(fov)}° view.`;
   const diag = out !== 'image' && out !== 'order' && out !== 'redshift';
   const parts = [];
   if (diag) {
-    parts.push(`A diagnostic map, not a picture: ${choiceName('output', out)} for each pixel's ray, every pixel traced, ` +
-      `seen ${where} (rg is the Schwarzschild radius); the shadow is black.`);
+    parts.push(`A diagnostic map, not a picture (${choiceName('output', out)}): every pixel's ray traced and coloured by what it measured, ` +
+      `seen ${where} (rg is the Schwarzschild radius); the shadow is black, and the bar at the bottom is the scale` +
+      (out === 'status' ? ' (a colour per way a ray ended).' : ' (its numbers are powers of ten).'));
   } else if (out === 'order') {
     parts.push(`Each pixel coloured by its image order, the half-turns its light made round the hole, seen ${where} ` +
       '(rg is the Schwarzschild radius): 0 is the direct view, 1 the light bent once round the back, and so on, each ring thinner.');

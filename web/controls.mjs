@@ -104,18 +104,62 @@ function sliderFor(path, info, label, id, opts) {
   return slider;
 }
 
+/* The unit beside a field: lengths in rg (the hole's size: "rg" when rg
+ * is the unit, "= 40 rg" when it is not), degrees as °, others as the
+ * table names them. */
+function unitText(path, info) {
+  if (info.unit !== 'length') return info.unit ? info.unit.replace(/^deg$/, '°') : '';
+  const rg = Number(values.rg), x = Number(values[path]);
+  if (path === 'rg') return 'length unit';
+  if (!(rg > 0)) return '';
+  if (rg === 1 || !Number.isFinite(x)) return 'rg';
+  return `= ${Number((x / rg).toPrecision(4))} rg`;
+}
+
+/* A value as its box shows it: rounded to what it means (a view angle to a
+ * thousandth of the field of view, other numbers to 6 digits); the scene
+ * keeps every digit (`values`). */
+function shownText(path, text) {
+  const info = params.get(path), x = Number(text);
+  if (!info || (info.type !== 'number' && info.type !== 'integer') || text === '' || !Number.isFinite(x)) return text;
+  if (path.startsWith('view.')) {
+    const fov = Math.abs(Number(values['camera.fov'])) || 1;
+    const d = Math.max(0, Math.min(12, Math.ceil(-Math.log10(fov)) + 3));
+    return String(Number(x.toFixed(d)));
+  }
+  const r = Number(x.toPrecision(6));
+  return String(r).length < String(text).length ? String(r) : text;
+}
+
+/* Is `text` something field `info` can take? '' or an error for a person. */
+function typedProblem(info, label, text) {
+  const t = text.trim();
+  if (info.type !== 'number' && info.type !== 'integer') return '';
+  if (t === '') return info.nullable ? '' : `${label}: type a number (the default is ${info.def}).`;
+  if (info.nullable && /^(inf|\+inf|infinity|null)$/i.test(t)) return '';
+  if (!Number.isFinite(Number(t))) return `${label}: “${t}” is not a number.`;
+  if (info.type === 'integer' && !Number.isInteger(Number(t))) return `${label}: type a whole number (got ${t}).`;
+  return '';
+}
+
 function buildField(path, label, opts = {}) {
   const info = params.get(path);
   if (!info) return null;
   const id = idOf(path);
-  /* Lengths share one unit (rg's, when rg = 1): no suffix for them. */
-  const unitText = info.unit && info.unit !== 'length' ? info.unit.replace(/^deg$/, '°') : '';
   const help = el('span', { class: 'help', id: id + '-help' },
     el('code', { text: info.page ? 'page control' : path }), ' — ',
     [info.help, rangeText(info) && `Allowed: ${rangeText(info)}.`].filter(Boolean).join(' '));
   const err = el('span', { class: 'error', id: id + '-error', role: 'alert' });
   const wrap = el('div', { class: 'field', 'data-path': path });
-  wrap.append(el('label', { for: id, title: info.page ? label : path }, el('span', { class: 'name', text: label })));
+  /* The help shows while the field has focus, under the pointer, and on a tap of its "?". */
+  const more = el('button', { type: 'button', class: 'help-toggle', 'aria-label': `About ${label}`, 'aria-expanded': 'false',
+    'aria-controls': id + '-help', text: '?' });
+  more.addEventListener('click', () => {
+    const open = !wrap.classList.contains('help-open');
+    wrap.classList.toggle('help-open', open);
+    more.setAttribute('aria-expanded', String(open));
+  });
+  wrap.append(el('label', { for: id, title: info.page ? label : path }, el('span', { class: 'name', text: label }), more));
   let input;
   const described = `${id}-help ${id}-error`;
   if (info.type === 'enum') {
@@ -123,19 +167,21 @@ function buildField(path, label, opts = {}) {
     fillChoices(input, info.choices, path);
     input.addEventListener('change', () => { setValue(path, input.value, 'select'); changed(0); });
   } else {
+    /* Numbers are typed as text (inputmode decimal), so what was typed is
+     * what is checked: "abc" is an error under the field, never a default. */
     const numeric = info.type === 'number' || info.type === 'integer';
     const nullableNum = info.type === 'number' && info.nullable;
     input = el('input', {
-      id, name: path, type: numeric && !nullableNum ? 'number' : 'text',
-      step: info.type === 'integer' ? '1' : (numeric ? 'any' : undefined),
-      inputmode: numeric ? 'decimal' : undefined,
+      id, name: path, type: 'text',
+      inputmode: numeric ? (info.type === 'integer' ? 'numeric' : 'decimal') : undefined,
       placeholder: nullableNum ? 'inf' : undefined,
       min: numeric && !nullableNum && info.min !== undefined && !info.exclusiveMin ? String(info.min) : undefined,
       max: numeric && !nullableNum && info.max !== undefined ? String(info.max) : undefined,
       autocomplete: 'off', spellcheck: 'false', 'aria-describedby': described,
     });
     input.addEventListener('input', () => {
-      if (input.validity && input.validity.badInput) { fieldError(path, `${label}: type a number.`); return; }
+      const bad = typedProblem(info, label, input.value);
+      if (bad) { fieldError(path, bad); return; }
       fieldError(path, '');
       setValue(path, input.value, 'input');
       changed(450);
@@ -143,7 +189,7 @@ function buildField(path, label, opts = {}) {
     input.addEventListener('keydown', e => { if (e.key === 'Enter') { e.preventDefault(); changed(0); } });
   }
   const row = el('div', { class: 'inputs' }, input);
-  if (unitText || opts.slider) row.append(el('span', { class: 'unit', text: unitText }));
+  if (info.unit || opts.slider) row.append(el('span', { class: 'unit', id: id + '-unit', text: unitText(path, info) }));
   if (opts.slider) {
     row.prepend(sliderFor(path, info, label, id, opts));
     row.classList.add('with-slider');
@@ -157,8 +203,9 @@ function fillChoices(select, choices, path) {
   select.replaceChildren();
   for (const c of choices) {
     const m = path === 'integrator.method' && integrators.get(c);
-    const text = m && m.summary ? `${c} — ${m.summary}` : c;
-    select.append(el('option', { value: c, text: text.length > 70 ? text.slice(0, 68) + '…' : text }));
+    const label = params.get(path) && params.get(path).labels && params.get(path).labels[c];
+    const text = label || (m && m.summary ? `${c} — ${m.summary}` : c);
+    select.append(el('option', { value: c, text: text.length > 70 ? text.slice(0, 68) + '…' : text, title: m ? m.summary : undefined }));
   }
   if (keep !== undefined) select.value = keep;
 }
@@ -229,7 +276,7 @@ export function setValue(path, text, from) {
   if (input && from !== 'input' && from !== 'select') {
     if (input.tagName === 'SELECT' && ![...input.options].some(o => o.value === values[path]) && values[path] !== '')
       input.append(el('option', { value: values[path], text: values[path] }));
-    input.value = values[path];
+    input.value = shownText(path, values[path]);
   }
   const s = sliderOf[path];
   if (s && from !== 'slider') {
@@ -237,8 +284,25 @@ export function setValue(path, text, from) {
     if (Number.isFinite(x) && x > 0 || !s.per) s.input.value = String(Math.round(1000 * Math.max(0, Math.min(1, s.map.to(x)))) || 0);
   }
   if (path === 'rg') for (const [p, o] of Object.entries(sliderOf)) if (o.per === 'rg') setValue(p, values[p], 'rg');
+  if (path === 'camera.fov') for (const p of ['view.yaw', 'view.pitch', 'view.roll']) showRounded(p);
   applyVisibility();
+  refreshUnits();
   for (const fn of listeners) fn();
+}
+
+/* Re-shows field `path` rounded (the view's digits follow the field of view), unless it is being typed in. */
+function showRounded(path) {
+  const input = document.getElementById(idOf(path));
+  if (input && document.activeElement !== input && values[path] !== undefined) input.value = shownText(path, values[path]);
+}
+
+/* The lengths' units follow rg. */
+function refreshUnits() {
+  for (const [path, info] of params) {
+    if (info.unit !== 'length') continue;
+    const u = document.getElementById(idOf(path) + '-unit');
+    if (u) u.textContent = unitText(path, info);
+  }
 }
 
 /* Sets view fields (view.*, camera.fov) given as numbers, rounded to the

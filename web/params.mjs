@@ -9,8 +9,9 @@
  */
 
 /* path -> {path, type ('number' | 'integer' | 'enum' | 'vec3' | 'string'),
- * unit, min, max, exclusiveMin, nullable, choices, def (the text
- * form, as a query spells it), help}; page-only fields carry `page: true`. */
+ * unit, min, max, exclusiveMin, nullable, choices, labels (choice -> a
+ * person's name, from the table), def (the text form, as a query spells
+ * it), help}; page-only fields carry `page: true`. */
 export const params = new Map();
 
 /* name -> the registry's row as GET /v1/integrators serves it (summary,
@@ -39,6 +40,7 @@ function fieldOf(param) {
   if (Array.isArray(s.enum)) {
     info.type = 'enum';
     info.choices = s.enum.map(String);
+    info.labels = s['x-symray-labels'] || null; /* choice -> a person's name for it */
   } else if (type === 'array') {
     info.type = 'vec3';
     info.min = s.items && s.items.minimum;

@@ -19,9 +19,13 @@ export async function problemOf(res) {
   }
 }
 
+/* A problem's words as a sentence: the service's detail (the rule and the
+ * values it got), its allowed range when the detail does not say it, each
+ * ending in a full stop. */
+const sentence = t => (/[.!?]$/.test(t.trim()) ? t.trim() : t.trim() + '.');
 export function problemText(p) {
-  let text = p.detail || p.title || 'The service refused the request.';
-  if (p.allowed && !text.includes(p.allowed)) text += ` Allowed: ${p.allowed}.`;
+  let text = sentence(p.detail || p.title || 'The service refused the request');
+  if (p.allowed && !text.includes(p.allowed)) text += ` Allowed: ${sentence(p.allowed)}`;
   return text;
 }
 

@@ -112,7 +112,7 @@ export async function tracePixel(p, v) {
 
 const TRACE_ROWS = [
   ['status', 'Fate'], ['reason', 'Why it stopped'], ['sky', 'Sky point θ, φ (°)'], ['swept', 'Swept angle (°)'],
-  ['order', 'Image order'], ['b', 'Impact parameter b'], ['delta', 'δ = b/b_c − 1'], ['steps', 'Steps'],
+  ['order', 'Image order (half-turns)'], ['b', 'Impact parameter b'], ['delta', 'δ = b/b_c − 1'], ['steps', 'Steps'],
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
@@ -131,7 +131,7 @@ function showTrace(results, i, j, v) {
   const main = ok[0];
   /* The reference: a closed-form method of the registry, when one was traced. */
   const ref = ok.find(r => integrators.get(r.method) && integrators.get(r.method).closed_form);
-  const fate = main ? `${main.status}${main.reason ? ` (${main.reason})` : ''}` : 'no result';
+  const fate = main ? `${main.status}${main.reason ? `: ${main.reason_text || main.reason}` : ''}` : 'no result';
   const order = main && main.order !== null && main.order !== undefined ? `, image order ${main.order}` : '';
   const hit = main && main.disk_hit;
   const diskText = hit ? `its light comes from the disk at r = ${fmtLength(hit.r, v.rg)}` +
@@ -154,6 +154,8 @@ function showTrace(results, i, j, v) {
         if (!ref || r === ref || !r.sky || !ref.sky || !r.sky.direction || !ref.sky.direction) return '—';
         return fmtNum(angleBetween(r.sky.direction, ref.sky.direction));
       }
+      if (key === 'b' || key === 'r_min') return fmtLength(r[key], v.rg);
+      if (key === 'reason') return r.reason_text || fmtNum(r.reason);
       if (key === 'crossings') return Array.isArray(r.crossings) ? crossingsText(r.crossings, v.rg) : '—';
       if (key === 'disk_hit') return hitText(r.disk_hit, v.rg);
       return fmtNum(r[key]);

@@ -773,6 +773,25 @@ const char *sr_ray_status_name(sr_ray_status s)
     return "unknown";
 }
 
+const char *sr_ray_reason_phrase(sr_ray_reason r)
+{
+    switch (r) {
+    case SR_REASON_NONE: return "no reason recorded";
+    case SR_REASON_SKY: return "it reached the sky sphere";
+    case SR_REASON_TAIL: return "it was heading out far from the hole, and the rest of its bending was added in closed form";
+    case SR_REASON_PHOTON_SPHERE: return "it came inside the photon sphere (1.5 rg) heading in, so it falls into the hole";
+    case SR_REASON_HORIZON: return "it reached the horizon before the capture rule decided (a failure)";
+    case SR_REASON_POLE: return "it passed too close to a pole of the spherical chart";
+    case SR_REASON_STEP_TOO_LARGE: return "a step was too large for the method";
+    case SR_REASON_NON_FINITE: return "the numbers stopped being finite";
+    case SR_REASON_NO_CONVERGENCE: return "the implicit method's iteration did not converge";
+    case SR_REASON_STEP_UNDERFLOW: return "the adaptive step became too small";
+    case SR_REASON_KNIFE_EDGE: return "it skims the shadow's edge closer than the method can tell apart";
+    case SR_REASON_STEP_LIMIT: return "it used up its step budget";
+    }
+    return "unknown";
+}
+
 const char *sr_ray_reason_name(sr_ray_reason r)
 {
     switch (r) {

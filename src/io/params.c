@@ -48,6 +48,20 @@ static const char *const disk_kinds[] = {"none", "thin", NULL};
 static const char *const emissions[] = {"page-thorne", "uniform", "checker", NULL};
 static const char *const opacities[] = {"opaque", "transparent", NULL};
 
+/* A person's name for each choice, in the same order (the page shows them). */
+static const char *const sky_labels[] = {"Star field", "Bright Star Catalogue", "Four-colour test sky",
+                                         "15° grid", "Stored panorama", NULL};
+static const char *const frame_labels[] = {"Each ray's orbit plane", "Full spherical chart", NULL};
+static const char *const step_labels[] = {"Fixed step", "Smaller near the hole (hybrid)", NULL};
+static const char *const mode_labels[] = {"Deflection table", "Every pixel traced", NULL};
+static const char *const output_labels[] = {"The picture", "Image order (half-turns)", "Steps per ray",
+                                            "Hamiltonian error |H|", "Error against exact",
+                                            "How each ray ended", "Disk redshift g", NULL};
+static const char *const disk_kind_labels[] = {"No disk", "Thin disk", NULL};
+static const char *const emission_labels[] = {"Page-Thorne (hottest near the hole)", "One temperature",
+                                              "Checkerboard (geometry)", NULL};
+static const char *const opacity_labels[] = {"Opaque", "Transparent (optically thin)", NULL};
+
 /* One row per field, one line per row where it fits. */
 /* clang-format off */
 static const row rows[] = {
@@ -91,7 +105,7 @@ static const row rows[] = {
            .help = "Exposure for emitted light (the disk), in stops: at 0 a blackbody at disk.temperature "
                    "seen unshifted has luminance 1 before the tone curve. Never automatic."},
      .kind = AT_DOUBLE, .offset = AT(camera.exposure)},
-    {.p = {.path = "sky.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = sky_kinds,
+    {.p = {.path = "sky.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = sky_kinds, .labels = sky_labels,
            .help = "Background: embedded star field, Yale Bright Star Catalogue, "
                    "the paper's four-colour sky, a 15-degree grid, or a stored image."},
      .kind = AT_ENUM, .offset = AT(sky.kind)},
@@ -105,7 +119,7 @@ static const row rows[] = {
            .help = "Name of a stored equirectangular sky for kind image: a letter or digit, "
                    "then letters, digits, '_', '.' or '-'."},
      .kind = AT_CHARS, .offset = AT(sky.image), .size = SIZE_OF(sky.image)},
-    {.p = {.path = "disk.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = disk_kinds,
+    {.p = {.path = "disk.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = disk_kinds, .labels = disk_kind_labels,
            .help = "none: no disk (nothing computed); thin: a geometrically thin disk in the hole's "
                    "equatorial plane z = 0, matter on prograde circular orbits about +z."},
      .kind = AT_ENUM, .offset = AT(disk.kind)},
@@ -121,7 +135,7 @@ static const row rows[] = {
                    "is an absolute length."},
      .kind = AT_DOUBLE, .offset = AT(disk.outer), .given_offset = AT(disk.outer_given),
      .follow = sr_default_disk_outer},
-    {.p = {.path = "disk.emission", .type = SR_PARAM_ENUM, .unit = "", .choices = emissions,
+    {.p = {.path = "disk.emission", .type = SR_PARAM_ENUM, .unit = "", .choices = emissions, .labels = emission_labels,
            .help = "page-thorne: the Page-Thorne flux, each point a blackbody at T(r) ~ F(r)^(1/4); "
                    "uniform: every point a blackbody at disk.temperature in its own frame (the picture "
                    "shows only the redshift); checker: painted bands every 1 rg in r and 15 deg in phi."},
@@ -131,14 +145,14 @@ static const row rows[] = {
            .help = "The hottest emitter-frame temperature of the Page-Thorne profile (over r >= the "
                    "ISCO, whatever disk.inner), or the temperature everywhere for uniform."},
      .kind = AT_DOUBLE, .offset = AT(disk.temperature)},
-    {.p = {.path = "disk.opacity", .type = SR_PARAM_ENUM, .unit = "", .choices = opacities,
+    {.p = {.path = "disk.opacity", .type = SR_PARAM_ENUM, .unit = "", .choices = opacities, .labels = opacity_labels,
            .help = "opaque: a ray ends at its first crossing inside the annulus; transparent: optically "
                    "thin, every crossing inside adds its light and the ray goes on to the sky."},
      .kind = AT_ENUM, .offset = AT(disk.opacity)},
     {.p = {.path = "integrator.method", .type = SR_PARAM_ENUM, .unit = "", .choices = NULL,
            .help = "Integrator from the registry (`symray integrators` describes each)."},
      .kind = AT_METHOD, .offset = AT(integrator.method)},
-    {.p = {.path = "integrator.frame", .type = SR_PARAM_ENUM, .unit = "", .choices = frames,
+    {.p = {.path = "integrator.frame", .type = SR_PARAM_ENUM, .unit = "", .choices = frames, .labels = frame_labels,
            .help = "planar: integrate in each ray's own orbit plane; "
                    "global: the full spherical chart (has poles)."},
      .kind = AT_ENUM, .offset = AT(integrator.frame)},
@@ -148,7 +162,7 @@ static const row rows[] = {
                    "step, or an adaptive method's first step. Not given, it is 0.04 rg and "
                    "follows rg; given, it is an absolute length."},
      .kind = AT_DOUBLE, .offset = AT(integrator.tau), .given_offset = AT(tau_given), .follow = sr_default_tau},
-    {.p = {.path = "integrator.step", .type = SR_PARAM_ENUM, .unit = "", .choices = step_policies,
+    {.p = {.path = "integrator.step", .type = SR_PARAM_ENUM, .unit = "", .choices = step_policies, .labels = step_labels,
            .help = "fixed: every step is tau (symplectic); hybrid: tau near the hole, "
                    "growing with r far out."},
      .kind = AT_ENUM, .offset = AT(integrator.step)},
@@ -168,12 +182,12 @@ static const row rows[] = {
            .max = SR_MAX_STEPS,
            .help = "Step budget per ray; a ray that spends it ends as max-steps."},
      .kind = AT_LONG, .offset = AT(integrator.max_steps)},
-    {.p = {.path = "mode", .type = SR_PARAM_ENUM, .unit = "", .choices = modes,
+    {.p = {.path = "mode", .type = SR_PARAM_ENUM, .unit = "", .choices = modes, .labels = mode_labels,
            .help = "table: trace one deflection table per observer, then look every pixel up "
                    "(fast, exact to table_tolerance); direct: trace every pixel's ray (the paper's way; "
                    "frame global always renders direct)."},
      .kind = AT_ENUM, .offset = AT(mode)},
-    {.p = {.path = "output", .type = SR_PARAM_ENUM, .unit = "", .choices = outputs,
+    {.p = {.path = "output", .type = SR_PARAM_ENUM, .unit = "", .choices = outputs, .labels = output_labels,
            .help = "image: the sky as seen; order: each pixel coloured by how many half-turns "
                    "floor(swept / 180 deg) its light made around the hole, with a legend. Diagnostics, "
                    "always rendered direct, each pixel the max over its samples on a fixed log scale "
@@ -293,6 +307,13 @@ const char *sr_param_choice_at(const sr_param *p, size_t i)
         return m ? m->name : NULL;
     }
     return p->choices[i];
+}
+
+const char *sr_param_choice_label(const sr_param *p, size_t i)
+{
+    if (i >= sr_param_choice_count(p) || !p->labels)
+        return NULL;
+    return p->labels[i];
 }
 
 /* The choice index of the enum value stored in s (SIZE_MAX if none). */

@@ -180,6 +180,7 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     int ok = 1;
     put(root, "status", name_or_null(sr_ray_status_name(res->status)), &ok);
     put(root, "reason", name_or_null(sr_ray_reason_name(res->reason)), &ok);
+    put(root, "reason_text", name_or_null(sr_ray_reason_phrase(res->reason)), &ok);
     put(root, "sky", sky_object(res), &ok);
     put(root, "swept", number_or_null(res->swept * DEGREES_PER_RADIAN), &ok);
     put(root, "order", order_or_null(res), &ok);

@@ -21,7 +21,7 @@ static json_t *type_of(const char *type, int nullable)
 static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_query)
 {
     json_t *s = json_object();
-    char desc[640];
+    char desc[2048]; /* the longest help (output's) whole, with its unit and query notes */
     snprintf(desc, sizeof desc, "%s%s%s%s", p->help ? p->help : "", p->unit && p->unit[0] ? " Unit: " : "",
              p->unit && p->unit[0] ? p->unit : "", p->unit && p->unit[0] ? "." : "");
     switch (p->type) {
@@ -44,6 +44,12 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
             json_array_append_new(values, json_string(sr_param_choice_at(p, i)));
         json_object_set_new(s, "type", json_string("string"));
         json_object_set_new(s, "enum", values);
+        if (p->labels) { /* a person's name for each choice: {"bsc": "Bright Star Catalogue", ...} */
+            json_t *labels = json_object();
+            for (size_t i = 0; i < sr_param_choice_count(p); i++)
+                json_object_set_new(labels, sr_param_choice_at(p, i), json_string(sr_param_choice_label(p, i)));
+            json_object_set_new(s, "x-symray-labels", labels);
+        }
         break;
     }
     case SR_PARAM_STRING:

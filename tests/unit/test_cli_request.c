@@ -101,6 +101,7 @@ TEST(trace_json_of_a_captured_ray_names_every_key_and_has_no_sky)
     }
     CHECK(string_is(root, "status", "captured"));
     CHECK(string_is(root, "reason", sr_ray_reason_name(SR_REASON_PHOTON_SPHERE)));
+    CHECK(string_is(root, "reason_text", sr_ray_reason_phrase(SR_REASON_PHOTON_SPHERE)));
     CHECK(json_is_null(json_object_get(root, "sky")));
     CHECK(json_is_null(json_object_get(root, "order")));
     CHECK(string_is(root, "method", "yoshida6-grouped"));

@@ -767,6 +767,25 @@ TEST(enum_choices_are_the_core_names)
         CHECK(strcmp(sr_param_choice_at(method, i), sr_method_at(i)->name) == 0);
 }
 
+TEST(each_choice_label_belongs_to_one_choice_of_its_row)
+{
+    for (size_t i = 0; i < sr_param_count(); i++) {
+        const sr_param *p = sr_param_at(i);
+        if (!p->labels)
+            continue;
+        size_t n = 0;
+        while (p->labels[n])
+            n++;
+        CHECK(p->type == SR_PARAM_ENUM && n == sr_param_choice_count(p));
+        for (size_t c = 0; c < n; c++)
+            CHECK(sr_param_choice_label(p, c) == p->labels[c] && p->labels[c][0]);
+    }
+    CHECK(strcmp(sr_param_choice_label(sr_param_find("sky.kind"), 1), "Bright Star Catalogue") == 0);
+    CHECK(strcmp(sr_param_choice_label(sr_param_find("mode"), 0), "Deflection table") == 0);
+    CHECK(sr_param_choice_label(sr_param_find("integrator.method"), 0) == NULL);
+    CHECK(sr_param_choice_label(sr_param_find("camera.fov"), 0) == NULL);
+}
+
 TEST(range_text_uses_interval_notation)
 {
     char buf[64];
@@ -836,6 +855,7 @@ int main(void)
     RUN(every_row_has_a_default_inside_its_range);
     RUN(every_row_reads_back_what_it_writes);
     RUN(enum_choices_are_the_core_names);
+    RUN(each_choice_label_belongs_to_one_choice_of_its_row);
     RUN(range_text_uses_interval_notation);
     return CHECK_EXIT();
 }

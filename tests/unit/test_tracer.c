@@ -312,8 +312,19 @@ TEST(bad_setups_are_errors_naming_the_field)
     CHECK(strcmp(err.field, "integrator.frame") == 0);
 }
 
+TEST(every_reason_has_its_own_phrase_for_a_person)
+{
+    for (int a = SR_REASON_NONE; a <= SR_REASON_STEP_LIMIT; a++) {
+        const char *pa = sr_ray_reason_phrase((sr_ray_reason)a);
+        CHECK(pa && strlen(pa) > 10 && strcmp(pa, "unknown") != 0 && !strchr(pa, '_'));
+        for (int b = a + 1; b <= SR_REASON_STEP_LIMIT; b++)
+            CHECK(strcmp(pa, sr_ray_reason_phrase((sr_ray_reason)b)) != 0);
+    }
+}
+
 int main(void)
 {
+    RUN(every_reason_has_its_own_phrase_for_a_person);
     RUN(no_hole_means_straight_lines_and_no_steps);
     RUN(a_ray_lands_exactly_on_a_finite_sky_sphere);
     RUN(a_ray_aimed_at_the_hole_is_captured_and_one_aimed_away_escapes_radially);

@@ -15,6 +15,8 @@ let session, base, page;
 const imageState = () => browser.imageState(page);
 const nextImage = (oldSrc, timeout) => browser.nextImage(page, oldSrc, timeout);
 const value = sel => page.$eval(sel, e => e.value);
+/* A field's value with every digit (its box shows it rounded). */
+const sceneValue = path => page.evaluate(p => window.symray.values[p], path);
 const shown = sel => page.$eval(sel, e => !e.closest('[hidden]'));
 
 /* Loads the page at `hash` and waits for its first image. */
@@ -100,7 +102,7 @@ test('"Thin disk" renders issue 13\'s scene and the page shows the table\'s disk
 test('"Photon ring zoom" is the disk zoomed e^π toward the shadow\'s edge', { skip }, async () => {
   await preset('ring');
   assert.equal(await value('#f-disk-kind'), 'thin');
-  const fov = Number(await value('#f-camera-fov')), yaw = Number(await value('#f-view-yaw'));
+  const fov = Number(await sceneValue('camera.fov')), yaw = Number(await sceneValue('view.yaw'));
   assert.ok(Math.abs(fov - 70 / Math.exp(Math.PI)) < 1e-6, `fov ${fov}`);
   /* The shadow's edge for r = 30 rg: sin ψ = (3√3/2)/30 · √(1 − 1/30). */
   const edge = Math.asin(1.5 * Math.sqrt(3) / 30 * Math.sqrt(29 / 30)) * 180 / Math.PI;
@@ -150,15 +152,13 @@ test('the embed panel offers only the address of the image on screen: not a refu
   await page.selectOption('#f-sky-kind', 'stars');
   await nextImage(before.src);
   assert.equal(await shown('#embed-differs'), false);
-  /* A render of minutes, cancelled. */
+  /* A render of minutes (every pixel traced: a job), cancelled. */
   await page.selectOption('#f-mode', 'direct');
-  await page.fill('#f-camera-width', '1920');
-  await page.fill('#f-camera-height', '1080');
   await page.waitForFunction(() => !document.querySelector('#busy').hidden, null, { timeout: 15000 });
   await page.click('#cancel');
   await page.waitForFunction(() => document.querySelector('#busy').hidden, null, { timeout: 15000 });
   assert.equal(await value('#embed-url'), url0);
-  assert.doesNotMatch(await value('#embed-img') + await value('#embed-curl'), /mode=direct|1920/);
+  assert.doesNotMatch(await value('#embed-img') + await value('#embed-curl'), /mode=direct/);
 });
 
 test('the snippet sizes itself, its alt is the caption, its address is the page\'s own origin, and Download PNG gives the bytes on screen', { skip }, async () => {
@@ -231,4 +231,77 @@ test('after the scene changes the old trace is marked out of date, and "Trace ag
   assert.equal(await page.$eval('#trace-body', b => b.classList.contains('stale')), false);
   /* The trace is of the scene on screen: its rg is the preset's. */
   assert.match(await page.$eval('#view', i => i.dataset.query), /rg=0\.5/);
+});
+
+/* --------------------------------------------------- 4. words and units */
+
+test('choices show the parameter table\'s names for them, lengths say rg, and a ray\'s reason is a phrase', { skip }, async () => {
+  await open();
+  const doc = await (await fetch(base + 'openapi.json')).json();
+  const table = Object.fromEntries(doc.paths['/v1/render.png'].get.parameters.map(p => [p.name, p.schema]));
+  for (const path of ['sky.kind', 'mode', 'output', 'disk.emission']) {
+    const id = '#f-' + path.replace(/\./g, '-');
+    const shownNames = await page.$$eval(`${id} option`, os => Object.fromEntries(os.map(o => [o.value, o.textContent])));
+    assert.deepEqual(shownNames, table[path]['x-symray-labels'], path);
+  }
+  assert.equal(table['sky.kind']['x-symray-labels'].bsc, 'Bright Star Catalogue');
+  assert.deepEqual(table.mode['x-symray-labels'], { table: 'Deflection table', direct: 'Every pixel traced' });
+  assert.equal(await page.textContent('#f-observer-r-unit'), 'rg');
+  await page.fill('#f-rg', '0.5');
+  assert.equal(await page.textContent('#f-observer-r-unit'), '= 40 rg');
+  await page.fill('#f-rg', '1');
+  await nextImage((await imageState()).src).catch(() => {});
+  await traceAt(0.62, 0.45);
+  const rows = await traceRows();
+  assert.ok(rows['Why it stopped'].every(t => / /.test(t) && !/_/.test(t)), rows['Why it stopped'].join(' | '));
+  assert.ok(rows['Impact parameter b'].every(t => / rg$/.test(t)), rows['Impact parameter b'].join());
+  assert.ok(rows['Closest approach r_min'].every(t => t === '—' || / rg$/.test(t)), rows['Closest approach r_min'].join());
+});
+
+test('typing "abc" in a number box is an error under it, and the image stays', { skip }, async () => {
+  await open();
+  const before = await imageState();
+  await page.fill('#f-camera-fov', 'abc');
+  assert.match(await page.textContent('#f-camera-fov-error'), /“abc” is not a number\./);
+  assert.equal(await page.getAttribute('#f-camera-fov', 'aria-invalid'), 'true');
+  await page.waitForTimeout(900); /* past the debounce: nothing is sent */
+  assert.equal((await imageState()).src, before.src);
+  assert.equal(await sceneValue('camera.fov'), '60');
+  await page.fill('#f-camera-fov', '');
+  assert.match(await page.textContent('#f-camera-fov-error'), /type a number/);
+  await page.fill('#f-camera-fov', '60');
+  assert.equal(await page.textContent('#f-camera-fov-error'), '');
+});
+
+test('a rule between fields is said with its values, as a sentence', { skip }, async () => {
+  await page.fill('#f-observer-r', '0.5');
+  await page.waitForFunction(() => document.querySelector('#f-observer-r-error').textContent !== '', null, { timeout: 15000 });
+  const text = await page.textContent('#f-observer-r-error');
+  assert.match(text, /observer\.r must be greater than rg.*0\.5.*rg = 1.*\.$/);
+  assert.doesNotMatch(text, /Allowed: \(/);
+  const before = await imageState();
+  await page.fill('#f-observer-r', '20');
+  await nextImage(before.src);
+});
+
+test('number boxes show rounded values while the scene keeps every digit', { skip }, async () => {
+  await preset('nested');
+  const yaw = await sceneValue('view.yaw');
+  assert.ok(yaw.replace(/^-?\d+\./, '').length > 6, yaw);
+  assert.match(await value('#f-view-yaw'), /^\d+\.\d{1,4}$/); /* a thousandth of the 2.6° view */
+  assert.match(await value('#f-camera-fov'), /^\d+\.\d{1,5}$/);
+  assert.ok(Math.abs(Number(await value('#f-view-yaw')) - Number(yaw)) < 1e-3);
+});
+
+test('help is whole, and shows under the pointer and on a tap of its "?"', { skip }, async () => {
+  const help = await page.textContent('#f-output-help');
+  assert.match(help, /needs a disk\)\.$/);
+  assert.equal(await page.isVisible('#f-camera-samples-help'), false);
+  await page.hover('.field[data-path="camera.samples"] label');
+  assert.equal(await page.isVisible('#f-camera-samples-help'), true);
+  await page.mouse.move(0, 0);
+  await page.click('.field[data-path="mode"] .help-toggle');
+  await page.mouse.move(0, 0);
+  assert.equal(await page.isVisible('#f-mode-help'), true);
+  assert.equal(await page.getAttribute('.field[data-path="mode"] .help-toggle', 'aria-expanded'), 'true');
 });

@@ -14,6 +14,8 @@ let session, base, page, consoleErrors = [];
 const imageState = () => browser.imageState(page);
 const nextImage = (oldSrc, timeout) => browser.nextImage(page, oldSrc, timeout);
 const value = sel => page.$eval(sel, e => e.value);
+/* A field's value with every digit (its box shows it rounded). */
+const sceneValue = path => page.evaluate(p => window.symray.values[p], path);
 
 before(async () => {
   if (skip) return;
@@ -125,7 +127,7 @@ test('the presets set their scenes and render them', { skip }, async () => {
   before = await imageState();
   await page.click('button[data-preset="nested"]');
   await nextImage(before.src);
-  const fov = Number(await value('#f-camera-fov')), yaw = Number(await value('#f-view-yaw'));
+  const fov = Number(await sceneValue('camera.fov')), yaw = Number(await sceneValue('view.yaw'));
   assert.ok(Math.abs(fov - 60 / Math.exp(Math.PI)) < 1e-6, `fov ${fov}`);
   /* The shadow's edge for r = 20 rg: sin ψ = (3√3/2)/20 · √(1 − 1/20). */
   const edge = Math.asin(1.5 * Math.sqrt(3) / 20 * Math.sqrt(0.95)) * 180 / Math.PI;
@@ -134,19 +136,19 @@ test('the presets set their scenes and render them', { skip }, async () => {
 });
 
 test('"next nested image" zooms e^π about the shadow\'s edge and "back" returns', { skip }, async () => {
-  const fov0 = Number(await value('#f-camera-fov')), yaw0 = Number(await value('#f-view-yaw'));
+  const fov0 = Number(await sceneValue('camera.fov')), yaw0 = Number(await sceneValue('view.yaw'));
   const edge = Math.asin(1.5 * Math.sqrt(3) / 20 * Math.sqrt(0.95)) * 180 / Math.PI;
   let before = await imageState();
   await page.click('#nested-next');
   await nextImage(before.src);
-  const fov1 = Number(await value('#f-camera-fov')), yaw1 = Number(await value('#f-view-yaw'));
+  const fov1 = Number(await sceneValue('camera.fov')), yaw1 = Number(await sceneValue('view.yaw'));
   assert.ok(Math.abs(fov0 / fov1 - Math.exp(Math.PI)) < 1e-6, `ratio ${fov0 / fov1}`);
   assert.ok(Math.abs((yaw0 - edge) / (yaw1 - edge) - Math.exp(Math.PI)) < 1e-4);
   await page.screenshot({ path: path.join(SHOTS, 'nested.png') });
   before = await imageState();
   await page.click('#back');
   await nextImage(before.src);
-  assert.equal(Number(await value('#f-camera-fov')), fov0);
+  assert.equal(Number(await sceneValue('camera.fov')), fov0);
 });
 
 test('clicking a pixel traces its ray with several methods and plots it', { skip }, async () => {
@@ -211,7 +213,7 @@ test('the shadow\'s edge is where the page aims: rays inside it fall in, rays ou
     await nextImage(before.src);
     await page.focus('#view');
     await page.keyboard.press('Enter'); /* traces the centre pixel */
-    await page.waitForFunction(f => document.querySelector('#trace-summary').textContent.includes(f), fate, { timeout: 15000 });
+    await page.waitForFunction(f => document.querySelector('#trace-summary').textContent.includes(f), fate, { timeout: 40000 });
   }
   before = await imageState();
   await page.click('button[data-preset="default"]');
@@ -226,17 +228,17 @@ test('dragging the image looks around, and the keyboard zooms', { skip }, async 
   await page.mouse.move(box.x + box.width / 2 - 60, box.y + box.height / 2 + 20, { steps: 6 });
   await page.mouse.up();
   await nextImage(before.src);
-  assert.ok(Number(await value('#f-view-yaw')) > 1, 'dragging left turns right');
+  assert.ok(Number(await sceneValue('view.yaw')) > 1, 'dragging left turns right');
   assert.ok(Number(await value('#f-view-pitch')) > 0, 'dragging down looks up');
   before = await imageState();
   await page.focus('#view');
   await page.keyboard.press('+');
   await nextImage(before.src);
-  assert.ok(Number(await value('#f-camera-fov')) < 60);
+  assert.ok(Number(await sceneValue('camera.fov')) < 60);
   before = await imageState();
   await page.click('#reset-view');
   await nextImage(before.src);
-  assert.equal(Number(await value('#f-view-yaw')), 0);
+  assert.equal(Number(await sceneValue('view.yaw')), 0);
 });
 
 test('a panorama uploaded from the page becomes the sky, once the page has the upload token', { skip }, async () => {

@@ -143,6 +143,8 @@ typedef enum {
 
 const char *sr_ray_status_name(sr_ray_status s);
 const char *sr_ray_reason_name(sr_ray_reason r);
+/* Why a ray ended, for a person ("it came inside the photon sphere ..."). */
+const char *sr_ray_reason_phrase(sr_ray_reason r);
 
 /* How to integrate one ray. */
 typedef struct {

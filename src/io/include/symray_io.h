@@ -30,6 +30,8 @@ typedef struct {
     double min, max;      /* inclusive ranges for numbers and ints */
     int min_exclusive;    /* 1: value must be > min */
     const char *const *choices; /* ENUM: NULL-terminated names */
+    const char *const *labels;  /* ENUM: a person's name for each choice, parallel to choices
+                                   ("Bright Star Catalogue" for bsc), or NULL: the names only */
     const char *help;
     int nullable;         /* JSON null allowed (sky.radius: infinity; camera.forward: toward the hole) */
     const char *pattern;  /* STRING: the ECMA-262 pattern a non-empty value matches (the core checks it), or NULL */
@@ -45,6 +47,9 @@ const sr_param *sr_param_find(const char *path);
  * names for integrator.method); NULL past the end. */
 size_t sr_param_choice_count(const sr_param *p);
 const char *sr_param_choice_at(const sr_param *p, size_t i);
+/* A person's name for choice i ("Deflection table" for mode table), or NULL
+ * when the row names its choices only (the registry's methods). */
+const char *sr_param_choice_label(const sr_param *p, size_t i);
 
 /* The field as text that `--set` and a query read back to the same value
  * ("60", "0,0,1", "null", "inf", "yoshida6-grouped"). snprintf semantics. */
