@@ -210,15 +210,27 @@ function fillChoices(select, choices, path) {
   if (keep !== undefined) select.value = keep;
 }
 
+/* The Size menu shows the image's size: one of its sizes, or "W × H" as typed. */
+function showSize() {
+  const sel = document.getElementById('size-preset');
+  if (!sel) return;
+  const v = `${values['camera.width']}x${values['camera.height']}`;
+  const other = sel.querySelector('option[data-typed]');
+  if (SIZES.some(([w, h]) => `${w}x${h}` === v)) { other.hidden = true; sel.value = v; return; }
+  other.hidden = false;
+  other.value = v;
+  other.textContent = `${values['camera.width']} × ${values['camera.height']}`;
+  sel.value = v;
+}
+
 function sizePicker() {
-  const sel = el('select', { id: 'size-preset', 'aria-label': 'Image size preset' });
-  sel.append(el('option', { value: '', text: 'Choose a size…' }));
+  const sel = el('select', { id: 'size-preset', 'aria-label': 'Image size' });
   for (const [w, h] of SIZES) sel.append(el('option', { value: `${w}x${h}`, text: `${w} × ${h}` }));
+  sel.append(el('option', { value: '', 'data-typed': 'true', hidden: true }));
   sel.addEventListener('change', () => {
-    if (!sel.value) return;
     const [w, h] = sel.value.split('x');
+    if (!w || !h) return;
     setValue('camera.width', w); setValue('camera.height', h);
-    sel.value = '';
     changed(0);
   });
   return el('div', { class: 'field' }, el('label', { for: 'size-preset' }, el('span', { class: 'name', text: 'Size' })), el('div', { class: 'inputs' }, sel));
@@ -287,6 +299,7 @@ export function setValue(path, text, from) {
   if (path === 'camera.fov') for (const p of ['view.yaw', 'view.pitch', 'view.roll']) showRounded(p);
   applyVisibility();
   refreshUnits();
+  if (path === 'camera.width' || path === 'camera.height') showSize();
   for (const fn of listeners) fn();
 }
 

@@ -75,6 +75,12 @@ function setupButtons() {
     const on = e.currentTarget.getAttribute('aria-pressed') !== 'true';
     e.currentTarget.setAttribute('aria-pressed', String(on));
   });
+  /* Esc leaves Zoom-box mode (and drops a box being drawn). */
+  document.addEventListener('keydown', e => {
+    if (e.key !== 'Escape' || $('#box-zoom').getAttribute('aria-pressed') !== 'true') return;
+    $('#box-zoom').setAttribute('aria-pressed', 'false');
+    $('#zoom-box').hidden = true;
+  });
   $('#back').addEventListener('click', back);
   $('#reset-view').addEventListener('click', () => { pushHistory(); setView({ 'view.yaw': 0, 'view.pitch': 0, 'view.roll': 0 }); scheduleRender(0); });
 }

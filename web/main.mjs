@@ -31,6 +31,16 @@ function skyStored(name) {
   scheduleRender(0);
 }
 
+/* On a touch screen the hints speak of taps and pinches, not clicks and Shift-drags. */
+function speakTouch() {
+  if (!window.matchMedia('(hover: none) and (pointer: coarse)').matches) return;
+  $('#view-hint').textContent = 'Drag to look around · pinch to zoom · “Zoom box”, then drag a box to zoom into it · ' +
+    'tap a pixel to trace its ray (the results appear just below the image).';
+  $('#box-zoom').title = 'Then drag a box on the image to zoom into it';
+  const empty = $('#trace-empty');
+  if (/^Click/.test(empty.textContent)) empty.textContent = empty.textContent.replace(/^Click/, 'Tap');
+}
+
 async function start() {
   try {
     loadParams(await getJson('openapi.json'), VIEW_PARAMS);
@@ -62,6 +72,7 @@ async function start() {
   window.addEventListener('resize', applyPreview);
   setupLook();
   setupTrace();
+  speakTouch();
   document.body.classList.add('ready');
   scheduleRender(0);
 }

@@ -103,6 +103,9 @@ export async function tracePixel(p, v) {
       return;
     }
     showTrace((await res.json()).results, i, j, v);
+    /* Where the results are out of sight (a phone: below the image), bring them up. */
+    const r = $('#trace-summary').getBoundingClientRect();
+    if (r.top > window.innerHeight || r.bottom < 0) $('#trace-summary').scrollIntoView({ block: 'start', behavior: 'smooth' });
   } catch (e) {
     if (e.name !== 'AbortError') $('#trace-summary').textContent = `The trace failed: ${e.message}`;
   } finally {

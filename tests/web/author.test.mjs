@@ -305,3 +305,83 @@ test('help is whole, and shows under the pointer and on a tap of its "?"', { ski
   assert.equal(await page.isVisible('#f-mode-help'), true);
   assert.equal(await page.getAttribute('.field[data-path="mode"] .help-toggle', 'aria-expanded'), 'true');
 });
+
+/* ------------------------------------------- 7. keyboard and small touches */
+
+test('the scene\'s controls come right after the view in the tab order, before the ray\'s and the embed panel\'s', { skip }, async () => {
+  await open();
+  await page.evaluate(() => { document.activeElement && document.activeElement.blur(); window.scrollTo(0, 0); });
+  const stops = [];
+  for (let n = 0; n < 40; n++) {
+    await page.keyboard.press('Tab');
+    const where = await page.evaluate(() => {
+      const a = document.activeElement;
+      return { id: a.id || a.tagName, inControls: !!a.closest('#controls'), inPanels: !!a.closest('.panels') };
+    });
+    stops.push(where);
+    if (where.inControls) break;
+  }
+  const first = stops.findIndex(s => s.inControls);
+  assert.ok(first >= 0, stops.map(s => s.id).join());
+  assert.ok(first + 1 <= 14, `the first scene control is tab stop ${first + 1}: ${stops.map(s => s.id).join(' ')}`);
+  assert.ok(!stops.some(s => s.inPanels), stops.map(s => s.id).join());
+});
+
+test('Esc leaves Zoom-box mode, the Size menu shows the size, and "Copied" reads Copy again', { skip }, async () => {
+  await page.click('#box-zoom');
+  assert.equal(await page.getAttribute('#box-zoom', 'aria-pressed'), 'true');
+  await page.keyboard.press('Escape');
+  assert.equal(await page.getAttribute('#box-zoom', 'aria-pressed'), 'false');
+  assert.equal(await value('#size-preset'), '640x360');
+  await page.fill('#f-camera-width', '700');
+  assert.equal(await value('#size-preset'), '700x360');
+  assert.equal(await page.$eval('#size-preset', s => s.selectedOptions[0].textContent), '700 × 360');
+  await page.fill('#f-camera-width', '640');
+  const copy = page.locator('button.copy[data-copy="embed-url"]');
+  await copy.click();
+  assert.equal(await copy.textContent(), 'Copied');
+  await page.waitForTimeout(1800);
+  assert.equal(await copy.textContent(), 'Copy');
+});
+
+test('the alt text says what is on screen: a diagnostic map, and still the image shown after a refused request', { skip }, async () => {
+  await open('#output=status&camera.width=160&camera.height=90');
+  const alt = await page.getAttribute('#view', 'alt');
+  assert.match(alt, /diagnostic map/);
+  assert.doesNotMatch(alt, /four-colou?r/i);
+  await open();
+  const shownAlt = await page.getAttribute('#view', 'alt');
+  assert.match(shownAlt, /Star field/);
+  await page.selectOption('#f-sky-kind', 'image'); /* no stored skies: refused */
+  await page.waitForFunction(() => !document.querySelector('#message').hidden, null, { timeout: 15000 });
+  assert.equal(await page.getAttribute('#view', 'alt'), shownAlt);
+});
+
+/* ------------------------------------------------------------ 6. phones */
+
+test('on a phone a tap traces the ray and its results show under the image; the hints speak of taps', { skip }, async () => {
+  const phone = await session.browser.newContext({ viewport: { width: 390, height: 844 }, hasTouch: true, isMobile: true });
+  const p = await phone.newPage();
+  try {
+    await p.goto(base);
+    await browser.nextImage(p, '');
+    const hint = await p.textContent('#view-hint');
+    assert.match(hint, /tap a pixel/);
+    assert.doesNotMatch(hint, /Shift|click/i);
+    const box = await p.locator('#view').boundingBox();
+    await p.touchscreen.tap(box.x + box.width * 0.62, box.y + box.height * 0.45);
+    await p.waitForFunction(() => /^Pixel/.test(document.querySelector('#trace-summary').textContent), null, { timeout: 60000 });
+    await p.waitForTimeout(800); /* the smooth scroll */
+    const r = await p.$eval('#trace-summary', e => { const b = e.getBoundingClientRect(); return { top: b.top, bottom: b.bottom }; });
+    assert.ok(r.top > -2 && r.top < 844, `the results at ${r.top} px, the screen 844 px tall`);
+    /* The ray and the embed panel come before the controls. */
+    const tops = await p.evaluate(() => ['#trace-panel', '#embed', '#controls'].map(s => document.querySelector(s).getBoundingClientRect().top));
+    assert.ok(tops[0] < tops[2] && tops[1] < tops[2], tops.join());
+    const overflow = await p.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    assert.ok(overflow <= 0, `${overflow} px wider than the screen`);
+    await p.evaluate(() => window.scrollTo(0, 0));
+    await p.screenshot({ path: path.join(SHOTS, 'first-view-phone.png') });
+  } finally {
+    await phone.close();
+  }
+});
