@@ -11,8 +11,8 @@ import { VIEW_PARAMS, cameraOf, directionAt, queryOf, sceneJson, shadowRadius, v
 import { buildControls, onValues, setValue, values } from './controls.mjs';
 import { showMessage } from './problems.mjs';
 import { loadSkies, uploadWidget } from './skies.mjs';
-import { applyPreview, cancelCurrent, scheduleRender, showBusy } from './render.mjs';
-import { copyFrom, embedDiffers } from './embed.mjs';
+import { applyPreview, cancelCurrent, restoreShown, scheduleRender, showBusy } from './render.mjs';
+import { copyFrom } from './embed.mjs';
 import { loadHash } from './hash.mjs';
 import { buildTraceMethods, refreshTraceMethods, setupTrace } from './trace.mjs';
 import { refreshLook, setupLook } from './look.mjs';
@@ -67,8 +67,12 @@ async function start() {
   await loadSkies();
   for (const b of document.querySelectorAll('[data-preset]')) b.addEventListener('click', () => applyPreset(b.dataset.preset));
   for (const b of document.querySelectorAll('button.copy')) b.addEventListener('click', () => copyFrom(b.dataset.copy, b));
-  $('#cancel').addEventListener('click', () => { cancelCurrent(); showBusy(false); $('#render-info').textContent = 'Render cancelled.';
-    embedDiffers('The render of the changed controls was cancelled.'); });
+  $('#cancel').addEventListener('click', () => {
+    cancelCurrent();
+    showBusy(false);
+    restoreShown();
+    $('#render-info').textContent = 'Render cancelled: the controls are back to the image on screen.';
+  });
   window.addEventListener('resize', applyPreview);
   setupLook();
   setupTrace();

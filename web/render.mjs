@@ -9,7 +9,7 @@
  */
 import { $ } from './dom.mjs';
 import { params, integrators } from './params.mjs';
-import { values } from './controls.mjs';
+import { setValue, values } from './controls.mjs';
 import { DERIVED, cameraOf, dot, queryOf, sceneJson } from './view.mjs';
 import { clearErrors, problemOf, problemText, showMessage, showProblem } from './problems.mjs';
 import { embedAlt, embedDiffers, showEmbed } from './embed.mjs';
@@ -98,25 +98,25 @@ async function render() {
   const v = Object.assign({}, values);
   const token = { ctl: new AbortController(), job: null, started: performance.now() };
   current = token;
-  const busyTimer = setTimeout(() => token === current && showBusy(true, null, 'Rendering…'), 150);
+  const busyTimer = setTimeout(() => token === current && !token.announced && showBusy(true, null, 'Rendering…'), 150);
   try {
     const est = await estimateOf(v, token);
     if (token !== current) return;
     let result;
+    if (!est.problem) announce(est, v);
     if (est.problem) result = est; /* the scene itself is refused: the same problem a render gives */
     else if (wantsJob(est)) {
       const secs = predictSeconds(est);
       embedDiffers(est.admitted ? `The estimate (/v1/estimate) puts this view at ${fmtSeconds(secs)}, too slow for one request: it renders as a job.`
         : 'This view is over the service\'s budget for one request (/v1/estimate): it renders as a job.');
-      if (!est.admitted) showBusy(true, 0, 'Too large to render at once: rendering as a job…');
-      result = await renderJob(v, token);
+      result = await renderJob(v, token, predictSeconds(est));
       if (!result.problem && !est.admitted) result.tooCostlyForGet = true;
     } else {
       result = await renderDirect(v, token);
       /* Past the deadline (504): a job may take longer. */
       if (result.problem && result.problem.status === 504 && est.job.admitted) {
         showBusy(true, 0, 'That took too long for one request: rendering as a job…');
-        result = await renderJob(v, token);
+        result = await renderJob(v, token, null);
       }
     }
     if (token !== current) return;
@@ -137,6 +137,43 @@ async function render() {
     clearTimeout(busyTimer);
     if (token === current) { showBusy(false); current = null; }
   }
+}
+
+/* Slow work is said before it starts: the estimate's seconds when over
+ * SLOW_SECONDS, and that every pixel is traced when the service renders
+ * direct what was asked in table mode (a diagnostic output). */
+function announce(est, v) {
+  const secs = predictSeconds(est);
+  const traced = est.mode === 'direct' && v.mode !== 'direct';
+  if (!(secs > SLOW_SECONDS) && !traced) return;
+  const why = traced ? 'This output traces every pixel\'s ray (no deflection table)' : 'Every pixel is traced';
+  const how = secs > SLOW_SECONDS ? `: the estimate (/v1/estimate) is about ${fmtSeconds(secs)}` : '';
+  const size = est.admitted ? '' : '; over what one request may take, so it renders as a job';
+  showBusy(true, 0, `${why}${how}${size}. Cancel keeps the image you have.`);
+  current.announced = true;
+}
+
+/* A job's progress for a person: the percentage and the time left, from
+ * the time so far (or the estimate before any progress). */
+function progressText(p, started, estimate) {
+  if (!Number.isFinite(p) || p <= 0)
+    return `Rendering…${estimate > 0 ? ` about ${fmtSeconds(estimate)} by the estimate` : ''}`;
+  const spent = (performance.now() - started) / 1000, left = spent * (1 - p) / p;
+  return `Rendering… ${Math.round(p * 100)} % · about ${fmtSeconds(Math.max(0, left))} left`;
+}
+
+/* Cancel: the image, values and view on screen are the ones before the
+ * change that was being rendered. */
+export function restoreShown() {
+  if (!displayed) return;
+  for (const [p] of params) {
+    const was = displayed.values[p];
+    if (was !== undefined && String(values[p] ?? '') !== String(was)) setValue(p, was);
+  }
+  clearErrors();
+  saveHash();
+  controlsChanged();
+  applyPreview();
 }
 
 /* GET /v1/render.png. A busy service (503, or 429: this client's renders
@@ -161,17 +198,19 @@ async function renderDirect(v, token) {
 
 /* POST /v1/jobs, poll its url for state and progress, fetch its image_url
  * when done and DELETE it; a stale job is DELETEd by cancelCurrent. */
-async function renderJob(v, token) {
+async function renderJob(v, token, estimate) {
   const res = await fetch('v1/jobs', { method: 'POST', headers: { 'Content-Type': 'application/json' },
     body: JSON.stringify(sceneJson(v)), signal: token.ctl.signal });
   if (!res.ok) return { problem: await problemOf(res) };
   let job = await res.json();
   token.job = job.url;
-  showBusy(true, 0, 'Queued…');
+  const started = performance.now();
+  if (!token.announced) showBusy(true, 0, 'Queued…');
   while (job.state !== 'done') {
     if (job.state === 'failed') return { problem: job.error || { title: 'The job failed', detail: '' } };
     const p = Number(job.progress);
-    showBusy(true, Number.isFinite(p) ? p : null, job.state === 'queued' ? 'Queued…' : `Rendering… ${Number.isFinite(p) ? Math.round(p * 100) + ' %' : ''}`);
+    if (job.state !== 'queued' || !token.announced)
+      showBusy(true, Number.isFinite(p) ? p : null, job.state === 'queued' ? 'Queued…' : progressText(p, started, estimate));
     await new Promise(ok => setTimeout(ok, 250));
     if (token !== current) throw stale();
     const st = await fetch(job.url, { signal: token.ctl.signal });
@@ -233,7 +272,8 @@ function serverTiming(h) {
 }
 const isCacheHit = h => /hit/i.test(h.get('X-Cache') || '');
 const fmtCount = n => (n >= 1e6 ? `${(n / 1e6).toFixed(n >= 1e7 ? 0 : 1)} M` : n >= 1e4 ? `${Math.round(n / 1e3)} k` : String(n));
-const fmtSeconds = s => (s < 1 ? `${Math.round(s * 1000)} ms` : `${s.toFixed(s < 10 ? 2 : 1)} s`);
+const fmtSeconds = s => (s < 1 ? `${Math.round(s * 1000)} ms` : s < 90 ? `${s.toFixed(s < 10 ? 2 : 1)} s`
+  : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
 
 /* The caption under the image, its alt text and the embed snippet's alt: one text. */
 function showCaption(text) {

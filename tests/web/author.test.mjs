@@ -385,3 +385,27 @@ test('on a phone a tap traces the ray and its results show under the image; the 
     await phone.close();
   }
 });
+
+/* ------------------------------------------------- 5. slow work is announced */
+
+test('a slow render is announced with the estimate, shows its percentage and time left, and Cancel restores the view', { skip }, async () => {
+  await open();
+  const before = await imageState();
+  const est = await (await fetch(`${base}v1/estimate?mode=direct`)).json();
+  assert.ok(est.seconds > 2, `the estimate of a direct render: ${est.seconds} s`); /* slow on any machine this runs on */
+  await page.selectOption('#f-mode', 'direct');
+  await page.waitForFunction(() => /estimate.*about \d/.test(document.querySelector('#busy-text').textContent), null, { timeout: 15000 });
+  await page.waitForFunction(() => /\d+ % · about .* left/.test(document.querySelector('#busy-text').textContent), null, { timeout: 60000 });
+  await page.click('#cancel');
+  assert.equal(await value('#f-mode'), 'table');
+  assert.equal(await sceneValue('mode'), 'table');
+  assert.equal((await imageState()).src, before.src);
+  assert.equal(await page.$eval('#view', i => i.classList.contains('stale')), false);
+  assert.doesNotMatch(page.url(), /mode=direct/);
+  assert.equal(await shown('#embed-differs'), false);
+  /* A diagnostic output says that it traces every pixel, before it does. */
+  await page.selectOption('#f-output', 'steps');
+  await page.waitForFunction(() => /traces every pixel/.test(document.querySelector('#busy-text').textContent), null, { timeout: 15000 });
+  await page.click('#cancel');
+  assert.equal(await value('#f-output'), 'image');
+});
