@@ -67,9 +67,42 @@ function presetValues(name) {
   }
 }
 
+/* What each preset shows and why, said beside the buttons when it is chosen
+ * (the fields it sets are listed after it, from its values). */
+const NOTES = {
+  fig6: 'Satoh et al. (2001), Fig. 6: the star field seen from r = 10 with rg = 0.5, through the paper\'s S4 at a fixed step ' +
+    'of 0.01. rg = 0.5 at r = 10 is the default scene (rg = 1 at r = 20) at half the size, and light has no scale, so the ' +
+    'picture is the same as Defaults\'; only the integrator is the paper\'s (the paper traced every pixel for minutes; one ' +
+    'deflection table gives the same rays here).',
+  fig9: 'Satoh et al. (2001), Fig. 9: the paper\'s scene against its four-colour test sky (Fig. 7), where each quarter of the sky ' +
+    'has its colour, so you can see which part of the sky each ring shows.',
+  nested: 'The paper\'s Fig. 10: zoomed e^π (about 23×) toward the shadow\'s edge, where the sky is seen again after each extra ' +
+    'half-turn of light round the hole. “Next nested image” goes one more half-turn deeper.',
+  disk: 'A thin disk of hot gas (Page–Thorne) seen from 30 rg, 10° above its plane: the side coming toward us is brighter and ' +
+    'bluer, and the far side shows above the shadow, its light bent over the hole.',
+  ring: 'The same disk, zoomed e^π toward the shadow\'s edge: the thin rings of disk light whose rays went half a turn and more ' +
+    'round the hole (the photon ring). “Next nested image” shows the next, thinner one.',
+  default: 'The table\'s defaults: the star field seen from 20 rg, looking at the hole.',
+};
+
+/* "rg = 0.5, observer.r = 10, …": the fields a preset sets away from the defaults. */
+function setsText(vals) {
+  const out = [];
+  for (const [p, t] of Object.entries(vals)) {
+    const info = params.get(p);
+    if (!info || t === undefined || String(t) === info.def || (p in PAGE_DEFAULTS)) continue;
+    const shown = info.type === 'number' && Number.isFinite(Number(t)) ? String(Number(Number(t).toPrecision(4))) : t;
+    out.push(`${p} = ${(info.labels && info.labels[t]) || shown}`);
+  }
+  return out.length ? ` It sets ${out.join(', ')}.` : ' It sets every field to its default.';
+}
+
 export function applyPreset(name) {
   pushHistory();
-  for (const [p, t] of Object.entries(presetValues(name))) if (t !== undefined) setValue(p, t);
+  const vals = presetValues(name);
+  const note = document.getElementById('preset-note');
+  if (note) note.textContent = (NOTES[name] || '') + setsText(vals);
+  for (const [p, t] of Object.entries(vals)) if (t !== undefined) setValue(p, t);
   for (const b of document.querySelectorAll('[data-preset]')) b.setAttribute('aria-pressed', b.dataset.preset === name ? 'true' : 'false');
   scheduleRender(0);
 }

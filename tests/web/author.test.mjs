@@ -409,3 +409,35 @@ test('a slow render is announced with the estimate, shows its percentage and tim
   await page.click('#cancel');
   assert.equal(await value('#f-output'), 'image');
 });
+
+/* --------------------------------------------- 9. presets explain themselves */
+
+test('a preset says what it shows and the settings it stands for; "Paper Fig. 6" says it is the default scene scaled', { skip }, async () => {
+  await open();
+  const fig6 = await preset('fig6');
+  const note = await page.textContent('#preset-note');
+  assert.match(note, /Fig\. 6/);
+  assert.match(note, /same as Defaults/);
+  for (const s of ['rg = 0.5', 'observer.r = 10', 'integrator.method = s4', 'integrator.step = Fixed step', 'integrator.tau = 0.01'])
+    assert.ok(note.includes(s), `${s} in: ${note}`);
+  /* And it is so: the two images have the same pixels (their PNGs differ only in the scene they carry). */
+  const pixelsOfView = () => page.$eval('#view', i => {
+    const c = document.createElement('canvas');
+    c.width = i.naturalWidth; c.height = i.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(i, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let h = 0;
+    for (let k = 0; k < d.length; k++) h = (h * 31 + d[k]) >>> 0;
+    return `${c.width}x${c.height}:${h}`;
+  });
+  const a = await pixelsOfView();
+  await page.click('button[data-preset="default"]');
+  await nextImage(fig6.src);
+  assert.equal(await pixelsOfView(), a);
+  assert.match(await page.textContent('#preset-note'), /defaults/);
+  for (const name of ['fig9', 'nested', 'disk', 'ring']) {
+    await preset(name);
+    assert.ok((await page.textContent('#preset-note')).length > 80, name);
+  }
+});
