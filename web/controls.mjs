@@ -38,6 +38,7 @@ const LAYOUT = [
     ['camera.height', 'Height'],
     ['camera.samples', 'Samples per side'],
     ['output', 'Output'],
+    ['camera.exposure', 'Exposure'],
     ['mode', 'Mode'],
     ['table_tolerance', 'Table tolerance'],
   ] },
@@ -53,7 +54,6 @@ const LAYOUT = [
     ['disk.emission', 'Light'],
     ['disk.temperature', 'Hottest temperature'],
     ['disk.opacity', 'Opacity'],
-    ['camera.exposure', 'Exposure'],
   ] },
   { id: 'g-integrator', legend: 'Integrator', rows: [
     ['integrator.method', 'Method'],

@@ -16,7 +16,7 @@ import { copyFrom } from './embed.mjs';
 import { loadHash } from './hash.mjs';
 import { buildTraceMethods, refreshTraceMethods, setupTrace } from './trace.mjs';
 import { refreshLook, setupLook } from './look.mjs';
-import { PAGE_DEFAULTS, applyPreset, comparison } from './presets.mjs';
+import { FIRST_VIEW, PAGE_DEFAULTS, applyPreset, comparison } from './presets.mjs';
 
 async function getJson(url) {
   const res = await fetch(url);
@@ -62,7 +62,7 @@ async function start() {
   buildControls({ changed: scheduleRender, extras: { 'g-sky': uploadWidget(skyStored) } });
   for (const [p, info] of params) setValue(p, info.def);
   for (const [p, t] of Object.entries(PAGE_DEFAULTS)) setValue(p, t);
-  loadHash();
+  if (!loadHash()) for (const [p, t] of Object.entries(FIRST_VIEW)) setValue(p, t);
   buildTraceMethods(comparison(values['integrator.method']));
   await loadSkies();
   for (const b of document.querySelectorAll('[data-preset]')) b.addEventListener('click', () => applyPreset(b.dataset.preset));

@@ -36,6 +36,13 @@ function zoomedOnEdge(d) {
  * otherwise. */
 export const PAGE_DEFAULTS = { mode: 'table' };
 
+/* The page's first view (an address without a hash): the default scene
+ * seen from φ = −60°, where the Milky Way's band crosses the view and its
+ * lensed image arcs round the shadow, 3 stops brighter than the star sky
+ * as it comes, so the shadow, the ring and the stars read at a glance on
+ * a phone (scripts/view-stats.mjs measures it: README, "The web page"). */
+export const FIRST_VIEW = { 'observer.phi': '-60', 'camera.exposure': '3' };
+
 function presetValues(name) {
   const d = {};
   for (const [p, info] of params) d[p] = info.def;
@@ -82,7 +89,8 @@ const NOTES = {
     'bluer, and the far side shows above the shadow, its light bent over the hole.',
   ring: 'The same disk, zoomed e^π toward the shadow\'s edge: the thin rings of disk light whose rays went half a turn and more ' +
     'round the hole (the photon ring). “Next nested image” shows the next, thinner one.',
-  default: 'The table\'s defaults: the star field seen from 20 rg, looking at the hole.',
+  default: 'The table\'s defaults: the star field seen from 20 rg, looking at the hole, at the sky\'s own brightness ' +
+    '(the page opens 3 stops brighter, from φ = −60°, where the Milky Way shows).',
 };
 
 /* "rg = 0.5, observer.r = 10, …": the fields a preset sets away from the defaults. */

@@ -176,6 +176,7 @@ typedef struct {
     const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
     int disk;                   /* the scene has a disk */
     disk_shading shading;
+    float sky_gain; /* 2^camera.exposure for the skies that emit light (stars, bsc); 1 for the test skies and images */
 } render_ctx;
 
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
@@ -196,6 +197,9 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
                 rgb[k] = p[k] / 255.0f;
         } else {
             sr_sky_sample(c->sky, sky, rgb);
+            if (c->sky_gain != 1.0f) /* exposure 0 leaves every sky's pixels as they were */
+                for (int k = 0; k < 3; k++)
+                    rgb[k] = fminf(1.0f, rgb[k] * c->sky_gain);
         }
         return;
     case SR_RAY_CAPTURED:
@@ -755,6 +759,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     for (int k = 0; k < 3; k++)
         c.e1[k] = c.cam.position[k] / scene->observer.r;
     c.disk = scene->disk.kind != SR_DISK_NONE;
+    const int emits = scene->sky.kind == SR_SKY_STARS || scene->sky.kind == SR_SKY_BSC;
+    c.sky_gain = emits && scene->output == SR_OUTPUT_IMAGE ? (float)exp2(scene->camera.exposure) : 1.0f;
     if (c.disk)
         sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;

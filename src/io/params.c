@@ -102,8 +102,9 @@ static const row rows[] = {
      .kind = AT_INT, .offset = AT(camera.samples)},
     {.p = {.path = "camera.exposure", .type = SR_PARAM_NUMBER, .unit = "stops", .min = -SR_EXPOSURE_MAX,
            .max = SR_EXPOSURE_MAX,
-           .help = "Exposure for emitted light (the disk), in stops: at 0 a blackbody at disk.temperature "
-                   "seen unshifted has luminance 1 before the tone curve. Never automatic."},
+           .help = "Exposure for emitted light (the disk, and the star skies stars and bsc), in stops: at 0 a "
+                   "blackbody at disk.temperature seen unshifted has luminance 1 before the tone curve, and the "
+                   "stars are as the sky gives them; each stop doubles both. Never automatic."},
      .kind = AT_DOUBLE, .offset = AT(camera.exposure)},
     {.p = {.path = "sky.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = sky_kinds, .labels = sky_labels,
            .help = "Background: embedded star field, Yale Bright Star Catalogue, "

@@ -72,7 +72,7 @@ test('the disk\'s controls come from the parameter table and show only with a di
   assert.deepEqual(await page.$$eval('#f-disk-emission option', os => os.map(o => o.value)), table['disk.emission'].enum);
   assert.equal(await page.$eval('#f-disk-temperature', e => e.max), String(table['disk.temperature'].maximum));
   assert.equal(await page.$eval('#f-camera-exposure', e => e.min), String(table['camera.exposure'].minimum));
-  for (const id of ['#f-disk-inner', '#f-disk-outer', '#f-disk-temperature', '#f-camera-exposure']) assert.equal(await shown(id), false, id);
+  for (const id of ['#f-disk-inner', '#f-disk-outer', '#f-disk-temperature']) assert.equal(await shown(id), false, id);
   const before = await imageState();
   await page.selectOption('#f-disk-kind', 'thin');
   await nextImage(before.src);
@@ -136,7 +136,7 @@ test('a traced ray that meets the disk shows its crossings, on the plot and in t
 test('the embed panel offers only the address of the image on screen: not a refused value, an unrendered sky or a cancelled render', { skip }, async () => {
   await open();
   const url0 = await value('#embed-url');
-  assert.equal(url0, `${base}v1/render.png`);
+  assert.equal(url0, `${base}v1/render.png?${await page.$eval('#view', i => i.dataset.query)}`);
   assert.equal(await shown('#embed-differs'), false);
   /* A value the service refuses (422). */
   await page.fill('#f-camera-fov', '500');
@@ -440,4 +440,46 @@ test('a preset says what it shows and the settings it stands for; "Paper Fig. 6"
     await preset(name);
     assert.ok((await page.textContent('#preset-note')).length > 80, name);
   }
+});
+
+/* ------------------------------------------------------ 2. the first view */
+
+/* Mean luma (Rec. 709 of the 8-bit values) of the image on screen, and that
+ * of the ring 1.0-1.3 shadow radii from the centre less that inside 0.9 of
+ * it (the shadow's contrast), as scripts/view-stats.mjs measures them. */
+const viewStats = () => page.evaluate(() => {
+  const i = document.querySelector('#view'), v = window.symray.values;
+  const c = document.createElement('canvas');
+  c.width = i.naturalWidth; c.height = i.naturalHeight;
+  const g = c.getContext('2d');
+  g.drawImage(i, 0, 0);
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  const psi = window.symray.shadowRadius(v) * Math.PI / 180;
+  const focal = (c.width / 2) / Math.tan(Number(v['camera.fov']) * Math.PI / 360);
+  let sum = 0, inS = 0, nIn = 0, ring = 0, nRing = 0;
+  for (let y = 0; y < c.height; y++) for (let x = 0; x < c.width; x++) {
+    const k = 4 * (y * c.width + x), L = 0.2126 * d[k] + 0.7152 * d[k + 1] + 0.0722 * d[k + 2];
+    sum += L;
+    const a = Math.atan(Math.hypot(x + 0.5 - c.width / 2, y + 0.5 - c.height / 2) / focal);
+    if (a < 0.9 * psi) { inS += L; nIn++; } else if (a >= psi && a <= 1.3 * psi) { ring += L; nRing++; }
+  }
+  return { mean: sum / (c.width * c.height), contrast: ring / nRing - inS / nIn };
+});
+
+test('the first view reads at a glance: bright enough, the ring standing out from the shadow, and a caption saying what it is', { skip }, async () => {
+  await open();
+  const first = await viewStats();
+  const caption = await page.textContent('#caption');
+  assert.match(caption, /from 20 rg/);
+  assert.match(caption, /shadow/);
+  assert.match(caption, /photon ring/);
+  await open('#rg=1'); /* the table's defaults, as before the page had a first view */
+  const plain = await viewStats();
+  console.log(`first view: mean luma ${first.mean.toFixed(2)}, shadow contrast ${first.contrast.toFixed(2)}; ` +
+    `the table's defaults: ${plain.mean.toFixed(2)}, ${plain.contrast.toFixed(2)} (of 255)`);
+  assert.ok(first.mean >= 20, `mean luma ${first.mean}`);
+  assert.ok(first.contrast >= 20, `shadow contrast ${first.contrast}`);
+  assert.ok(first.mean > 10 * plain.mean);
+  await open();
+  await page.screenshot({ path: path.join(SHOTS, 'first-view.png') });
 });

@@ -26,7 +26,7 @@ before(async () => {
 after(async () => { if (session) await session.stop(); });
 
 test('the page loads from the daemon, builds its controls from /openapi.json and shows the default view', { skip }, async () => {
-  await page.goto(base);
+  await page.goto(base + '#rg=1'); /* a hash: the table's defaults, not the page's first view (author.test.mjs) */
   const img = await nextImage('');
   assert.equal(img.w, 640);
   assert.equal(img.h, 360);
