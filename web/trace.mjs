@@ -167,7 +167,8 @@ function showTrace(results, i, j, v) {
     if (OPTIONAL_ROWS.has(key) && results.every(r => !r || r[key] === undefined || r[key] === null ||
         (key === 'crossings' && !r.crossings.length))) continue;
     const name = key === 'error' ? `${label} ${ref.method} (°)` : label;
-    tbody.append(el('tr', {}, el('th', { scope: 'row', text: name }), ...cells.map(c => el('td', { text: c }))));
+    const words = key === 'reason' || key === 'crossings'; /* sentences wrap in their column */
+    tbody.append(el('tr', {}, el('th', { scope: 'row', text: name }), ...cells.map(c => el('td', { text: c, class: words ? 'words' : undefined }))));
   }
   lastResults = { ok, v };
   drawPath($('#path-plot'), ok, v, pathNear);

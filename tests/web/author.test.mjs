@@ -35,6 +35,7 @@ async function preset(name) {
 
 /* Clicks image point (fx, fy) (fractions of its size) and waits for the trace table. */
 async function traceAt(fx, fy) {
+  await page.locator('#view').scrollIntoViewIfNeeded();
   const box = await page.locator('#view').boundingBox();
   await page.mouse.click(box.x + box.width * fx, box.y + box.height * fy);
   await page.waitForFunction(() => document.querySelector('#trace-panel').getAttribute('aria-busy') === 'false' &&
@@ -482,4 +483,16 @@ test('the first view reads at a glance: bright enough, the ring standing out fro
   assert.ok(first.mean > 10 * plain.mean);
   await open();
   await page.screenshot({ path: path.join(SHOTS, 'first-view.png') });
+});
+
+/* ------------------------------------------- the pictures in docs/ (README) */
+
+test('every method ticked traces one ray, one colour each; the embed panel offers the view (screenshots for docs/)', { skip }, async () => {
+  await open();
+  for (const cb of await page.$$('#trace-methods input:not(:checked):not(:disabled)')) await cb.check();
+  await traceAt(0.62, 0.45);
+  const registry = (await (await fetch(base + 'v1/integrators')).json()).integrators.map(m => m.name);
+  await page.waitForFunction(n => document.querySelectorAll('#trace-table thead th').length === n + 1, registry.length, { timeout: 60000 });
+  await page.locator('#trace-panel').screenshot({ path: path.join(SHOTS, 'trace-every-method.png') });
+  await page.locator('#embed').screenshot({ path: path.join(SHOTS, 'embed-panel.png') });
 });
