@@ -11,6 +11,7 @@
  * or hyperbolic forms, and s = 2/3 - x near the photon sphere). */
 #include "symray.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -492,15 +493,21 @@ int sr_exact_crossings(double rg, double r0, double R, double b, int outgoing, d
 }
 
 /* cos(psi) e1_z + sin(psi) e2_z = 0: an eye in the plane crosses it again
- * after half a turn. */
+ * after half a turn. The root in (0, pi] is pi/2 + atan(e2z / e1z); taken
+ * through the smaller of the two ratios, so that no branch subtracts nearly
+ * equal angles (near 0 the answer keeps its relative precision, which
+ * atan2 plus a half turn loses),
+ * and with one atan (every sample of a disk frame asks: atan2 was a tenth
+ * of the pass). */
 double sr_plane_first_crossing(double e1z, double e2z)
 {
     if (e1z == 0.0 && e2z == 0.0)
         return NAN;
-    double a = atan2(-e1z, e2z);
-    while (a <= 0)
-        a += PI_EXACT;
-    while (a > PI_EXACT)
-        a -= PI_EXACT;
-    return a;
+    const double a1 = fabs(e1z), a2 = fabs(e2z);
+    if (a2 <= a1) /* pi/2 + atan(e2z / e1z), the atan in [-pi/4, pi/4] */
+        return 0.5 * PI_EXACT + atan(e2z / e1z);
+    const double t = atan(a1 / a2); /* in [0, pi/4): atan(e2z / e1z) = +-pi/2 - +-t */
+    if (e1z == 0.0 || (e1z > 0) == (e2z > 0))
+        return PI_EXACT - t; /* the height first moves away from the plane */
+    return t > 0 ? t : DBL_MIN; /* toward it: an eye all but in the plane meets it at once */
 }

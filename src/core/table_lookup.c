@@ -142,6 +142,18 @@ static int crossings_of(const sr_table *t, const double e1[3], double e2z, doubl
                         double swept, double u, long k, double b, sr_crossing *out);
 static double impact_of(const sr_table *t, double n_perp);
 
+/* Does a ray that swept less than half a turn end on the eye's side of the
+ * plane z = 0? Its height along the path, z(psi) = e1z cos psi + e2z sin psi,
+ * is a sinusoid, whose zeros lie half a turn apart: at most one falls within
+ * the path, and then the two ends differ in sign. Same sign, clear of
+ * rounding at both ends: no crossing, and no atan2 to find it (most sky
+ * samples of an inclined eye; sr_plane_first_crossing decides the rest). */
+static int stays_on_eyes_side(double e1z, double end_z, double swept)
+{
+    const double clear = 1e-9;
+    return swept < 3.0 && ((e1z > clear && end_z > clear) || (e1z < -clear && end_z < -clear));
+}
+
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
  * the geometry and edge tangents, already at hand). */
 static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
@@ -197,7 +209,8 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
         return;
     for (int k = 0; k < n; k++) {
         disk->b[k] = impact_of(t, n_perp[k]);
-        disk->n[k] = t->flat || !t->spec.disk || !(n_perp[k] > 0)
+        disk->n[k] = t->flat || !t->spec.disk || !(n_perp[k] > 0) ||
+                             (status[k] == SR_RAY_ESCAPED && stays_on_eyes_side(e1[2], sky[k][2], swept[k]))
                          ? 0
                          : crossings_of(t, e1, e2[k][2] / n_perp[k], tt[k], status[k], swept[k], u[k], ivk[k],
                                         disk->b[k], disk->crossing[k]);

@@ -156,6 +156,45 @@ TEST(the_tone_curve_is_monotone_and_never_passes_white)
     CHECK(last > 0.999f);
 }
 
+/* The plane's first crossing: the height h(psi) = cos(psi) e1z +
+ * sin(psi) e2z vanishes there (evaluated in long double; roots lie half a
+ * turn apart, so the one in (0, pi] is the first), to the precision of psi
+ * itself, near 0 too. */
+TEST(the_first_crossing_of_the_plane_is_the_heights_first_root)
+{
+    unsigned long long st = 12345;
+    double worst = 0;
+    for (int k = 0; k < 200000; k++) {
+        st = st * 6364136223846793005ull + 1442695040888963407ull;
+        double a = ((st >> 11) * 0x1p-53) * 2 - 1;
+        st = st * 6364136223846793005ull + 1442695040888963407ull;
+        double b = ((st >> 11) * 0x1p-53) * 2 - 1;
+        st = st * 6364136223846793005ull + 1442695040888963407ull;
+        int scale = (int)(st >> 60); /* some components tiny: the ends of (0, pi] */
+        if (scale < 3)
+            a = ldexp(a, -10 * scale - 1);
+        else if (scale < 6)
+            b = ldexp(b, -10 * (scale - 3) - 1);
+        double psi = sr_plane_first_crossing(a, b);
+        CHECK(psi > 0 && psi <= 3.14159265358979323846);
+        long double h = cosl(psi) * a + sinl(psi) * b, size = hypotl(a, b);
+        double miss = (double)(fabsl(h) / size) / psi; /* relative to psi, as |dh/dpsi| = size */
+        if (miss > worst)
+            worst = miss;
+    }
+    if (worst > 4e-16)
+        fprintf(stderr, "  worst miss %.3g of psi\n", worst);
+    CHECK(worst <= 4e-16);
+    const double pi = 3.14159265358979323846;
+    CHECK(isnan(sr_plane_first_crossing(0, 0)));
+    CHECK(sr_plane_first_crossing(0, 1) == pi); /* an eye in the plane: half a turn */
+    CHECK(sr_plane_first_crossing(0, -1) == pi); /* either way round */
+    CHECK_NEAR(sr_plane_first_crossing(1, 0), 0.5 * pi, 1e-16);
+    CHECK_NEAR(sr_plane_first_crossing(1e-300, -1) / 1e-300, 1, 1e-15); /* heading down from just above */
+    CHECK_NEAR(sr_plane_first_crossing(-1e-300, 1) / 1e-300, 1, 1e-15);
+    CHECK_NEAR(sr_plane_first_crossing(1e-10, 1), pi - 1e-10, 4.5e-16); /* heading up: nearly half a turn */
+}
+
 int main(void)
 {
     RUN(the_closed_form_flux_is_the_page_thorne_integral_up_to_a_constant);
@@ -165,5 +204,6 @@ int main(void)
     RUN(blackbody_chromaticities_are_the_cie_ones);
     RUN(the_colour_table_is_the_direct_integral);
     RUN(the_tone_curve_is_monotone_and_never_passes_white);
+    RUN(the_first_crossing_of_the_plane_is_the_heights_first_root);
     return CHECK_EXIT();
 }
