@@ -13,6 +13,9 @@
 #include <omp.h>
 #include <stdio.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "disk.h"
 #include "table.h"
@@ -279,13 +282,13 @@ static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray
         shade_disk(c, d, &rep, under, rgb);
 }
 
-/* Rounds to the nearest byte (halves up: no libm call per channel). */
+/* Rounds to the nearest byte (halves up: no libm call per channel), NaN to
+ * 0. Clamped by two selects the compiler makes maxsd and minsd: a dark sky's
+ * pixels would mispredict a branch on v > 0 every few pixels. */
 static uint8_t to_byte(double v)
 {
-    if (!(v > 0))
-        return 0;
-    if (v >= 1)
-        return 255;
+    v = v > 0 ? v : 0; /* NaN too */
+    v = v < 1 ? v : 1;
     return (uint8_t)(v * 255.0 + 0.5);
 }
 
@@ -321,6 +324,35 @@ static inline void sample_direction(const sr_camera *cam, const double base[3], 
     double inv = 1.0 / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (int k = 0; k < 3; k++)
         d[k] *= inv;
+}
+
+/* The directions of m samples at image points x[k] on rows base[k], as
+ * sample_direction gives them, two at a time where the CPU has SSE2 (one
+ * sqrtpd and one divpd for two samples: each lane is the scalar IEEE
+ * result, so the bytes do not depend on the CPU). */
+static void sample_directions(const sr_camera *cam, int m, const double *const *base, const double *x,
+                              double (*d)[3])
+{
+    const double scale = 2.0 * cam->tan_half_fov / cam->width;
+    int k = 0;
+#ifdef __SSE2__
+    for (; k + 1 < m; k += 2) {
+        double sq[2];
+        for (int j = 0; j < 2; j++) {
+            double a = x[k + j] * scale - cam->tan_half_fov, *v = d[k + j];
+            for (int i = 0; i < 3; i++)
+                v[i] = base[k + j][i] + a * cam->right[i];
+            sq[j] = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        }
+        double inv[2];
+        _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_loadu_pd(sq))));
+        for (int j = 0; j < 2; j++)
+            for (int i = 0; i < 3; i++)
+                d[k + j][i] *= inv[j];
+    }
+#endif
+    for (; k < m; k++)
+        sample_direction(cam, base[k], x[k], d[k]);
 }
 
 /* ------------------------------------------------------------ the legend */
@@ -522,7 +554,7 @@ static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swep
 static void put_pixel(uint8_t *px, const double acc[3], int n)
 {
     for (int k = 0; k < 3; k++)
-        px[k] = to_byte(acc[k] / (n * n));
+        px[k] = to_byte(n == 1 ? acc[k] : acc[k] / (n * n));
 }
 
 /* Mode direct: row j, one traced ray per sample. */
@@ -695,10 +727,14 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH];
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
+        const double *rows[SR_TABLE_BATCH];
+        double xs[SR_TABLE_BATCH];
         for (int k = 0; k < m; k++) {
-            sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
+            rows[k] = base[ga];
+            xs[k] = c->x0 + gi + (gb + 0.5) * step;
             next_sample(n, &gi, &ga, &gb);
         }
+        sample_directions(&c->cam, m, rows, xs, d);
         if (c->table && c->disk) {
             sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &disk);
         } else if (c->table) {
