@@ -8,7 +8,7 @@
  *   - the per-pixel pass with the table cached (sr_render, the table from a
  *     warm sr_table_cache),
  *   - the same with camera.samples = 2 (4 rays' worth of lookups per pixel),
- *   - PNG encode of the frame (one thread: libpng),
+ *   - PNG encode of the frame (on the same threads; bench_png compares encoders),
  *   - mode direct with the same integrator, timed on a fixed subsample of
  *     pixels (every 509th pixel in raster order) and scaled to the frame,
  * with the largest error against `exact` on that subsample for both modes
@@ -167,7 +167,7 @@ int main(int argc, char **argv)
     for (int r = 0; r < repeat; r++) {
         sr_bytes png = {0};
         double t0 = now();
-        if (sr_png_encode_rgb8(rgb, WIDTH, HEIGHT, scene_json, &png, &err) != SR_OK)
+        if (sr_png_encode_rgb8_threads(rgb, WIDTH, HEIGHT, scene_json, threads, &png, &err) != SR_OK)
             return fail("png", &err);
         times[r] = now() - t0;
         png_bytes = png.len;
@@ -242,7 +242,7 @@ int main(int argc, char **argv)
            pass * 1e3, pass_best * 1e3, pass_cpu * 1e3, pass_cpu * 1e9 / n_pixels, pass_rays);
     printf("| per-pixel pass, samples = 2 | %.1f ms | %.1f ms | 4 lookups a pixel; no extra rays |\n",
            pass_ss * 1e3, pass_ss_best * 1e3);
-    printf("| PNG encode (1 thread) | %.1f ms | %.1f ms | %.2f MB |\n", encode * 1e3, encode_best * 1e3,
+    printf("| PNG encode (%d threads) | %.1f ms | %.1f ms | %.2f MB |\n", threads, encode * 1e3, encode_best * 1e3,
            png_bytes / 1e6);
     printf("| mode direct, whole frame | %.2f s | | scaled from %ld pixels (%.3f s), %.0f steps a ray |\n",
            direct_frame, n_sub, direct_sub, (double)direct_steps / n_sub);

@@ -6,9 +6,12 @@
  * sr_error values), keep state across calls, or decode an image before its
  * dimensions passed the caller's limits.
  *
- * Encoding: fixed settings and no tIME chunk, so the same pixels and scene
- * give the same bytes (for one libpng/zlib build). Level and filters were
- * measured on 640x360 renders of each sky (see ENCODE_LEVEL).
+ * Encoding: libpng writes the header, text and end chunks; the image data
+ * is filtered and deflated here, in strips on several threads, and handed
+ * to libpng as IDAT chunks (png_write_chunk_*): libpng's row path is one
+ * thread and spends half its time choosing filters. Fixed settings and no
+ * tIME chunk, so the same pixels and scene give the same bytes on any
+ * thread count (for one zlib build). Level and filters: see ENCODE_LEVEL.
  *
  * Decoding keeps the file's own encoding: samples are returned as stored,
  * divided by 255 (8-bit) or 65535 (16-bit), and gAMA, sRGB, cHRM and iCCP are
@@ -22,27 +25,43 @@
 #include <errno.h>
 #include <png.h>
 #include <zlib.h>
+#include <omp.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <limits.h>
 #include <sys/stat.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "symray_io.h"
 
-/* zlib level 1 with libpng's adaptive choice among the NONE, SUB and UP row
- * filters. Measured (CPU ms / bytes, 640x360, one core) on lensed renders:
- *                 level 1        level 3        level 6
- *   stars       6.5 / 142 k   11.1 / 128 k   27.5 / 108 k
- *   four-color  3.2 /  28 k    3.3 /  27 k    4.9 /  22 k
- *   grid        3.7 /  51 k    3.9 /  50 k    5.9 /  49 k
- *   photo-like  8.6 / 202 k   17.8 / 183 k   59.0 / 160 k
- * Level 3 and up save 10-20 % for about twice the time, and encoding is
- * serial while rendering is parallel. No filter is faster and as small on
- * the procedural skies but 2.3x larger on photographic image skies (456 k);
- * SUB alone is 10 % larger than the adaptive choice on most. */
+/* How the image data is compressed: see the strips below. ENCODE_LEVEL and
+ * ENCODE_STRATEGY were measured on 1920x1080 renders (build/bench_png
+ * --sweep; libpng's own row path, CPU ms / bytes, one core):
+ *                  none+default  fast+default   fast+rle     up+rle
+ *   stars           14 / 297 k   31 / 327 k   30 / 256 k   16 / 267 k
+ *   four-color      12 / 221 k   30 / 225 k   29 / 187 k   15 / 213 k
+ *   grid            17 / 444 k   34 / 442 k   32 / 453 k   19 / 498 k
+ * (fast: libpng's adaptive choice among NONE, SUB and UP, which is what
+ * symray used at level 1 before, 327 kB for the default frame.) Levels 2-6
+ * save up to 20 % for 1.1-2x the time; PAETH and the all-five choice are
+ * larger at level 1. Chosen: the adaptive NONE/SUB/UP choice (computed
+ * here, far cheaper than libpng's) at level 1. */
 #define ENCODE_LEVEL 1
-#define ENCODE_FILTERS PNG_FAST_FILTERS
+#define ENCODE_STRATEGY Z_DEFAULT_STRATEGY
+
+/* The image data is deflated in strips of whole rows, each on its own
+ * thread, as pigz does: every strip is primed with the 32 KiB of filtered
+ * data before it (deflateSetDictionary), ends on a byte boundary
+ * (Z_SYNC_FLUSH; the last one Z_FINISH), and the strips join into one zlib
+ * stream under one header, the adler32 of the whole joined from the strips'
+ * (adler32_combine). A strip's rows are fixed by the width alone, so the
+ * bytes do not depend on the thread count. About this many filtered bytes
+ * a strip: 24 strips in a 1080p frame, 5 bytes of flush each. */
+#define STRIP_BYTES (256u << 10)
+#define DICT_BYTES 32768u
 
 /* Largest chunk libpng may allocate for metadata on decode (its own default
  * is 8,000,000; set here so the bound does not depend on the build). */
@@ -107,16 +126,149 @@ static int is_ascii(const char *s) {
     return 1;
 }
 
+/* PNG filter types (the spec's numbers). */
+enum { FILTER_NONE = 0, FILTER_SUB = 1, FILTER_UP = 2 };
+
+/* The cost of a filtered row as libpng judges it: the sum of the bytes
+ * a[i] - b[i] (b NULL: a[i]) read as signed magnitudes, min(d, 256 - d):
+ * small differences compress well. SSE2 (every x86-64) sums 16 at a time
+ * (psadbw); the compiler's own vectors at -O2 were 10x slower. */
+static uint64_t magnitude_sum(const uint8_t *a, const uint8_t *b, size_t n) {
+    uint64_t sum = 0;
+    size_t i = 0;
+#ifdef __SSE2__
+    const __m128i zero = _mm_setzero_si128();
+    __m128i acc = zero;
+    for (; i + 16 <= n; i += 16) {
+        __m128i d = _mm_loadu_si128((const __m128i *)(a + i));
+        if (b) d = _mm_sub_epi8(d, _mm_loadu_si128((const __m128i *)(b + i)));
+        acc = _mm_add_epi64(acc, _mm_sad_epu8(_mm_min_epu8(d, _mm_sub_epi8(zero, d)), zero));
+    }
+    sum = (uint64_t)_mm_cvtsi128_si64(acc) + (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(acc, acc));
+#endif
+    for (; i < n; i++) {
+        uint8_t d = (uint8_t)(a[i] - (b ? b[i] : 0));
+        sum += d < 128 ? d : 256u - d;
+    }
+    return sum;
+}
+
+static void subtract(const uint8_t *restrict a, const uint8_t *restrict b, uint8_t *restrict out, size_t n) {
+    for (size_t i = 0; i < n; i++) out[i] = (uint8_t)(a[i] - b[i]);
+}
+
+/* One row of n bytes into out (its filter byte, then n bytes): the
+ * cheapest of NONE, SUB and UP by magnitude_sum, ties to the earlier.
+ * prev is the row above (NULL for the first). */
+static void filter_row(const uint8_t *restrict row, const uint8_t *restrict prev, size_t n, uint8_t *restrict out) {
+    size_t lead = n < 3 ? n : 3; /* SUB's first pixel has no left neighbour */
+    uint64_t none = magnitude_sum(row, NULL, n);
+    uint64_t sub = magnitude_sum(row, NULL, lead) + magnitude_sum(row + lead, row, n - lead);
+    uint64_t up = prev ? magnitude_sum(row, prev, n) : UINT64_MAX;
+    int type = sub < none && sub <= up ? FILTER_SUB : up < none && up < sub ? FILTER_UP : FILTER_NONE;
+    out[0] = (uint8_t)type;
+    if (type == FILTER_SUB) {
+        memcpy(out + 1, row, lead);
+        subtract(row + lead, row, out + 1 + lead, n - lead);
+    } else if (type == FILTER_UP) {
+        subtract(row, prev, out + 1, n);
+    } else {
+        memcpy(out + 1, row, n);
+    }
+}
+
+/* One strip's compressed bytes. */
+typedef struct {
+    uint8_t *data;
+    size_t len;
+    uLong adler; /* of the strip's filtered bytes */
+    int failed;
+} strip;
+
+/* Deflates filtered[from, to) (raw deflate), primed with what comes before. */
+static void deflate_strip(const uint8_t *filtered, size_t from, size_t to, int last, strip *out) {
+    z_stream z;
+    memset(&z, 0, sizeof z);
+    out->failed = 1;
+    if (deflateInit2(&z, ENCODE_LEVEL, Z_DEFLATED, -15, 8, ENCODE_STRATEGY) != Z_OK) return;
+    size_t dict = from < DICT_BYTES ? from : DICT_BYTES;
+    size_t cap = deflateBound(&z, (uLong)(to - from)) + 16; /* + the flush's empty stored block */
+    out->data = malloc(cap);
+    if (out->data && (dict == 0 || deflateSetDictionary(&z, filtered + from - dict, (uInt)dict) == Z_OK)) {
+        z.next_in = (Bytef *)(filtered + from);
+        z.avail_in = (uInt)(to - from);
+        int rc;
+        do { /* one call fits the bound; the loop only guards it */
+            if (out->len == cap) {
+                uint8_t *p = cap <= SIZE_MAX / 2 ? realloc(out->data, cap * 2) : NULL;
+                if (!p) break;
+                out->data = p;
+                cap *= 2;
+            }
+            z.next_out = out->data + out->len;
+            z.avail_out = (uInt)(cap - out->len);
+            rc = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
+            out->len = cap - z.avail_out;
+        } while (rc == Z_OK && (z.avail_out == 0 || (last && z.avail_in > 0)));
+        if (z.avail_in == 0 && (last ? rc == Z_STREAM_END : rc == Z_OK && z.avail_out > 0)) {
+            out->adler = adler32(adler32(0L, Z_NULL, 0), filtered + from, (uInt)(to - from));
+            out->failed = 0;
+        }
+    }
+    deflateEnd(&z);
+}
+
+/* The whole image as strips of one zlib stream's deflate data. Returns the
+ * strip count (*strips malloc'd), or 0 out of memory. */
+static int compress_image(const uint8_t *rgb, int width, int height, int threads, strip **strips,
+                          uLong *adler) {
+    size_t n = (size_t)width * 3, line = n + 1;
+    int rows = (int)(STRIP_BYTES / line) > 0 ? (int)(STRIP_BYTES / line) : 1;
+    int count = (height + rows - 1) / rows;
+    uint8_t *filtered = malloc(line * (size_t)height);
+    strip *s = calloc((size_t)count, sizeof *s);
+    int failed = !filtered || !s;
+    if (!failed) {
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
+        {
+#pragma omp for schedule(static)
+            for (int j = 0; j < height; j++)
+                filter_row(rgb + (size_t)j * n, j ? rgb + (size_t)(j - 1) * n : NULL, n, filtered + (size_t)j * line);
+#pragma omp for schedule(dynamic, 1)
+            for (int k = 0; k < count; k++) {
+                size_t from = (size_t)k * rows * line;
+                size_t to = k + 1 < count ? from + (size_t)rows * line : line * (size_t)height;
+                deflate_strip(filtered, from, to, k + 1 == count, &s[k]);
+            }
+        }
+    }
+    uLong a = adler32(0L, Z_NULL, 0);
+    for (int k = 0; !failed && k < count; k++) {
+        failed = s[k].failed;
+        size_t len = k + 1 < count ? (size_t)rows * line : line * (size_t)height - (size_t)k * rows * line;
+        a = adler32_combine(a, s[k].adler, (z_off_t)len);
+    }
+    free(filtered);
+    if (failed) {
+        for (int k = 0; s && k < count; k++) free(s[k].data);
+        free(s);
+        return 0;
+    }
+    *strips = s;
+    *adler = a;
+    return count;
+}
+
 /* Every libpng write call, under one setjmp. Nothing here is allocated or
- * changed after setjmp that the error branch needs: it only returns. */
-static int write_png(png_structp png, png_infop info, png_ctx *ctx, const uint8_t *rgb,
-                     int width, int height, const char *scene_json) {
+ * changed after setjmp that the error branch needs: it only returns. The
+ * image data goes out as one IDAT chunk a strip: the zlib header before the
+ * first strip's bytes, the adler32 after the last's. */
+static int write_png(png_structp png, png_infop info, png_ctx *ctx, const strip *strips, int count,
+                     uLong adler, int width, int height, const char *scene_json) {
     if (setjmp(png_jmpbuf(png))) return -1;
     png_set_write_fn(png, ctx, write_bytes, flush_bytes);
     png_set_IHDR(png, info, (png_uint_32)width, (png_uint_32)height, 8, PNG_COLOR_TYPE_RGB,
                  PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-    png_set_compression_level(png, ENCODE_LEVEL);
-    png_set_filter(png, PNG_FILTER_TYPE_BASE, ENCODE_FILTERS);
     png_text text[2];
     memset(text, 0, sizeof text);
     text[0].compression = PNG_TEXT_COMPRESSION_NONE;
@@ -132,29 +284,50 @@ static int write_png(png_structp png, png_infop info, png_ctx *ctx, const uint8_
     }
     png_set_text(png, info, text, n_text); /* before png_write_info: ahead of IDAT */
     png_write_info(png, info);
-    for (int j = 0; j < height; j++) png_write_row(png, rgb + (size_t)j * (size_t)width * 3);
-    png_write_end(png, info);
+    /* CMF: deflate, 32 KiB window; FLG: FLEVEL 0 (fastest), no dictionary, FCHECK */
+    const uint8_t head[2] = {0x78, 0x01};
+    const uint8_t tail[4] = {(uint8_t)(adler >> 24), (uint8_t)(adler >> 16), (uint8_t)(adler >> 8), (uint8_t)adler};
+    for (int k = 0; k < count; k++) {
+        size_t extra = (k == 0 ? sizeof head : 0) + (k + 1 == count ? sizeof tail : 0);
+        if (strips[k].len > PNG_UINT_31_MAX - extra) png_error(png, "a strip is too large for one chunk");
+        png_write_chunk_start(png, (png_const_bytep) "IDAT", (png_uint_32)(strips[k].len + extra));
+        if (k == 0) png_write_chunk_data(png, head, sizeof head);
+        png_write_chunk_data(png, strips[k].data, strips[k].len);
+        if (k + 1 == count) png_write_chunk_data(png, tail, sizeof tail);
+        png_write_chunk_end(png);
+    }
+    /* png_write_end would refuse: libpng did not see its own IDAT. IEND is empty. */
+    png_write_chunk(png, (png_const_bytep) "IEND", NULL, 0);
     return 0;
 }
 
 sr_status sr_png_encode_rgb8(const uint8_t *rgb, int width, int height, const char *scene_json,
                              sr_bytes *out, sr_error *err) {
+    return sr_png_encode_rgb8_threads(rgb, width, height, scene_json, 1, out, err);
+}
+
+sr_status sr_png_encode_rgb8_threads(const uint8_t *rgb, int width, int height, const char *scene_json,
+                                     int threads, sr_bytes *out, sr_error *err) {
     if (!out) return sr_fail(err, SR_ERR_INTERNAL, "", "the PNG output buffer is NULL");
     if (!rgb || width <= 0 || height <= 0)
         return sr_fail(err, SR_ERR_INTERNAL, "", "a PNG needs pixels and a size of at least 1x1 (got %dx%d)",
                             width, height);
     if ((size_t)width > PNG_UINT_31_MAX / 3 || (size_t)height > PNG_UINT_31_MAX)
         return sr_fail(err, SR_ERR_LIMIT, "", "image %dx%d is too large for PNG", width, height);
+    strip *strips = NULL;
+    uLong adler = 0;
+    int count = compress_image(rgb, width, height, threads, &strips, &adler);
+    if (!count) return sr_fail(err, SR_ERR_MEMORY, "", "out of memory compressing a %dx%d PNG", width, height);
     png_ctx ctx = {.out = out};
     size_t len0 = out->len;
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &ctx, on_error, on_warning);
     png_infop info = png ? png_create_info_struct(png) : NULL;
-    if (!info) {
-        png_destroy_write_struct(&png, NULL);
-        return sr_fail(err, SR_ERR_MEMORY, "", "out of memory creating the PNG encoder");
-    }
-    int rc = write_png(png, info, &ctx, rgb, width, height, scene_json);
-    png_destroy_write_struct(&png, &info);
+    int created = info != NULL, rc = -1;
+    if (created) rc = write_png(png, info, &ctx, strips, count, adler, width, height, scene_json);
+    png_destroy_write_struct(&png, created ? &info : NULL);
+    for (int k = 0; k < count; k++) free(strips[k].data);
+    free(strips);
+    if (!created) return sr_fail(err, SR_ERR_MEMORY, "", "out of memory creating the PNG encoder");
     if (rc != 0) {
         out->len = len0; /* the buffer keeps its memory; the caller frees it */
         if (ctx.out_of_memory)

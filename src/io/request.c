@@ -133,7 +133,7 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the canonical scene");
     }
     sr_bytes encoded = {0};
-    st = sr_png_encode_rgb8(rgb8, w, h, scene_json, &encoded, err);
+    st = sr_png_encode_rgb8_threads(rgb8, w, h, scene_json, ctl ? ctl->threads : 0, &encoded, err);
     free(scene_json);
     free(rgb8);
     if (st != SR_OK) {

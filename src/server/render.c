@@ -470,7 +470,7 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
         char *json = sr_scene_to_json(scene);
         sr_error err = {0};
         double started = srv_now();
-        sr_status s = json ? sr_png_encode_rgb8(rgb8, w, h, json, &png, &err) : SR_ENOMEM;
+        sr_status s = json ? sr_png_encode_rgb8_threads(rgb8, w, h, json, app->threads, &png, &err) : SR_ENOMEM;
         rendering += srv_now() - started;
         free(json);
         admit_release_slot(app->admit, t);

@@ -132,6 +132,100 @@ TEST(png_round_trip_is_exact_for_8_bit) {
     free(px);
 }
 
+/* Pixels each of PNG's filters suits, row by row: noise (NONE), a
+ * horizontal ramp (SUB), the row above plus one (UP). */
+static uint8_t *mixed_pixels(int w, int h) {
+    uint8_t *p = test_pixels(w, h);
+    size_t n = (size_t)w * 3;
+    for (int j = 1; j < h; j++) {
+        uint8_t *row = p + (size_t)j * n;
+        for (size_t i = 0; j % 3 && i < n; i++)
+            row[i] = (uint8_t)(j % 3 == 1 ? i / 3 * 2 + (size_t)j : row[i - n] + 1u);
+    }
+    return p;
+}
+
+/* The image data of a PNG: its IDAT chunks' bytes joined (malloc'd). */
+static uint8_t *idat_bytes(const sr_bytes *png, size_t *len, int *chunks) {
+    uint8_t *out = malloc(png->len);
+    *len = 0;
+    *chunks = 0;
+    for (size_t at = 8; at + 12 <= png->len;) {
+        size_t n = (size_t)png->data[at] << 24 | (size_t)png->data[at + 1] << 16 | (size_t)png->data[at + 2] << 8 |
+                   png->data[at + 3];
+        if (memcmp(png->data + at + 4, "IDAT", 4) == 0) {
+            memcpy(out + *len, png->data + at + 8, n);
+            *len += n;
+            ++*chunks;
+        }
+        at += 12 + n;
+    }
+    return out;
+}
+
+/* Decodes png and compares with the 8-bit pixels; the image data must be
+ * one zlib stream that inflates to exactly its filtered rows (the adler32
+ * checked), the filter types used are ORed into *filters (bit per type). */
+static int decodes_exactly(const sr_bytes *png, const uint8_t *px, int w, int h, unsigned *filters) {
+    float *rgb = NULL;
+    int dw = 0, dh = 0, same = 0, chunks = 0;
+    sr_error err;
+    if (sr_png_decode_rgbf(png->data, png->len, 1 << 20, 1 << 24, &rgb, &dw, &dh, &err) == SR_OK && dw == w &&
+        dh == h) {
+        same = 1;
+        for (size_t i = 0; i < (size_t)w * h * 3; i++)
+            if (rgb[i] != px[i] / 255.0f) same = 0;
+    }
+    free(rgb);
+    size_t zlen = 0, line = (size_t)w * 3 + 1, raw_len = line * (size_t)h;
+    uint8_t *z = idat_bytes(png, &zlen, &chunks), *raw = malloc(raw_len + 1);
+    uLongf got = (uLongf)raw_len + 1;
+    if (uncompress(raw, &got, z, (uLong)zlen) != Z_OK || got != raw_len) same = 0;
+    for (int j = 0; same && j < h; j++) *filters |= 1u << raw[(size_t)j * line];
+    free(z);
+    free(raw);
+    return same;
+}
+
+TEST(png_decodes_to_its_pixels_for_odd_sizes_lines_and_columns_with_and_without_scene) {
+    /* sizes that make one strip, several strips, strips of one row */
+    static const int sizes[][2] = {{1, 1}, {37, 23}, {641, 359}, {1, 1}, {1, 70001}, {70001, 1}, {90001, 3},
+                                   {3, 5}, {1919, 1081}};
+    unsigned filters = 0;
+    for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
+        int w = sizes[k][0], h = sizes[k][1];
+        uint8_t *px = mixed_pixels(w, h);
+        for (int with_scene = 0; with_scene < 2; with_scene++) {
+            sr_bytes png = encode_ok(px, w, h, with_scene ? "{\"camera\":{\"fov\":60}}" : NULL);
+            int ok = decodes_exactly(&png, px, w, h, &filters);
+            CHECK(ok);
+            if (!ok) fprintf(stderr, "  %dx%d, scene %d\n", w, h, with_scene);
+            free(png.data);
+        }
+        free(px);
+    }
+    CHECK(filters == 7u); /* NONE, SUB and UP each chosen somewhere */
+}
+
+TEST(png_bytes_do_not_depend_on_the_thread_count) {
+    int w = 1001, h = 777;
+    uint8_t *px = mixed_pixels(w, h);
+    sr_bytes one = encode_ok(px, w, h, "{}");
+    size_t zlen = 0;
+    int chunks = 0;
+    free(idat_bytes(&one, &zlen, &chunks));
+    CHECK(chunks > 2); /* the image spans several strips */
+    for (int threads = 2; threads <= 5; threads++) {
+        sr_bytes many = {0};
+        sr_error err = {0};
+        CHECK(sr_png_encode_rgb8_threads(px, w, h, "{}", threads, &many, &err) == SR_OK);
+        CHECK(many.len == one.len && memcmp(many.data, one.data, one.len) == 0);
+        free(many.data);
+    }
+    free(one.data);
+    free(px);
+}
+
 typedef struct {
     const uint8_t *p;
     size_t len, pos;
@@ -575,6 +669,8 @@ TEST(bsc_reads_ra_in_hours_and_dec_as_latitude) {
 
 int main(void) {
     RUN(png_round_trip_is_exact_for_8_bit);
+    RUN(png_decodes_to_its_pixels_for_odd_sizes_lines_and_columns_with_and_without_scene);
+    RUN(png_bytes_do_not_depend_on_the_thread_count);
     RUN(png_scene_and_software_text_read_back);
     RUN(png_without_scene_has_only_software_text);
     RUN(png_scene_text_is_a_plain_text_chunk);

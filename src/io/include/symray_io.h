@@ -101,6 +101,10 @@ typedef struct {
  * "symray:scene" = scene_json. Deterministic bytes for the same input. */
 sr_status sr_png_encode_rgb8(const uint8_t *rgb, int width, int height,
                              const char *scene_json, sr_bytes *out, sr_error *err);
+/* The same on `threads` threads (0: OpenMP's default, as sr_render): the
+ * same bytes for any thread count. sr_png_encode_rgb8 is this on one. */
+sr_status sr_png_encode_rgb8_threads(const uint8_t *rgb, int width, int height, const char *scene_json,
+                                     int threads, sr_bytes *out, sr_error *err);
 
 /* Decodes an 8- or 16-bit PNG (any colour type) into RGB floats in [0,1]
  * (the file's own encoding, no gamma change) (malloc'd into *rgb, rows top first). Refuses images wider or
