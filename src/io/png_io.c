@@ -58,7 +58,8 @@
  * (Z_SYNC_FLUSH; the last one Z_FINISH), and the strips join into one zlib
  * stream under one header, the adler32 of the whole joined from the strips'
  * (adler32_combine). A strip's rows are fixed by the width alone, so the
- * bytes do not depend on the thread count. About this many filtered bytes
+ * bytes do not depend on the thread count; each strip filters its own rows
+ * and those of its dictionary, so strips never wait for each other. About this many filtered bytes
  * a strip: 24 strips in a 1080p frame, 5 bytes of flush each. */
 #define STRIP_BYTES (256u << 10)
 #define DICT_BYTES 32768u
@@ -218,6 +219,24 @@ static void deflate_strip(const uint8_t *filtered, size_t from, size_t to, int l
     deflateEnd(&z);
 }
 
+/* Strip k of the image: its rows filtered (after the rows before them that
+ * its dictionary needs, filtered again here so that no strip waits for
+ * another) and deflated. */
+static void compress_strip(const uint8_t *rgb, size_t n, int height, int rows, int k, strip *out) {
+    size_t line = n + 1;
+    int j0 = k * rows, j1 = j0 + rows < height ? j0 + rows : height;
+    int before = (int)((DICT_BYTES + line - 1) / line);
+    before = before < j0 ? before : j0;
+    uint8_t *filtered = malloc((size_t)(before + j1 - j0) * line);
+    out->failed = 1;
+    if (!filtered) return;
+    for (int j = j0 - before; j < j1; j++)
+        filter_row(rgb + (size_t)j * n, j ? rgb + (size_t)(j - 1) * n : NULL, n,
+                   filtered + (size_t)(j - j0 + before) * line);
+    deflate_strip(filtered, (size_t)before * line, (size_t)(before + j1 - j0) * line, j1 == height, out);
+    free(filtered);
+}
+
 /* The whole image as strips of one zlib stream's deflate data. Returns the
  * strip count (*strips malloc'd), or 0 out of memory. */
 static int compress_image(const uint8_t *rgb, int width, int height, int threads, strip **strips,
@@ -225,32 +244,19 @@ static int compress_image(const uint8_t *rgb, int width, int height, int threads
     size_t n = (size_t)width * 3, line = n + 1;
     int rows = (int)(STRIP_BYTES / line) > 0 ? (int)(STRIP_BYTES / line) : 1;
     int count = (height + rows - 1) / rows;
-    uint8_t *filtered = malloc(line * (size_t)height);
     strip *s = calloc((size_t)count, sizeof *s);
-    int failed = !filtered || !s;
-    if (!failed) {
-#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
-        {
-#pragma omp for schedule(static)
-            for (int j = 0; j < height; j++)
-                filter_row(rgb + (size_t)j * n, j ? rgb + (size_t)(j - 1) * n : NULL, n, filtered + (size_t)j * line);
-#pragma omp for schedule(dynamic, 1)
-            for (int k = 0; k < count; k++) {
-                size_t from = (size_t)k * rows * line;
-                size_t to = k + 1 < count ? from + (size_t)rows * line : line * (size_t)height;
-                deflate_strip(filtered, from, to, k + 1 == count, &s[k]);
-            }
-        }
-    }
+    if (!s) return 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_max_threads())
+    for (int k = 0; k < count; k++) compress_strip(rgb, n, height, rows, k, &s[k]);
     uLong a = adler32(0L, Z_NULL, 0);
+    int failed = 0;
     for (int k = 0; !failed && k < count; k++) {
         failed = s[k].failed;
-        size_t len = k + 1 < count ? (size_t)rows * line : line * (size_t)height - (size_t)k * rows * line;
-        a = adler32_combine(a, s[k].adler, (z_off_t)len);
+        int strip_rows = k + 1 < count ? rows : height - k * rows;
+        a = adler32_combine(a, s[k].adler, (z_off_t)((size_t)strip_rows * line));
     }
-    free(filtered);
     if (failed) {
-        for (int k = 0; s && k < count; k++) free(s[k].data);
+        for (int k = 0; k < count; k++) free(s[k].data);
         free(s);
         return 0;
     }
