@@ -291,7 +291,8 @@ static uint8_t to_byte(double v)
 
 /* Does any sample of the frame look outside the shadow? The view lies within
  * the corner's angle of the forward direction, so a frame whose widest angle
- * from the hole stays inside beta_c (with room for rounding) needs no table. */
+ * from the hole stays inside the shadow's edge (sr_edge_angle, with room for
+ * rounding) needs no table. */
 static int frame_leaves_shadow(const render_ctx *c)
 {
     const sr_camera *cam = &c->cam;
@@ -299,8 +300,8 @@ static int frame_leaves_shadow(const render_ctx *c)
     double to_hole = acos(hole_cos > 1 ? 1 : hole_cos < -1 ? -1 : hole_cos);
     double aspect = (double)cam->height / cam->width;
     double corner = atan(cam->tan_half_fov * sqrt(1.0 + aspect * aspect));
-    double beta_c = sr_critical_angle(c->scene->rg, c->scene->observer.r);
-    return !(to_hole + corner < beta_c - 1e-9);
+    double edge = sr_edge_angle(c->scene->rg, c->scene->observer.r, c->scene->sky.radius);
+    return !(to_hole + corner < edge - 1e-9);
 }
 
 /* The camera's direction through image point (x, y) (sr_camera_direction's

@@ -53,6 +53,16 @@ double sr_critical_angle(double rg, double r0)
     return r0 >= SR_PHOTON_SPHERE * rg ? asin(s) : PI - asin(s);
 }
 
+double sr_edge_angle(double rg, double r0, double R)
+{
+    if (!(rg > 0) || !(r0 > rg) || !(r0 < SR_PHOTON_SPHERE * rg) || !(R > r0) || !(R < SR_PHOTON_SPHERE * rg))
+        return sr_critical_angle(rg, r0);
+    /* b(r) = r / sqrt(1 - rg/r) falls from b(r0) to b_c over [r0, 1.5 rg]: the
+     * ray with b turns back where b(r) = b, at or above R while b <= b(R) */
+    double s = (R / r0) * sqrt((1.0 - rg / r0) / (1.0 - rg / R));
+    return PI - asin(s < 1.0 ? s : 1.0);
+}
+
 void sr_table_spec_from_scene(const sr_scene *scene, sr_table_spec *spec)
 {
     memset(spec, 0, sizeof *spec);
@@ -688,7 +698,8 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
         *out = t;
         return SR_OK;
     }
-    const double beta_c = sr_critical_angle(spec->rg, spec->observer_r);
+    /* the edge the nodes start from: beta_c, or where rays graze a sky below 1.5 rg */
+    const double beta_c = sr_edge_angle(spec->rg, spec->observer_r, spec->sky_radius);
     t->sin_bc = sin(beta_c);
     t->cos_bc = cos(beta_c);
     t->info.beta_c = beta_c;

@@ -230,6 +230,53 @@ TEST(table_agrees_with_direct_tracing_inside_the_photon_sphere)
     printf("  r = 1.2 rg: worst |table - direct| = %.3g x the estimate\n", ratio);
 }
 
+/* An eye inside the photon sphere with the sky sphere below it too: an
+ * outgoing ray with b > b_c turns back at its apoapsis, but reaches the sky
+ * first when the apoapsis is above R. The frame looks sideways, across the
+ * edge and beta_c, so it holds captured rays, escaped ones with b < b_c and escaped
+ * ones with b > b_c; table and direct must agree with exact on each. */
+static void check_sky_below_the_photon_sphere(double r0, double R)
+{
+    sr_scene s = scene_of(96, 64);
+    s.observer.r = r0;
+    s.sky.radius = R;
+    s.camera.fov = 120;
+    /* aimed between the new edge and beta_c, from the direction to the hole (-x) */
+    double aim = 0.5 * (sr_edge_angle(s.rg, r0, R) + sr_critical_angle(s.rg, r0));
+    s.camera.forward_set = 1;
+    s.camera.forward[0] = -cos(aim);
+    s.camera.forward[1] = sin(aim);
+    sr_table *t = table_for(&s, 2);
+    long checked;
+    double worst = worst_against_exact(&s, t, 1, 1e-6, &checked);
+    sr_camera cam;
+    CHECK(sr_camera_from_scene(&s, &cam, NULL) == SR_OK);
+    long captured = 0, past_bc = 0, below_bc = 0, direct_fates = 0;
+    for (int j = 0; j < s.camera.height; j++)
+        for (int i = 0; i < s.camera.width; i++) {
+            sr_ray_setup su = pixel_setup(&s, &cam, i, j);
+            sr_ray_result want = exact_ray(&su);
+            captured += want.status == SR_RAY_CAPTURED;
+            past_bc += want.status == SR_RAY_ESCAPED && want.delta > 0;
+            below_bc += want.status == SR_RAY_ESCAPED && want.delta < 0;
+            if ((i + j) % 7 == 0)
+                direct_fates += trace_with(&s.integrator, &su).status != want.status;
+        }
+    printf("  r = %g rg, sky at %g rg: %ld captured, %ld escaped with b > b_c, %ld with b < b_c; "
+           "table worst %.3g of the bar\n", r0, R, captured, past_bc, below_bc, worst);
+    CHECK(captured > 100 && past_bc > 100 && below_bc > 100);
+    CHECK(checked == past_bc + below_bc);
+    CHECK(worst <= 1.0);
+    CHECK(direct_fates == 0);
+    sr_table_free(t);
+}
+
+TEST(outgoing_rays_past_b_c_that_reach_a_sky_below_the_photon_sphere_escape_in_table_mode)
+{
+    check_sky_below_the_photon_sphere(1.2, 1.3);
+    check_sky_below_the_photon_sphere(1.01, 1.011);
+}
+
 TEST(an_rk4_table_at_tau_0_3_carries_rk4s_error_not_exacts)
 {
     sr_scene s = scene_of(320, 180);
@@ -616,6 +663,7 @@ int main(void)
     RUN(ladder_rung_k_is_centred_on_order_k_and_each_is_e_pi_closer);
     RUN(table_agrees_with_direct_tracing_by_the_same_method_within_twice_its_estimate);
     RUN(table_agrees_with_direct_tracing_inside_the_photon_sphere);
+    RUN(outgoing_rays_past_b_c_that_reach_a_sky_below_the_photon_sphere_escape_in_table_mode);
     RUN(an_rk4_table_at_tau_0_3_carries_rk4s_error_not_exacts);
     RUN(no_hole_gives_straight_lines_and_traces_nothing);
     RUN(a_frame_inside_the_shadow_traces_no_ray);

@@ -624,6 +624,16 @@ void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3]);
  * beta_c < 90 deg outside the photon sphere, > 90 deg inside it. 0 when rg = 0. */
 double sr_critical_angle(double rg, double r0);
 
+/* The shadow's edge for a sky sphere at R (rad, from the direction to the
+ * hole): the angle below which rays from a static observer at r0 never
+ * reach the sky. beta_c, except for an eye inside the photon sphere with the
+ * sky sphere below it too (r0 < R < 1.5 rg): an outgoing ray with b > b_c
+ * turns back at an apoapsis below 1.5 rg, but reaches the sky first when
+ * that apoapsis is at or above R, i.e. when b <= R / sqrt(1 - rg/R); the edge
+ * is then the ray grazing the sky, sin beta = (R/r0) sqrt((1 - rg/r0)/(1 -
+ * rg/R)), beta > 90 deg, short of beta_c. The table is built about this edge. */
+double sr_edge_angle(double rg, double r0, double R);
+
 /* Everything a table depends on, and nothing else (the cache key). */
 typedef struct {
     double rg, observer_r, sky_radius;
@@ -645,7 +655,7 @@ typedef struct {
                          interval's mid-point. Noise-limited tables (a coarse tau)
                          report the level they stopped at, which may exceed tolerance. */
     double tolerance; /* what was asked */
-    double beta_c;    /* rad */
+    double beta_c;    /* rad: the edge the table is built about (sr_edge_angle) */
     long nodes;       /* traced rays the table interpolates */
     long intervals;
     long rays;        /* rays traced to build it: nodes + mid-point checks */
