@@ -367,10 +367,10 @@ static int run_render(const cli_command *cmd, int argc, char **argv)
         describe_mode(&stats, mode, sizeof mode);
         fprintf(stderr,
                 "symray: %s: %dx%d in %.2f s; %ld rays, %ld steps; %ld escaped, %ld captured, "
-                "%ld failed, %ld undecided, %ld max_steps; %s\n",
+                "%ld failed, %ld undecided, %ld max_steps; worst ray error %.2g rad; %s\n",
                 a.output_path, out_w, out_h, seconds, stats.rays,
                 stats.steps, stats.escaped, stats.captured, stats.failed, stats.undecided,
-                stats.max_steps, mode);
+                stats.max_steps, stats.error_estimate, mode);
     }
     free(png.data);
     sr_sky_free(sky);
@@ -648,7 +648,8 @@ static const cli_command commands[] = {
      .details = "Answers the ray through the centre of pixel (I, J) and prints one JSON object:\n"
                 "status, reason, sky {theta, phi, direction} (null unless escaped), swept (deg),\n"
                 "order, method, frame, step, tau, b, delta, steps, evaluations, iterations,\n"
-                "rejected, h_max, h_final, r_min, states [{step, s, r, angle, x, y, z, H}], mode,\n"
+                "rejected, h_max, h_final, r_min, error_estimate (rad: against the closed form;\n"
+                "a table's answer, its interval's), states [{step, s, r, angle, x, y, z, H}], mode,\n"
                 "mode_reason, table_error, table_nodes, crossings [{psi, r, inside, g, order}]\n"
                 "(every crossing of the disk's plane; null without a disk) and disk_hit (the\n"
                 "crossing that coloured the pixel, or null). --mode table (the default) looks the\n"

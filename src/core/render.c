@@ -98,7 +98,7 @@ static void redshift_colour(int k, uint8_t rgb[3])
 }
 
 /* Output status's colour per sr_ray_reason (the header lists them). */
-#define REASONS 12
+#define REASONS 13
 static const uint8_t STATUS_PALETTE[REASONS][3] = {
     {255, 0, 255},   /* none (not a fate a ray ends with) */
     {68, 119, 170},  /* sky: escaped to r = R */
@@ -112,6 +112,7 @@ static const uint8_t STATUS_PALETTE[REASONS][3] = {
     {170, 51, 119},  /* step-underflow: failed */
     {80, 80, 80},    /* knife-edge: undecided */
     {255, 255, 255}, /* step-limit: max-steps */
+    {255, 221, 0},   /* inaccurate: escaped or captured, error estimate past 1e-4 rad */
 };
 
 void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3])
@@ -504,7 +505,15 @@ typedef struct {
     long rays, steps, escaped, captured, failed, undecided, max_steps;
     uint64_t orders; /* bit k: some sample has order k (63: 63 or more); output order only */
     uint64_t reasons; /* bit k: some pixel shows reason k; output status only */
+    double worst;     /* the largest error estimate of the samples (-1: none yet) */
 } tally;
+
+/* A sample's error estimate into the row's worst (NaN: nothing to count). */
+static void note_estimate(tally *t, double estimate)
+{
+    if (estimate > t->worst)
+        t->worst = estimate;
+}
 
 static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swept)
 {
@@ -538,6 +547,7 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
                 sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+                note_estimate(t, res.error_estimate);
                 float rgb[3];
                 if (c->disk)
                     shade_with_disk(c, su.direction, &res, rgb);
@@ -551,31 +561,6 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
             }
         put_pixel(row + 3 * i, acc, n);
     }
-}
-
-/* Output error: the angle between a traced sample's sky point and the one
- * `exact` gives for the same direction d; NaN where there is nothing to
- * compare (the method or `exact` undecided), pi where `exact` captures. */
-static double sample_error(const render_ctx *c, const double d[3], const sr_ray_result *res)
-{
-    const double *e1 = c->e1, rg = c->scene->rg, r0 = c->scene->observer.r;
-    double n_r = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2], e2[3];
-    for (int k = 0; k < 3; k++)
-        e2[k] = d[k] - n_r * e1[k];
-    double n_perp = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
-    double swept = 0;
-    sr_ray_status st = sr_exact_swept(rg, r0, c->scene->sky.radius, r0 * n_perp / sqrt(1.0 - rg / r0), n_r >= 0,
-                                      &swept);
-    if (st == SR_RAY_CAPTURED)
-        return PI;
-    if (st != SR_RAY_ESCAPED)
-        return NAN;
-    double cs = cos(swept), sn = n_perp > 0 ? sin(swept) / n_perp : 0.0, x[3];
-    for (int k = 0; k < 3; k++)
-        x[k] = cs * e1[k] + sn * e2[k];
-    const double *y = res->sky;
-    double cr[3] = {x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
-    return atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), x[0] * y[0] + x[1] * y[1] + x[2] * y[2]);
 }
 
 /* Diagnostic outputs (mode direct): row j, one traced ray per sample; the
@@ -596,6 +581,7 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
                 sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+                note_estimate(t, res.error_estimate);
                 count(c, t, res.status, res.swept);
                 t->rays++;
                 t->steps += res.steps;
@@ -616,7 +602,7 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
                         grey = 1;
                         continue;
                     }
-                    v = sample_error(c, su.direction, &res);
+                    v = res.error_estimate; /* against exact: pi where exact captures, NaN undecided */
                     if (isnan(v)) {
                         grey = 1;
                         continue;
@@ -670,6 +656,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_stat
         sr_ray_setup su = c->setup;
         memcpy(su.direction, d, sizeof su.direction);
         sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+        note_estimate(t, res.error_estimate);
         t->rays++;
         t->steps += res.steps;
     } else {
@@ -701,9 +688,10 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             next_sample(n, &gi, &ga, &gb);
         }
         if (c->table && c->disk) {
-            sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &disk);
+            sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst,
+                                       &disk);
         } else if (c->table) {
-            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate);
+            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst);
         } else { /* the whole frame is shadow */
             for (int k = 0; k < m; k++)
                 fate[k] = SR_RAY_CAPTURED;
@@ -777,11 +765,12 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
 
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
+    double worst = -1;
     const int diag = sr_output_is_diagnostic(scene->output); /* mode direct: sr_scene_effective_mode */
     int rows_done = 0, cancelled = 0;
 
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) \
-    reduction(+ : rays, steps, esc, cap, fail, und, maxs) reduction(| : orders, reasons)
+    reduction(+ : rays, steps, esc, cap, fail, und, maxs) reduction(| : orders, reasons) reduction(max : worst)
     for (int j = 0; j < Hh; j++) {
         int stop;
 #pragma omp atomic read
@@ -791,7 +780,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         double base[SR_MAX_SAMPLES][3]; /* n <= SR_MAX_SAMPLES: sr_scene_validate */
         for (int a = 0; a < n; a++)
             row_base(&c.cam, c.y0 + j + (a + 0.5) / n, base[a]);
-        tally t = {0};
+        tally t = {.worst = -1};
         uint8_t *row = rgb8 + 3 * (size_t)j * W;
         if (diag)
             row_diag(&c, (const double (*)[3])base, row, &t);
@@ -808,6 +797,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         maxs += t.max_steps;
         orders |= t.orders;
         reasons |= t.reasons;
+        worst = t.worst > worst ? t.worst : worst;
         int done;
 #pragma omp atomic capture
         done = ++rows_done;
@@ -840,6 +830,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->table_cached = c.table != NULL && !built;
         stats->orders = orders;
         stats->reasons = reasons;
+        stats->error_estimate = worst >= 0 ? worst : NAN;
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))

@@ -16,10 +16,11 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
 
 /* The same for n <= SR_TABLE_BATCH samples at once (faster: their
  * dependency chains overlap), bit for bit: fates into status, sky points
- * filled where escaped, swept angles where escaped (0 elsewhere). */
+ * filled where escaped, swept angles where escaped (0 elsewhere). *worst
+ * rises to the largest error estimate of the escaped samples' intervals. */
 #define SR_TABLE_BATCH 64
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status);
+                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst);
 
 /* With a disk (the table's spec.disk): the crossings of z = 0 of the ray
  * along unit direction d whose fate and swept angle the table gave (status,
@@ -39,6 +40,7 @@ typedef struct {
 } sr_table_disk_batch;
 
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                                double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk);
+                                double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
+                                sr_table_disk_batch *disk);
 
 #endif

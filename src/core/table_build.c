@@ -167,6 +167,7 @@ static void trace_node(const builder *b, double u, node *out)
     out->status = res.status;
     out->reason = res.reason;
     out->steps = res.steps;
+    out->error_estimate = res.error_estimate;
     if (b->disk && !lg.failed)
         out->curve = disk_curve_new(b, out, &res, lg.psi, lg.r, lg.n);
     free(lg.psi);
@@ -279,6 +280,7 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
     interval *f = &w->fit;
     f->u0 = nd[i].u;
     f->inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
+    f->estimate = NAN;
     w->err = -1;
     if (!(nd[i + 1].u > nd[i].u)) { /* abscissae merged by rounding: nothing to fit between them */
         f->inv_w = 0;
@@ -305,6 +307,11 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
             y[k] = nd[idx[k]].swept;
         }
         fit_polynomial(x, y, m, f->c);
+        /* a looked-up ray's error: the worst of the rays it is drawn through
+         * (each against the closed form), plus the miss at the check ray */
+        f->estimate = 0;
+        for (int k = 0; k < m; k++)
+            f->estimate = fmax(f->estimate, nd[idx[k]].error_estimate);
     } else {
         memset(f->c, 0, sizeof f->c);
     }
@@ -319,6 +326,7 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
     if (b->side == SIDE_ESCAPE) {
         double got = poly_eval(f, (w->mid.u - f->u0) * f->inv_w);
         w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
+        f->estimate = fmax(f->estimate, w->mid.error_estimate) + fabs(got - w->mid.swept);
     }
     if (b->disk) {
         double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &w->mid, &w->disk_memo);

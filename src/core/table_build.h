@@ -16,6 +16,7 @@ typedef struct {
     sr_ray_status status;
     sr_ray_reason reason;
     long steps;
+    double error_estimate; /* sr_ray_result's: against the closed form (rad) */
     double beta, b;
     disk_curve *curve; /* spec.disk: its v(psi); owned by the builder's arena */
 } node;

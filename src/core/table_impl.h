@@ -110,6 +110,7 @@ typedef struct {
     double c[STENCIL];    /* swept = sum c[k] x^k, x = (u - u0) inv_w in [0, 1] */
     sr_ray_status status; /* escaped: c is valid; else the fate of the whole interval */
     sr_ray_reason reason;
+    double estimate; /* escaped: the error estimate (rad) of a ray looked up here (table_build.c) */
 } interval;
 
 struct sr_table {

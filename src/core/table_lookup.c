@@ -34,9 +34,12 @@ static const interval *find_interval(const sr_table *t, double u)
     return &t->iv[find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u)];
 }
 
-/* swept (and fate) as the table knows it at edge tangent tt. */
-static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr_ray_reason *reason)
+/* swept (and fate) as the table knows it at edge tangent tt, and the error
+ * estimate of an escaped answer (NaN otherwise). */
+static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr_ray_reason *reason,
+                                 double *estimate)
 {
+    *estimate = NAN;
     if (!(tt > -t->t_decided)) { /* the capture side of the edge (NaN: beta = 0 seen from r ~ rg) */
         *reason = SR_REASON_PHOTON_SPHERE;
         return SR_RAY_CAPTURED;
@@ -52,7 +55,10 @@ static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr
         return iv->status;
     }
     *swept = poly_eval(iv, (u - iv->u0) * iv->inv_w);
-    *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+    *estimate = iv->estimate;
+    *reason = iv->estimate > SR_INACCURATE_RAD ? SR_REASON_INACCURATE
+              : isinf(t->spec.sky_radius)      ? SR_REASON_TAIL
+                                               : SR_REASON_SKY;
     return SR_RAY_ESCAPED;
 }
 
@@ -106,8 +112,9 @@ static double flat_swept(const sr_table *t, double n_r, double n_perp)
     return atan2(s * n_perp, r0 + s * n_r);
 }
 
-sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const double d[3], double sky[3],
-                              double *swept, sr_ray_reason *reason)
+/* sr_table_sample with the answer's error estimate. */
+static sr_ray_status sample_one(const sr_table *t, const double e1[3], const double d[3], double sky[3],
+                                double *swept, sr_ray_reason *reason, double *estimate)
 {
     /* the ray's orbit plane, as the tracer builds it: e1, and e2 along d's
      * part perpendicular to e1 */
@@ -119,9 +126,10 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
     if (t->flat) {
         *swept = flat_swept(t, n_r, n_perp);
         *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+        *estimate = 0; /* straight lines are exact */
         st = SR_RAY_ESCAPED;
     } else {
-        st = table_swept(t, edge_tangent(t, n_r, n_perp), swept, reason);
+        st = table_swept(t, edge_tangent(t, n_r, n_perp), swept, reason, estimate);
         if (st != SR_RAY_ESCAPED)
             return st;
     }
@@ -132,6 +140,13 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
     for (int i = 0; i < 3; i++)
         sky[i] = c * e1[i] + s * e2[i];
     return st;
+}
+
+sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const double d[3], double sky[3],
+                              double *swept, sr_ray_reason *reason)
+{
+    double estimate;
+    return sample_one(t, e1, d, sky, swept, reason, &estimate);
 }
 
 /* The batched form of sr_table_sample, stage by stage over the batch: a
@@ -145,7 +160,7 @@ static double impact_of(const sr_table *t, double n_perp);
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
  * the geometry and edge tangents, already at hand). */
 static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
-                         double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
+                         double *swept, sr_ray_status *status, double *worst, sr_table_disk_batch *disk)
 {
     double n_r[SR_TABLE_BATCH], n_perp[SR_TABLE_BATCH], e2[SR_TABLE_BATCH][3], u[SR_TABLE_BATCH];
     double tt[SR_TABLE_BATCH];
@@ -163,6 +178,8 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
             swept[k] = flat_swept(t, n_r[k], n_perp[k]);
             status[k] = SR_RAY_ESCAPED;
         }
+        if (n > 0 && !(*worst >= 0))
+            *worst = 0; /* straight lines are exact */
     } else {
         for (int k = 0; k < n; k++) {
             tt[k] = edge_tangent(t, n_r[k], n_perp[k]);
@@ -179,8 +196,11 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
                 ivk[k] = find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u[k]);
                 const interval *iv = &t->iv[ivk[k]];
                 status[k] = iv->status;
-                if (iv->status == SR_RAY_ESCAPED)
+                if (iv->status == SR_RAY_ESCAPED) {
                     swept[k] = poly_eval(iv, (u[k] - iv->u0) * iv->inv_w);
+                    if (iv->estimate > *worst)
+                        *worst = iv->estimate;
+                }
             }
     }
     for (int k = 0; k < n; k++)
@@ -263,15 +283,16 @@ static double impact_of(const sr_table *t, double n_perp)
 }
 
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status)
+                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst)
 {
-    sample_batch(t, e1, n, d, sky, swept, status, NULL);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, NULL);
 }
 
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                                double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
+                                double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
+                                sr_table_disk_batch *disk)
 {
-    sample_batch(t, e1, n, d, sky, swept, status, disk);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, disk);
 }
 
 int sr_table_crossings(const sr_table *t, const double e1[3], const double d[3], sr_ray_status status,
@@ -311,7 +332,7 @@ int sr_table_ray(const sr_table *t, const double position[3], const double direc
     out->h_max = out->h_final = out->r_min = NAN;
     out->swept = NAN;
     out->sky[0] = out->sky[1] = out->sky[2] = NAN;
-    out->status = sr_table_sample(t, e1, d, out->sky, &out->swept, &out->reason);
+    out->status = sample_one(t, e1, d, out->sky, &out->swept, &out->reason, &out->error_estimate);
     if (out->status != SR_RAY_ESCAPED)
         out->sky[0] = out->sky[1] = out->sky[2] = NAN;
     if (t->spec.disk) {

@@ -357,6 +357,7 @@ static int closed_form(ray *r)
     sr_ray_status st = sr_exact_swept(rg, r->r0, r->R, out->b, r->n_r >= 0, &swept);
     out->r_min = NAN; /* not computed by the closed form */
     out->status = st;
+    out->error_estimate = st == SR_RAY_UNDECIDED ? NAN : 0.0; /* the reference itself */
     if (st == SR_RAY_ESCAPED) {
         finish_sky(out, swept, r->e1, r->e2);
         out->reason = isinf(r->R) ? SR_REASON_TAIL : SR_REASON_SKY;
@@ -697,6 +698,34 @@ static void land_on_sky(ray *r)
     end_ray(r, SR_RAY_ESCAPED, SR_REASON_SKY);
 }
 
+/* The ray's error estimate: its sky point against the closed form's for the
+ * same b, direction and orbit plane (docs/physics.md, "The error estimate");
+ * past SR_INACCURATE_RAD the reason says so. */
+static void estimate_error(ray *r)
+{
+    sr_ray_result *out = r->out;
+    out->error_estimate = NAN;
+    if (out->status != SR_RAY_ESCAPED && out->status != SR_RAY_CAPTURED)
+        return;
+    double swept;
+    sr_ray_status want = sr_exact_swept(r->stepper.sys.rg, r->r0, r->R, out->b, r->n_r >= 0, &swept);
+    if (want == SR_RAY_UNDECIDED)
+        return;
+    if (want != out->status) {
+        out->error_estimate = PI;
+    } else if (want == SR_RAY_CAPTURED) {
+        out->error_estimate = 0;
+    } else {
+        sr_ray_result ex;
+        finish_sky(&ex, swept, r->e1, r->e2);
+        const double *x = ex.sky, *y = out->sky;
+        double cr[3] = {x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
+        out->error_estimate = atan2(sqrt(dot3(cr, cr)), dot3(x, y));
+    }
+    if (out->error_estimate > SR_INACCURATE_RAD)
+        out->reason = SR_REASON_INACCURATE;
+}
+
 /* The fate, as good as the conserved quantities that decide it: near b_c an
  * error dH or dL/L moves the effective delta by about as much, so a ray
  * within knife_width of the knife edge is undecided. H = 0 exactly and its
@@ -734,6 +763,7 @@ static void classify(ray *r)
     out->rejected = r->stepper.counts.rejected;
     out->h_max = r->h_max;
     out->h_final = r->H;
+    estimate_error(r);
 }
 
 sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_ray_result *out,
@@ -788,6 +818,7 @@ const char *sr_ray_reason_name(sr_ray_reason r)
     case SR_REASON_STEP_UNDERFLOW: return "step_underflow";
     case SR_REASON_KNIFE_EDGE: return "knife_edge";
     case SR_REASON_STEP_LIMIT: return "max_steps";
+    case SR_REASON_INACCURATE: return "inaccurate";
     }
     return "unknown";
 }

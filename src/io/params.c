@@ -184,7 +184,7 @@ static const row rows[] = {
                    "undecided; status: a colour per fate and reason (the worst sample's), legend of "
                    "sr_ray_reason codes (1 sky, 2 tail, 3 photon-sphere, 4-9 failures: horizon, pole, "
                    "step-too-large, non-finite, no-convergence, step-underflow; 10 knife-edge, "
-                   "11 step-limit). redshift: disk pixels by g = nu_obs / nu_emit on a fixed log scale "
+                   "11 step-limit, 12 inaccurate: error estimate past 1e-4 rad). redshift: disk pixels by g = nu_obs / nu_emit on a fixed log scale "
                    "0.25 to 2, with a legend (needs a disk)."},
      .kind = AT_ENUM, .offset = AT(output)},
     {.p = {.path = "table_tolerance", .type = SR_PARAM_NUMBER, .unit = "rad", .min = 1e-13, .max = 1e-2,

@@ -196,6 +196,7 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     put(root, "h_max", number_or_null(res->h_max), &ok);
     put(root, "h_final", number_or_null(res->h_final), &ok);
     put(root, "r_min", number_or_null(res->r_min), &ok);
+    put(root, "error_estimate", number_or_null(res->error_estimate), &ok);
     put(root, "states", states_array(states, states ? n_states : 0), &ok);
     put(root, "mode", json_string(sr_mode_name(mode->mode)), &ok);
     put(root, "mode_reason", name_or_null(mode->mode_reason), &ok);

@@ -88,7 +88,8 @@ static enum MHD_Result reply_image(srv_request *r, const char *etag, const char 
                                    const char *cache_control_value, srv_png *png, const char *cache)
 {
     const sr_render_stats *st = png_stats(png);
-    char cache_control[48], timing[128], rays[24], steps[24], table_error[32] = "", disk_error[32] = "";
+    char cache_control[48], timing[128], rays[24], steps[24], table_error[32] = "", disk_error[32] = "",
+                                                                           estimate[32] = "";
     const char *mode = NULL, *mode_reason = NULL; /* why the scene's mode was not kept */
     if (cache_control_value)
         snprintf(cache_control, sizeof cache_control, "%s", cache_control_value);
@@ -103,6 +104,8 @@ static enum MHD_Result reply_image(srv_request *r, const char *etag, const char 
         snprintf(table_error, sizeof table_error, "%.3g", st->table_error);
     if (isfinite(st->disk_error))
         snprintf(disk_error, sizeof disk_error, "%.3g", st->disk_error);
+    if (isfinite(st->error_estimate))
+        snprintf(estimate, sizeof estimate, "%.3g", st->error_estimate);
     if (st->mode == SR_MODE_TABLE) {
         size_t n = strlen(timing);
         snprintf(timing + n, sizeof timing - n, ", table;desc=\"%s\"", st->table_cached ? "cached" : "built");
@@ -118,6 +121,7 @@ static enum MHD_Result reply_image(srv_request *r, const char *etag, const char 
                             {"X-Symray-Mode-Reason", mode_reason},
                             {"X-Table-Error", table_error[0] ? table_error : NULL},
                             {"X-Disk-Error", disk_error[0] ? disk_error : NULL},
+                            {SRV_ERROR_ESTIMATE_HEADER, estimate[0] ? estimate : NULL},
                             {NULL, NULL}};
     return reply_png(r, 200, png, h);
 }

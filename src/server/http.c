@@ -12,6 +12,7 @@
 
 #define EXPOSED_HEADERS                                                                      \
     "ETag, Content-Location, Location, Retry-After, Server-Timing, X-Cache, X-Table-Error, X-Disk-Error, " \
+    SRV_ERROR_ESTIMATE_HEADER ", " \
     "X-Symray-Mode, X-Symray-Mode-Reason, X-Symray-Rays, X-Symray-Steps"
 
 const char *request_header(const srv_request *r, const char *name)

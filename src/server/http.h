@@ -49,6 +49,10 @@ typedef struct srv_route {
 
 #define SRV_PARAM_MAX 72
 
+/* A render's worst ray error estimate (rad, sr_render_stats.error_estimate):
+ * the one place its name is spelled (the reply sets it, CORS exposes it). */
+#define SRV_ERROR_ESTIMATE_HEADER "X-Error-Estimate"
+
 typedef struct srv_request {
     srv_app *app;
     struct MHD_Connection *conn;

@@ -401,6 +401,8 @@ static void add_stats(sr_render_stats *sum, const sr_render_stats *s)
     sum->samples += s->samples;
     sum->orders |= s->orders;
     sum->reasons |= s->reasons;
+    if (s->error_estimate > sum->error_estimate || (isnan(sum->error_estimate) && !isnan(s->error_estimate)))
+        sum->error_estimate = s->error_estimate; /* the worst piece's */
     sum->mode = s->mode;
     sum->mode_reason = s->mode_reason;
     if (s->table_nodes) { /* the first piece built or found the table */
@@ -435,7 +437,7 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     piece_progress pp = {.progress = progress, .ctx = progress_ctx};
     sr_render_control ctl = {.progress = progress_of_piece, .ctx = &pp, .cancel = &t->cancel,
                              .threads = app->threads, .tables = app->tables, .skip_legend = 1};
-    sr_render_stats sum = {.table_error = NAN, .disk_error = NAN};
+    sr_render_stats sum = {.table_error = NAN, .disk_error = NAN, .error_estimate = NAN};
     double rendering = 0;
     int rc = 0;
     for (int y = 0; rc == 0 && y < h; y += rows) {

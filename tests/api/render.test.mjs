@@ -25,6 +25,16 @@ describe('GET /v1/render.png', () => {
     assert.match(res.headers.get('server-timing'), /render;dur=[0-9.]+/);
   });
 
+  test('a render says its worst ray error estimate in X-Error-Estimate, direct and table alike', async () => {
+    for (const mode of ['direct', 'table']) {
+      const res = await render(`camera.width=32&camera.height=18&mode=${mode}`);
+      assert.equal(res.status, 200, mode);
+      const e = Number(res.headers.get('x-error-estimate'));
+      assert.ok(e > 0 && e < 1e-4, `${mode}: ${res.headers.get('x-error-estimate')}`);
+      await res.arrayBuffer();
+    }
+  });
+
   test('the diagnostic outputs render direct, and the headers say so and why', async () => {
     for (const output of ['steps', 'hamiltonian', 'error', 'status']) {
       const res = await render(`camera.width=48&camera.height=27&output=${output}`);

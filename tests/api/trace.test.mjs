@@ -11,7 +11,7 @@ after(async () => { assert.equal((await d.stop()).code, 0); });
 
 const trace = body => postJson(d.url + '/v1/trace', body);
 const FIELDS = ['status', 'reason', 'sky', 'swept', 'order', 'method', 'frame', 'tau', 'b', 'delta', 'steps',
-  'evaluations', 'h_max', 'h_final', 'states'];
+  'evaluations', 'h_max', 'h_final', 'error_estimate', 'states'];
 
 describe('POST /v1/trace', () => {
   test('a pixel with several methods: one result each, with the fields of symray trace', async () => {
@@ -25,6 +25,10 @@ describe('POST /v1/trace', () => {
       assert.equal(r.status, 'escaped');
       assert.equal(r.sky.direction.length, 3);
     }
+    // each answer's error estimate (here the table's: its traced rays against exact plus the
+    // interpolation's miss): interpolation alone for exact's table, well under 1e-4 for all
+    assert.ok(results[0].error_estimate >= 0 && results[0].error_estimate < 1e-9);
+    for (const r of results) assert.ok(r.error_estimate >= 0 && r.error_estimate < 1e-4, r.method);
     // every method sees the same sky point to well under a degree
     const [a, b] = [results[0].sky, results[1].sky];
     assert.ok(Math.abs(a.theta - b.theta) < 0.1 && Math.abs(a.phi - b.phi) < 0.1);

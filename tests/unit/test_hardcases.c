@@ -387,8 +387,8 @@ static int last_state(void *ctx, const sr_ray_state *st)
 }
 
 /* A sky sphere at 1.0001 r0 (eyes at 10 and 3 rg): the first step already
- * overshoots it; every escaping ray lands exactly on r = R (reason sky, last
- * state at R to 1e-12) with the right fate. */
+ * overshoots it; every escaping ray lands exactly on r = R (reason sky, or
+ * inaccurate for s2's coarse points; last state at R to 1e-12) with the right fate. */
 TEST(a_sky_sphere_just_outside_the_eye_is_landed_on_exactly_by_every_method)
 {
     const double radii[2] = {10, 3};
@@ -404,7 +404,8 @@ TEST(a_sky_sphere_just_outside_the_eye_is_landed_on_exactly_by_every_method)
                 CHECK(sr_trace_ray(&configs[c].in, &rays[i], &r, last_state, &last, NULL) == SR_OK);
                 wrong += wrong_fate(r.status, ex.status);
                 if (r.status == SR_RAY_ESCAPED && r.steps > 0)
-                    off += !(r.reason == SR_REASON_SKY && fabs(last.r - R) <= 1e-12 * R);
+                    off += !((r.reason == SR_REASON_SKY || r.reason == SR_REASON_INACCURATE) &&
+                             fabs(last.r - R) <= 1e-12 * R); /* landed; a coarse method's point may be inaccurate */
             }
             if (wrong || off)
                 printf("  %-24s r0 %g R %.6g: %d wrong fates, %d not on the sphere\n", configs[c].name, radii[k], R,

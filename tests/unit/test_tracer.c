@@ -312,9 +312,69 @@ TEST(bad_setups_are_errors_naming_the_field)
     CHECK(strcmp(err.field, "integrator.frame") == 0);
 }
 
+/* Eyes near the horizon, rays just inside the escape cone (delta < 0: an
+ * outgoing ray with b < b_c): the default method is off there by up to
+ * ~1e-2 rad. Whatever it gets wrong, no escaped ray may be more than
+ * SR_INACCURATE_RAD off `exact` without saying so (reason inaccurate), in
+ * direct tracing and in a table's answer for the same direction. */
+TEST(no_escaped_ray_near_the_horizon_is_off_by_more_than_1e_4_unmarked)
+{
+    static const double eyes[] = {1.0001, 1.001, 1.01, 1.05, 1.2};
+    static const double deltas[] = {-1e-3, -3e-4, -1e-4, -3e-5, -1e-5, -3e-6, -1e-6};
+    sr_integration in;
+    sr_integration_defaults(&in);
+    long rays = 0, marked = 0, unmarked_bad = 0, table_rays = 0, table_marked = 0, table_unmarked_bad = 0;
+    double worst_unmarked = 0, worst_table_unmarked = 0;
+    for (size_t e = 0; e < sizeof eyes / sizeof *eyes; e++) {
+        const double r0 = eyes[e], f0 = 1.0 - 1.0 / r0;
+        sr_table_spec spec = {.rg = 1, .observer_r = r0, .sky_radius = INFINITY, .integrator = in, .tolerance = 1e-9};
+        sr_table *t = NULL;
+        CHECK(sr_table_build(&spec, 2, &t, NULL) == SR_OK);
+        for (size_t k = 0; k < sizeof deltas / sizeof *deltas; k++) {
+            double b = SR_CRITICAL_B * (1.0 + deltas[k]), n_perp = b * sqrt(f0) / r0;
+            sr_ray_setup su = ray_at(1, r0, asin(n_perp), 0.4, INFINITY); /* outgoing: alpha < 90 deg */
+            sr_ray_result want = exact_of(&su), got, looked;
+            CHECK(want.status == SR_RAY_ESCAPED);
+            CHECK(sr_trace_ray(&in, &su, &got, NULL, NULL, NULL) == SR_OK);
+            if (got.status == SR_RAY_ESCAPED) {
+                double off = angle_between(got.sky, want.sky);
+                int flagged = got.reason == SR_REASON_INACCURATE;
+                rays++;
+                marked += flagged;
+                CHECK(fabs(got.error_estimate - off) <= 1e-9 + 1e-6 * off); /* the estimate is the miss */
+                if (!flagged && off > SR_INACCURATE_RAD) {
+                    unmarked_bad++;
+                    fprintf(stderr, "  r0 %g delta %g: %.3g rad off, reason %s\n", r0, deltas[k], off,
+                            sr_ray_reason_name(got.reason));
+                }
+                if (!flagged && off > worst_unmarked)
+                    worst_unmarked = off;
+            }
+            if (t && sr_table_ray(t, su.position, su.direction, &looked) == 0 && looked.status == SR_RAY_ESCAPED) {
+                double off = angle_between(looked.sky, want.sky);
+                int flagged = looked.reason == SR_REASON_INACCURATE;
+                table_rays++;
+                table_marked += flagged;
+                table_unmarked_bad += !flagged && off > SR_INACCURATE_RAD;
+                if (!flagged && off > worst_table_unmarked)
+                    worst_table_unmarked = off;
+            }
+        }
+        sr_table_free(t);
+    }
+    printf("  traced: %ld escaped, %ld marked inaccurate, worst unmarked %.3g rad; table: %ld escaped, %ld "
+           "marked, worst unmarked %.3g rad\n", rays, marked, worst_unmarked, table_rays, table_marked,
+           worst_table_unmarked);
+    CHECK(rays > 20 && table_rays > 20);
+    CHECK(marked > 0); /* the default method does miss there: the check has something to catch */
+    CHECK(unmarked_bad == 0);
+    CHECK(table_unmarked_bad == 0);
+}
+
 int main(void)
 {
     RUN(no_hole_means_straight_lines_and_no_steps);
+    RUN(no_escaped_ray_near_the_horizon_is_off_by_more_than_1e_4_unmarked);
     RUN(a_ray_lands_exactly_on_a_finite_sky_sphere);
     RUN(a_ray_aimed_at_the_hole_is_captured_and_one_aimed_away_escapes_radially);
     RUN(global_and_planar_frames_agree_where_both_are_accurate);

@@ -138,8 +138,13 @@ typedef enum {
     SR_REASON_NO_CONVERGENCE,  /* failed: implicit iteration did not converge */
     SR_REASON_STEP_UNDERFLOW,  /* failed: adaptive step fell below its floor */
     SR_REASON_KNIFE_EDGE,      /* undecided: |delta| within the method's error */
-    SR_REASON_STEP_LIMIT       /* max_steps */
+    SR_REASON_STEP_LIMIT,      /* max_steps */
+    SR_REASON_INACCURATE       /* escaped or captured, but error_estimate > SR_INACCURATE_RAD */
 } sr_ray_reason;
+
+/* A ray whose error estimate (sr_ray_result.error_estimate) passes this many
+ * radians on the sky keeps its fate but says so: reason inaccurate. */
+#define SR_INACCURATE_RAD 1e-4
 
 const char *sr_ray_status_name(sr_ray_status s);
 const char *sr_ray_reason_name(sr_ray_reason r);
@@ -223,6 +228,13 @@ typedef struct {
     double h_max;       /* max |H| along the ray (H = 0 exactly) */
     double h_final;     /* H at the end */
     double r_min;       /* smallest r reached */
+    /* The ray's error (rad): the angle between its sky point and the closed
+     * form's (sr_exact_swept) for the same direction; pi if the closed form
+     * gives the other fate, 0 for two captures and for `exact` itself; NaN
+     * when there is nothing to compare (a failed or undecided ray, or the
+     * closed form at its knife edge). A table's answer carries its
+     * interval's estimate instead (docs/physics.md, "The error estimate"). */
+    double error_estimate;
     int n_crossings;    /* setup.plane_crossings: the crossings before the ray ended, in order */
     sr_crossing crossing[SR_MAX_CROSSINGS];
 } sr_ray_result;
@@ -544,6 +556,7 @@ typedef struct {
     double table_error;      /* mode table: the table's error estimate (rad, see sr_table_info); else NaN */
     double disk_error;       /* mode table with a disk: the disk's estimate (sr_table_info.disk_error); else NaN */
     long table_nodes;        /* mode table: nodes in the table (0: none was needed) */
+    double error_estimate;   /* the largest error_estimate (rad) of the samples' rays, traced or looked up; NaN: none */
     int table_cached;        /* mode table: 1 if the table came from the cache, not built */
     uint64_t orders;         /* output order: bit k, some sample has order k (63: 63 or more) */
     uint64_t reasons;        /* output status: bit k, some pixel shows sr_ray_reason k */
@@ -598,7 +611,7 @@ void sr_diag_band_colour(int k, int n, uint8_t rgb[3]);
  * sr_ray_reason code written on it: 1 sky (blue), 2 tail (light blue),
  * 3 photon-sphere (black), 4 horizon, 5 pole, 6 step-too-large,
  * 7 non-finite, 8 no-convergence, 9 step-underflow (warm colours),
- * 10 knife-edge (dark grey), 11 step-limit (white). */
+ * 10 knife-edge (dark grey), 11 step-limit (white), 12 inaccurate (yellow). */
 void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3]);
 
 /* ------------------------------------------------------ deflection table
