@@ -135,6 +135,8 @@ target_link_libraries(bench_render PRIVATE symray_io)
 # A thin-disk frame in mode table against the same camera's sky (issue 13); not a test.
 add_executable(bench_disk bench/bench_disk.c)
 target_link_libraries(bench_disk PRIVATE symray_io symray_bench)
+add_executable(bench_pass bench/bench_pass.c)
+target_link_libraries(bench_pass PRIVATE symray_bench)
 add_executable(bench_png bench/bench_png.c)
 target_link_libraries(bench_png PRIVATE symray_io symray_bench)
 

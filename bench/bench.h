@@ -81,6 +81,11 @@ const char *bench_kind_name(bench_kind k);
 
 /* ---------------------------------------------------------------- helpers */
 
+/* The frame benches' options, --threads N (1-64) and --repeat N (1-100),
+ * over the defaults in *threads and *repeat. Returns 0, or 2 with the
+ * usage line (for program name) on stderr. */
+int bench_frame_args(int argc, char **argv, const char *name, int *threads, int *repeat);
+
 double bench_cpu_seconds(void);  /* CLOCK_THREAD_CPUTIME_ID */
 /* CPU time of the whole process, all threads (CLOCK_PROCESS_CPUTIME_ID): on
  * a shared machine wall time also counts other people's work, CPU time much less. */

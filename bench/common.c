@@ -91,6 +91,23 @@ int bench_ray_set_build(bench_ray_set *set, unsigned kinds)
     return 0;
 }
 
+int bench_frame_args(int argc, char **argv, const char *name, int *threads, int *repeat)
+{
+    for (int k = 1; k < argc; k++) {
+        if (strcmp(argv[k], "--threads") == 0 && k + 1 < argc)
+            *threads = atoi(argv[++k]);
+        else if (strcmp(argv[k], "--repeat") == 0 && k + 1 < argc)
+            *repeat = atoi(argv[++k]);
+        else
+            *repeat = 0;
+    }
+    if (*repeat < 1 || *repeat > 100 || *threads < 1 || *threads > 64) {
+        fprintf(stderr, "usage: %s [--threads N (1-64)] [--repeat N (1-100)]\n", name);
+        return 2;
+    }
+    return 0;
+}
+
 double bench_wall_seconds(void)
 {
     struct timespec ts;
