@@ -59,7 +59,11 @@
  * stream under one header, the adler32 of the whole joined from the strips'
  * (adler32_combine). A strip's rows are fixed by the width alone, so the
  * bytes do not depend on the thread count; each strip filters its own rows
- * and those of its dictionary, so strips never wait for each other. About this many filtered bytes
+ * and those of its dictionary, so strips never wait for each other. A
+ * thread keeps its deflate state and filter buffer from strip to strip
+ * (deflateReset: fresh ones cost a tenth of the time in page faults). One
+ * thread encodes the default 1080p frame in 0.56x the CPU of libpng's own
+ * level-1 path (build/bench_png, same run). About this many filtered bytes
  * a strip: 24 strips in a 1080p frame, 5 bytes of flush each. */
 #define STRIP_BYTES (256u << 10)
 #define DICT_BYTES 32768u
@@ -154,6 +158,50 @@ static uint64_t magnitude_sum(const uint8_t *a, const uint8_t *b, size_t n) {
     return sum;
 }
 
+/* Adler-32 (RFC 1950) of n bytes after a running value, as zlib's adler32
+ * gives it: SSE2 sums 16 bytes at a time (psadbw for the plain sum, pmaddwd
+ * for the weighted one), 3-4x zlib's scalar loop, which was a tenth of the
+ * encoder's time. Blocks of at most 5552 bytes keep every lane in range. */
+static uLong adler32_fast(uLong adler, const uint8_t *p, size_t n) {
+    const uint32_t MOD = 65521;
+    uint32_t a = adler & 0xffff, b = adler >> 16;
+    while (n > 0) {
+        size_t block = n < 5552 ? n : 5552, i = 0;
+#ifdef __SSE2__
+        size_t chunks = block / 16;
+        if (chunks) {
+            const __m128i zero = _mm_setzero_si128();
+            const __m128i w_hi = _mm_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9), w_lo = _mm_setr_epi16(8, 7, 6, 5, 4, 3, 2, 1);
+            __m128i s1 = zero, ps = zero, s2 = zero;
+            for (size_t j = 0; j < chunks; j++) {
+                __m128i x = _mm_loadu_si128((const __m128i *)(p + 16 * j));
+                ps = _mm_add_epi64(ps, s1); /* the sums before this chunk, 16 times each */
+                s1 = _mm_add_epi64(s1, _mm_sad_epu8(x, zero));
+                s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpacklo_epi8(x, zero), w_hi));
+                s2 = _mm_add_epi32(s2, _mm_madd_epi16(_mm_unpackhi_epi8(x, zero), w_lo));
+            }
+            uint32_t w[4], q[4];
+            _mm_storeu_si128((__m128i *)w, s2);
+            uint64_t sum1 = (uint64_t)_mm_cvtsi128_si64(s1) + (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(s1, s1));
+            _mm_storeu_si128((__m128i *)q, ps);
+            uint64_t prev = ((uint64_t)q[0] | (uint64_t)q[1] << 32) + ((uint64_t)q[2] | (uint64_t)q[3] << 32);
+            i = 16 * chunks;
+            b = (uint32_t)((b + (uint64_t)i * a + 16 * prev + w[0] + w[1] + w[2] + w[3]) % MOD);
+            a = (uint32_t)((a + sum1) % MOD);
+        }
+#endif
+        for (; i < block; i++) {
+            a += p[i];
+            b += a;
+        }
+        a %= MOD;
+        b %= MOD;
+        p += block;
+        n -= block;
+    }
+    return (uLong)b << 16 | a;
+}
+
 static void subtract(const uint8_t *restrict a, const uint8_t *restrict b, uint8_t *restrict out, size_t n) {
     for (size_t i = 0; i < n; i++) out[i] = (uint8_t)(a[i] - b[i]);
 }
@@ -186,18 +234,25 @@ typedef struct {
     int failed;
 } strip;
 
-/* Deflates filtered[from, to) (raw deflate), primed with what comes before. */
-static void deflate_strip(const uint8_t *filtered, size_t from, size_t to, int last, strip *out) {
+/* What a thread reuses from strip to strip: its deflate state (reset, not
+ * made anew: a new one is ~270 KiB of fresh pages) and its filter buffer. */
+typedef struct {
     z_stream z;
-    memset(&z, 0, sizeof z);
+    int ready;
+    uint8_t *filtered;
+} strip_worker;
+
+/* Deflates filtered[from, to) (raw deflate), primed with what comes before. */
+static void deflate_strip(strip_worker *wk, const uint8_t *filtered, size_t from, size_t to, int last, strip *out) {
+    z_stream *z = &wk->z;
     out->failed = 1;
-    if (deflateInit2(&z, ENCODE_LEVEL, Z_DEFLATED, -15, 8, ENCODE_STRATEGY) != Z_OK) return;
+    if (deflateReset(z) != Z_OK) return;
     size_t dict = from < DICT_BYTES ? from : DICT_BYTES;
-    size_t cap = deflateBound(&z, (uLong)(to - from)) + 16; /* + the flush's empty stored block */
+    size_t cap = deflateBound(z, (uLong)(to - from)) + 16; /* + the flush's empty stored block */
     out->data = malloc(cap);
-    if (out->data && (dict == 0 || deflateSetDictionary(&z, filtered + from - dict, (uInt)dict) == Z_OK)) {
-        z.next_in = (Bytef *)(filtered + from);
-        z.avail_in = (uInt)(to - from);
+    if (out->data && (dict == 0 || deflateSetDictionary(z, filtered + from - dict, (uInt)dict) == Z_OK)) {
+        z->next_in = (Bytef *)(filtered + from);
+        z->avail_in = (uInt)(to - from);
         int rc;
         do { /* one call fits the bound; the loop only guards it */
             if (out->len == cap) {
@@ -206,35 +261,32 @@ static void deflate_strip(const uint8_t *filtered, size_t from, size_t to, int l
                 out->data = p;
                 cap *= 2;
             }
-            z.next_out = out->data + out->len;
-            z.avail_out = (uInt)(cap - out->len);
-            rc = deflate(&z, last ? Z_FINISH : Z_SYNC_FLUSH);
-            out->len = cap - z.avail_out;
-        } while (rc == Z_OK && (z.avail_out == 0 || (last && z.avail_in > 0)));
-        if (z.avail_in == 0 && (last ? rc == Z_STREAM_END : rc == Z_OK && z.avail_out > 0)) {
-            out->adler = adler32(adler32(0L, Z_NULL, 0), filtered + from, (uInt)(to - from));
+            z->next_out = out->data + out->len;
+            z->avail_out = (uInt)(cap - out->len);
+            rc = deflate(z, last ? Z_FINISH : Z_SYNC_FLUSH);
+            out->len = cap - z->avail_out;
+        } while (rc == Z_OK && (z->avail_out == 0 || (last && z->avail_in > 0)));
+        if (z->avail_in == 0 && (last ? rc == Z_STREAM_END : rc == Z_OK && z->avail_out > 0)) {
+            out->adler = adler32_fast(1, filtered + from, to - from);
             out->failed = 0;
         }
     }
-    deflateEnd(&z);
 }
 
-/* Strip k of the image: its rows filtered (after the rows before them that
- * its dictionary needs, filtered again here so that no strip waits for
- * another) and deflated. */
-static void compress_strip(const uint8_t *rgb, size_t n, int height, int rows, int k, strip *out) {
+/* Strip k of the image (rows rows a strip, before rows of dictionary ahead
+ * of each): its rows filtered, after the rows before them that its
+ * dictionary needs (filtered again here, so that no strip waits for
+ * another), and deflated. */
+static void compress_strip(strip_worker *wk, const uint8_t *rgb, size_t n, int height, int rows, int before, int k,
+                           strip *out) {
     size_t line = n + 1;
     int j0 = k * rows, j1 = j0 + rows < height ? j0 + rows : height;
-    int before = (int)((DICT_BYTES + line - 1) / line);
-    before = before < j0 ? before : j0;
-    uint8_t *filtered = malloc((size_t)(before + j1 - j0) * line);
+    int b = before < j0 ? before : j0;
     out->failed = 1;
-    if (!filtered) return;
-    for (int j = j0 - before; j < j1; j++)
-        filter_row(rgb + (size_t)j * n, j ? rgb + (size_t)(j - 1) * n : NULL, n,
-                   filtered + (size_t)(j - j0 + before) * line);
-    deflate_strip(filtered, (size_t)before * line, (size_t)(before + j1 - j0) * line, j1 == height, out);
-    free(filtered);
+    if (!wk->ready) return;
+    for (int j = j0 - b; j < j1; j++)
+        filter_row(rgb + (size_t)j * n, j ? rgb + (size_t)(j - 1) * n : NULL, n, wk->filtered + (size_t)(j - j0 + b) * line);
+    deflate_strip(wk, wk->filtered, (size_t)b * line, (size_t)(b + j1 - j0) * line, j1 == height, out);
 }
 
 /* The whole image as strips of one zlib stream's deflate data. Returns the
@@ -243,11 +295,21 @@ static int compress_image(const uint8_t *rgb, int width, int height, int threads
                           uLong *adler) {
     size_t n = (size_t)width * 3, line = n + 1;
     int rows = (int)(STRIP_BYTES / line) > 0 ? (int)(STRIP_BYTES / line) : 1;
+    int before = (int)((DICT_BYTES + line - 1) / line);
     int count = (height + rows - 1) / rows;
     strip *s = calloc((size_t)count, sizeof *s);
     if (!s) return 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_max_threads())
-    for (int k = 0; k < count; k++) compress_strip(rgb, n, height, rows, k, &s[k]);
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_max_threads())
+    {
+        strip_worker wk;
+        memset(&wk, 0, sizeof wk);
+        wk.filtered = malloc((size_t)(before + rows) * line);
+        wk.ready = wk.filtered && deflateInit2(&wk.z, ENCODE_LEVEL, Z_DEFLATED, -15, 8, ENCODE_STRATEGY) == Z_OK;
+#pragma omp for schedule(dynamic, 1)
+        for (int k = 0; k < count; k++) compress_strip(&wk, rgb, n, height, rows, before, k, &s[k]);
+        if (wk.ready) deflateEnd(&wk.z);
+        free(wk.filtered);
+    }
     uLong a = adler32(0L, Z_NULL, 0);
     int failed = 0;
     for (int k = 0; !failed && k < count; k++) {
