@@ -7,7 +7,9 @@
 #   2. cold: observer.r changed by 1e-3 rg each request (a new table every
 #      time, built in the request),
 # each the median (and min, max) of N requests, one at a time, with the
-# daemon's Server-Timing of the last one. Starts its own daemon on
+# daemon's Server-Timing of one more and the daemon's CPU time per request
+# (from /proc: on a machine shared with other work, wall time counts their
+# work too; CPU / 2 is what 2 idle cores would take if the threads scale). Starts its own daemon on
 # 127.0.0.1 port 0 and stops it at the end.
 #
 # usage: bench/http_render.sh [SERVE_COMMAND...]   (default: build/symray serve)
@@ -35,6 +37,8 @@ measure() {
     printf "%.1f %.1f %.1f\n", m, t[1], t[NR]}'
 }
 timing() { curl -sfI "$url$1" | tr -d '\r' | awk -F': ' 'tolower($1)=="server-timing"{print $2}'; }
+# the daemon's user + system CPU time so far, in ms
+cpu_ms() { awk -v hz="$(getconf CLK_TCK)" '{print ($14 + $15) * 1000 / hz}' "/proc/$pid/stat"; }
 
 curl -sf -o /dev/null "$url$base" # builds and caches the default observer's table
 bytes=$(curl -sf "$url$base" | wc -c)
@@ -42,11 +46,15 @@ echo "scene: GET $base ($bytes bytes)"
 echo "host:  $(nproc) CPUs, $(uname -sr), $(cut -d' ' -f1-3 /proc/loadavg | sed 's/^/load average /')"
 echo
 
+c0=$(cpu_ms)
 read -r med lo hi < <(for k in $(seq "$N"); do printf '%s&camera.fov=%.7f\n' "$base" "$(awk -v k="$k" 'BEGIN{printf "%.7f", 60 + k * 1e-6}')"; done | measure)
-printf '| uncached, table cached | %s ms | %s - %s ms | target <= 80 ms: %s |\n' "$med" "$lo" "$hi" \
-  "$(awk -v m="$med" 'BEGIN{print m <= 80 ? "met" : "missed"}')"
+cpu=$(awk -v a="$c0" -v b="$(cpu_ms)" -v n="$N" 'BEGIN{printf "%.0f", (b - a) / n}')
+printf '| uncached, table cached | %s ms | %s - %s ms | daemon CPU %s ms a request | target <= 80 ms: %s |\n' "$med" "$lo" "$hi" \
+  "$cpu" "$(awk -v m="$med" 'BEGIN{print m <= 80 ? "met" : "missed"}')"
 echo "  Server-Timing: $(timing "$base&camera.fov=59.5")"
+c0=$(cpu_ms)
 read -r med lo hi < <(for k in $(seq "$N"); do printf '%s&observer.r=%.4f\n' "$base" "$(awk -v k="$k" 'BEGIN{printf "%.4f", 20 + k * 1e-3}')"; done | measure)
-printf '| cold (new observer)    | %s ms | %s - %s ms | target <= 120 ms: %s |\n' "$med" "$lo" "$hi" \
-  "$(awk -v m="$med" 'BEGIN{print m <= 120 ? "met" : "missed"}')"
+cpu=$(awk -v a="$c0" -v b="$(cpu_ms)" -v n="$N" 'BEGIN{printf "%.0f", (b - a) / n}')
+printf '| cold (new observer)    | %s ms | %s - %s ms | daemon CPU %s ms a request | target <= 120 ms: %s |\n' "$med" "$lo" "$hi" \
+  "$cpu" "$(awk -v m="$med" 'BEGIN{print m <= 120 ? "met" : "missed"}')"
 echo "  Server-Timing: $(timing "$base&observer.r=21.5")"
