@@ -47,8 +47,11 @@
  * (fast: libpng's adaptive choice among NONE, SUB and UP, which is what
  * symray used at level 1 before, 327 kB for the default frame.) Levels 2-6
  * save up to 20 % for 1.1-2x the time; PAETH and the all-five choice are
- * larger at level 1. Chosen: the adaptive NONE/SUB/UP choice (computed
- * here, far cheaper than libpng's) at level 1. */
+ * larger at level 1. No filter is cheaper and smaller on these skies, but
+ * was 2.3x larger on a photographic image sky (640x360: 456 k against
+ * 202 k), and rle is 20 % smaller on stars but 3 % larger on the grid.
+ * Chosen: the adaptive NONE/SUB/UP choice (computed here, far cheaper than
+ * libpng's) at level 1, the default strategy. */
 #define ENCODE_LEVEL 1
 #define ENCODE_STRATEGY Z_DEFAULT_STRATEGY
 
