@@ -102,6 +102,7 @@ const TRACE_ROWS = [
   ['order', 'Image order'], ['b', 'Impact parameter b'], ['delta', 'δ = b/b_c − 1'], ['steps', 'Steps'],
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
+  ['error_estimate', 'Error estimate (rad)'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
 ];
 
