@@ -528,11 +528,21 @@ static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swep
     }
 }
 
-/* The pixel from the sum of its n x n samples' colours. */
+/* The pixel from the sum of its n x n samples' colours. When n x n is a
+ * power of two (n = 1, 2, 4) its reciprocal is exact, so multiplying gives
+ * the quotient's very bits without the divides (they were a sizeable share
+ * of the 1080p pass). */
 static void put_pixel(uint8_t *px, const double acc[3], int n)
 {
+    const int nn = n * n;
+    if ((nn & (nn - 1)) == 0) {
+        const double inv = 1.0 / nn;
+        for (int k = 0; k < 3; k++)
+            px[k] = to_byte(acc[k] * inv);
+        return;
+    }
     for (int k = 0; k < 3; k++)
-        px[k] = to_byte(acc[k] / (n * n));
+        px[k] = to_byte(acc[k] / nn);
 }
 
 /* Mode direct: row j, one traced ray per sample. */
