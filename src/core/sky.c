@@ -242,10 +242,8 @@ static int cube_cell(double a, int n) {
 /* Bilinear read of an RGB cube map of n x n texels per face plus a border
  * texel on each side ((n + 2)^2 per face); texel (i, j) is centred at
  * a = 2 (i - 1/2) / n - 1, so the border lies just beyond the face edge and
- * two faces agree along their shared edge. */
-static void cube_sample(const float *rgb, int n, const double d[3], float out[3]) {
-    double a, b;
-    int face = cube_of(d, &a, &b);
+ * two faces agree along their shared edge. face, a, b: cube_of's. */
+static void cube_sample(const float *rgb, int n, int face, double a, double b, float out[3]) {
     int m = n + 2;
     double x = (a + 1.0) * 0.5 * n + 0.5, y = (b + 1.0) * 0.5 * n + 0.5; /* in [0.5, n + 0.5] */
     x = x < 0.0 ? 0.0 : (x > n ? n : x);
@@ -277,9 +275,7 @@ static float star_peak(double m) {
     return (float)(1.2 * exp2_basic(-0.4 * 0.45 * (m - 1.0) * LOG2_10));
 }
 
-static uint32_t index_cell_of(const double d[3]) {
-    double a, b;
-    int face = cube_of(d, &a, &b);
+static uint32_t index_cell_of(int face, double a, double b) {
     return ((uint32_t)face * INDEX_N + (uint32_t)cube_cell(b, INDEX_N)) * INDEX_N +
            (uint32_t)cube_cell(a, INDEX_N);
 }
@@ -384,9 +380,10 @@ static void index_free(star_index *ix) {
     free(ix->cell_star);
 }
 
-/* Adds the light of every star whose disc holds d. */
-static void index_sample(const star_index *ix, const double d[3], double acc[3]) {
-    uint32_t cell = index_cell_of(d);
+/* Adds the light of every star whose disc holds d (on cube face face at
+ * (a, b): cube_of's, which the glow reads too). */
+static void index_sample(const star_index *ix, const double d[3], int face, double a, double b, double acc[3]) {
+    uint32_t cell = index_cell_of(face, a, b);
     for (uint32_t k = ix->cell_start[cell]; k < ix->cell_start[cell + 1]; k++) {
         const sky_star *s = &ix->stars[ix->cell_star[k]];
         double one_minus_cos = 1.0 - (s->x * d[0] + s->y * d[1] + s->z * d[2]);
@@ -754,14 +751,16 @@ void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]) {
     if (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) {
         double acc[3] = {0.0, 0.0, 0.0};
         if (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0) return;
+        double a, b;
+        int face = cube_of(dir, &a, &b); /* once, for the glow and the star index */
         if (sky->glow) {
             float g[3];
-            cube_sample(sky->glow, GLOW_N, dir, g);
+            cube_sample(sky->glow, GLOW_N, face, a, b, g);
             acc[0] = g[0];
             acc[1] = g[1];
             acc[2] = g[2];
         }
-        index_sample(&sky->index, dir, acc);
+        index_sample(&sky->index, dir, face, a, b, acc);
         for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(acc[k]);
         return;
     }
