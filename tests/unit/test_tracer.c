@@ -330,6 +330,7 @@ TEST(no_escaped_ray_near_the_horizon_is_off_by_more_than_1e_4_unmarked)
         sr_table_spec spec = {.rg = 1, .observer_r = r0, .sky_radius = INFINITY, .integrator = in, .tolerance = 1e-9};
         sr_table *t = NULL;
         CHECK(sr_table_build(&spec, 2, &t, NULL) == SR_OK);
+        printf("  r0 %-6g direct, error_estimate by delta (* marked):", r0);
         for (size_t k = 0; k < sizeof deltas / sizeof *deltas; k++) {
             double b = SR_CRITICAL_B * (1.0 + deltas[k]), n_perp = b * sqrt(f0) / r0;
             sr_ray_setup su = ray_at(1, r0, asin(n_perp), 0.4, INFINITY); /* outgoing: alpha < 90 deg */
@@ -349,6 +350,9 @@ TEST(no_escaped_ray_near_the_horizon_is_off_by_more_than_1e_4_unmarked)
                 }
                 if (!flagged && off > worst_unmarked)
                     worst_unmarked = off;
+                printf(" %.2g%s", got.error_estimate, flagged ? "*" : "");
+            } else {
+                printf(" %s", sr_ray_status_name(got.status));
             }
             if (t && sr_table_ray(t, su.position, su.direction, &looked) == 0 && looked.status == SR_RAY_ESCAPED) {
                 double off = angle_between(looked.sky, want.sky);
@@ -360,6 +364,7 @@ TEST(no_escaped_ray_near_the_horizon_is_off_by_more_than_1e_4_unmarked)
                     worst_table_unmarked = off;
             }
         }
+        printf("\n");
         sr_table_free(t);
     }
     printf("  traced: %ld escaped, %ld marked inaccurate, worst unmarked %.3g rad; table: %ld escaped, %ld "
