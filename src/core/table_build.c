@@ -53,6 +53,16 @@ double sr_critical_angle(double rg, double r0)
     return r0 >= SR_PHOTON_SPHERE * rg ? asin(s) : PI - asin(s);
 }
 
+double sr_edge_angle(double rg, double r0, double R)
+{
+    if (!(rg > 0) || !(r0 > rg) || !(r0 < SR_PHOTON_SPHERE * rg) || !(R > r0) || !(R < SR_PHOTON_SPHERE * rg))
+        return sr_critical_angle(rg, r0);
+    /* b(r) = r / sqrt(1 - rg/r) falls from b(r0) to b_c over [r0, 1.5 rg]: the
+     * ray with b turns back where b(r) = b, at or above R while b <= b(R) */
+    double s = (R / r0) * sqrt((1.0 - rg / r0) / (1.0 - rg / R));
+    return PI - asin(s < 1.0 ? s : 1.0);
+}
+
 void sr_table_spec_from_scene(const sr_scene *scene, sr_table_spec *spec)
 {
     memset(spec, 0, sizeof *spec);
@@ -157,6 +167,7 @@ static void trace_node(const builder *b, double u, node *out)
     out->status = res.status;
     out->reason = res.reason;
     out->steps = res.steps;
+    out->error_estimate = res.error_estimate;
     if (b->disk && !lg.failed)
         out->curve = disk_curve_new(b, out, &res, lg.psi, lg.r, lg.n);
     free(lg.psi);
@@ -269,6 +280,7 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
     interval *f = &w->fit;
     f->u0 = nd[i].u;
     f->inv_w = 1.0 / (nd[i + 1].u - nd[i].u);
+    f->estimate = NAN;
     w->err = -1;
     if (!(nd[i + 1].u > nd[i].u)) { /* abscissae merged by rounding: nothing to fit between them */
         f->inv_w = 0;
@@ -295,6 +307,11 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
             y[k] = nd[idx[k]].swept;
         }
         fit_polynomial(x, y, m, f->c);
+        /* a looked-up ray's error: the worst of the rays it is drawn through
+         * (each against the closed form), plus the miss at the check ray */
+        f->estimate = 0;
+        for (int k = 0; k < m; k++)
+            f->estimate = fmax(f->estimate, nd[idx[k]].error_estimate);
     } else {
         memset(f->c, 0, sizeof f->c);
     }
@@ -309,6 +326,7 @@ static void fit_interval(const builder *b, const node *nd, const long *run_lo, c
     if (b->side == SIDE_ESCAPE) {
         double got = poly_eval(f, (w->mid.u - f->u0) * f->inv_w);
         w->err = fabs(got - w->mid.swept) / bar_weight(w->mid.delta);
+        f->estimate = fmax(f->estimate, w->mid.error_estimate) + fabs(got - w->mid.swept);
     }
     if (b->disk) {
         double e = disk_interval_error(b, nd, run_lo[i], run_hi[i], i, &w->mid, &w->disk_memo);
@@ -688,7 +706,8 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
         *out = t;
         return SR_OK;
     }
-    const double beta_c = sr_critical_angle(spec->rg, spec->observer_r);
+    /* the edge the nodes start from: beta_c, or where rays graze a sky below 1.5 rg */
+    const double beta_c = sr_edge_angle(spec->rg, spec->observer_r, spec->sky_radius);
     t->sin_bc = sin(beta_c);
     t->cos_bc = cos(beta_c);
     t->info.beta_c = beta_c;
