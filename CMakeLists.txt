@@ -37,6 +37,7 @@ find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux libwebp)
 find_package(ZLIB REQUIRED) # png_io.c bounds a PNG's image data before libpng inflates it
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
@@ -67,7 +68,8 @@ add_library(symray_core STATIC
   src/core/render.c
   src/core/estimate.c
   src/core/colour.c
-  src/core/disk.c)
+  src/core/disk.c
+  src/core/film.c)
 # Each library's public header is the only one its include directory holds;
 # its other headers are private, so a layer that reaches past another's
 # contract fails to compile.
@@ -83,9 +85,10 @@ add_library(symray_io STATIC
   src/io/bsc.c
   src/io/trace_json.c
   src/io/integrators_json.c
+  src/io/webp_io.c
   src/io/request.c)
 target_include_directories(symray_io PUBLIC src/io/include PRIVATE src/io)
-target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG ZLIB::ZLIB)
+target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG PkgConfig::WEBPMUX ZLIB::ZLIB)
 
 # The render service: the only code that includes microhttpd.h.
 add_library(symray_server STATIC

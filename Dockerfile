@@ -12,7 +12,7 @@ RUN scripts/build.sh \
 
 FROM debian:bookworm-slim
 RUN apt-get update \
- && apt-get install -y --no-install-recommends libjansson4 libpng16-16 libgomp1 libmicrohttpd12 xplanet \
+ && apt-get install -y --no-install-recommends libjansson4 libpng16-16 libwebp7 libwebpmux3 libgomp1 libmicrohttpd12 xplanet \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /nonexistent --shell /usr/sbin/nologin symray \
  && mkdir -p /data && chown 10001:10001 /data

@@ -2,7 +2,7 @@
 # deps.sh — installs the Debian 12 packages symray needs, only those missing.
 # Used by run.sh, test.sh and (the same list) the Dockerfile's build stage.
 set -euo pipefail
-BUILD_PACKAGES="build-essential cmake pkg-config libjansson-dev libpng-dev libmicrohttpd-dev"
+BUILD_PACKAGES="build-essential cmake pkg-config libjansson-dev libpng-dev libmicrohttpd-dev libwebp-dev"
 # xplanet ships the Yale Bright Star Catalogue used by sky.kind "bsc".
 DATA_PACKAGES="xplanet"
 # python3: the CLI tests (ctest -L unit, which the Dockerfile's build stage

@@ -12,6 +12,11 @@ foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky
   symray_unit(${t})
 endforeach()
 
+# Films: the test decodes the WebP it made (libwebpdemux).
+pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
+symray_unit(test_film)
+target_link_libraries(test_film PRIVATE PkgConfig::WEBPDEMUX)
+
 # The daemon's own pieces without a socket: problems, routes and settings
 # (test_server); the gate's request-head reader, trusted proxies and log
 # escaping (test_gate).

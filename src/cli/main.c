@@ -32,11 +32,12 @@ enum {
     FOR_TRACE = 1u << 1,
     FOR_INTEGRATORS = 1u << 2,
     FOR_LADDER = 1u << 3,
+    FOR_ANIMATE = 1u << 5,
     FOR_BENCH_ALL = 1u << 4
 };
-#define FOR_SCENE (FOR_RENDER | FOR_TRACE | FOR_LADDER)
-#define FOR_IMAGES (FOR_RENDER | FOR_LADDER)
-#define FOR_ALL (FOR_RENDER | FOR_TRACE | FOR_INTEGRATORS | FOR_LADDER | FOR_BENCH_ALL)
+#define FOR_SCENE (FOR_RENDER | FOR_TRACE | FOR_LADDER | FOR_ANIMATE)
+#define FOR_IMAGES (FOR_RENDER | FOR_LADDER | FOR_ANIMATE)
+#define FOR_ALL (FOR_RENDER | FOR_TRACE | FOR_INTEGRATORS | FOR_LADDER | FOR_ANIMATE | FOR_BENCH_ALL)
 
 /* The ladder's default: rungs 0-5 show orders 0-5. */
 #define LADDER_DEFAULT_RUNGS 6
@@ -50,6 +51,7 @@ typedef struct {
     size_t n_assignments;
     const char *output_path; /* render: "-" is stdout; ladder: a directory */
     const char *sky_dir;
+    const char *frames_dir; /* animate: where the frames go as PNGs, or NULL */
     int threads;
     int quiet;
     int pixel_given, pixel_i, pixel_j;
@@ -106,7 +108,8 @@ static sr_status apply_pixel(void *target, const cli_option *opt, const char *te
 static const cli_option options[] = {
     {.name = "--out", .short_name = "-o", .metavar = "PATH", .commands = FOR_IMAGES, .kind = CLI_OPT_TEXT,
      ARG(output_path),
-     .help = "render: write the PNG here (\"-\": standard output); ladder: the frames' directory"},
+     .help = "render: write the PNG here (\"-\": standard output); ladder: the frames' directory; "
+             "animate: the WebP film"},
     {.name = "--set", .metavar = "PATH=VALUE", .commands = FOR_SCENE, .kind = CLI_OPT_CALL,
      .apply = apply_assignment, .help = "set any scene field, e.g. --set camera.fov=30 (repeatable)"},
     {.name = "--method", .metavar = "NAME", .commands = FOR_SCENE, ALIAS("integrator.method"),
@@ -137,6 +140,8 @@ static const cli_option options[] = {
     {.name = "--states", .metavar = "N", .commands = FOR_TRACE, .kind = CLI_OPT_INT, ARG(max_states),
      .range = CLI_CLOSED(0, INT_MAX),
      .help = "record at most N states, evenly spread, both ends included (default 0)"},
+    {.name = "--frames-dir", .metavar = "DIR", .commands = FOR_ANIMATE, .kind = CLI_OPT_TEXT, ARG(frames_dir),
+     .help = "also write each frame as DIR/frame-K.png (its still scene in the symray:scene chunk)"},
     {.name = "--json", .commands = FOR_INTEGRATORS, .kind = CLI_OPT_SWITCH, ARG(json),
      .help = "print the registry as JSON"},
     {.name = "--quick", .commands = FOR_BENCH_ALL, .kind = CLI_OPT_SWITCH, ARG(quick),
@@ -213,6 +218,8 @@ static void param_rule(const sr_param *p, char *rule, size_t cap)
                  p->unit && p->unit[0] ? " " : "", p->unit ? p->unit : "");
     } else if (p->type == SR_PARAM_VEC3) {
         snprintf(rule, cap, "x,y,z");
+    } else if (p->type == SR_PARAM_BOOL) {
+        snprintf(rule, cap, "true | false");
     } else {
         snprintf(rule, cap, "text");
     }
@@ -401,6 +408,88 @@ static int run_trace(const cli_command *cmd, int argc, char **argv)
     if (st == SR_OK && (printf("%s\n", json) < 0 || fflush(stdout) != 0))
         st = sr_fail(&err, SR_ERR_IO, "", "cannot write to standard output");
     free(json);
+    free_args(&a);
+    return st == SR_OK ? EXIT_SUCCESS : report(st, &err);
+}
+
+/* -------------------------------------------------------------- animate */
+
+typedef struct {
+    const char *dir; /* NULL: no frames written */
+    size_t dir_len;
+    sr_error *err;
+} frames_out;
+
+/* Writes frame k as DIR/frame-K.png with its still scene in the chunk. */
+static int write_frame(void *ctx, int k, const sr_scene *frame, const uint8_t *rgb, int width, int height)
+{
+    frames_out *fo = ctx;
+    if (!fo->dir)
+        return 0;
+    char path[PATH_MAX], *json = sr_scene_to_json(frame);
+    sr_bytes png = {0};
+    snprintf(path, sizeof path, "%.*s/frame-%03d.png", (int)fo->dir_len, fo->dir, k);
+    sr_status st = json ? sr_png_encode_rgb8(rgb, width, height, json, &png, fo->err)
+                        : sr_fail(fo->err, SR_ERR_MEMORY, "", "out of memory");
+    if (st == SR_OK)
+        st = write_output(path, &png, fo->err);
+    free(json);
+    free(png.data);
+    return st != SR_OK;
+}
+
+static int run_animate(const cli_command *cmd, int argc, char **argv)
+{
+    sr_error err = {0}, frame_err = {0};
+    cli_args a;
+    sr_scene film;
+    sr_sky *sky = NULL;
+    sr_bytes webp = {0};
+    sr_status st = parse_args(cmd->name, cmd->bit, argc, argv, &a, &err);
+    if (st == SR_OK && a.help) {
+        print_command_help(stdout, cmd);
+        free_args(&a);
+        return EXIT_SUCCESS;
+    }
+    if (st == SR_OK)
+        st = cli_scene_assemble(a.scene_path, a.assignments, a.n_assignments, &film, &err);
+    if (st == SR_OK && !a.output_path)
+        st = sr_fail(&err, SR_ERR_RULE, "-o", "animate needs -o FILM.webp");
+    if (st == SR_OK)
+        st = sr_sky_from_scene(&film, a.sky_dir, &sky, &err);
+    frames_out fo = {a.frames_dir, a.frames_dir ? strlen(a.frames_dir) : 0, &frame_err};
+    while (fo.dir_len > 1 && fo.dir[fo.dir_len - 1] == '/')
+        fo.dir_len--;
+    if (st == SR_OK && fo.dir && mkdir(fo.dir, 0777) != 0 && errno != EEXIST)
+        st = sr_fail(&err, SR_ERR_IO, "", "cannot create %s: %s", fo.dir, strerror(errno));
+
+    progress_bar bar = {.last_percent = -1};
+    sr_render_control ctl = {.threads = a.threads};
+    if (!a.quiet && isatty(STDERR_FILENO)) {
+        ctl.progress = draw_progress;
+        ctl.ctx = &bar;
+    }
+    sr_render_stats stats = {0};
+    double started = seconds_now();
+    if (st == SR_OK)
+        st = sr_render_film(&film, sky, &ctl, write_frame, &fo, &webp, &stats, &err);
+    if (st == SR_ECANCELLED && frame_err.kind != SR_ERR_NONE) { /* a frame file failed: say which */
+        err = frame_err;
+        st = SR_EIO;
+    }
+    double seconds = seconds_now() - started;
+    clear_progress(&bar);
+    if (st == SR_OK)
+        st = write_output(a.output_path, &webp, &err);
+    if (st == SR_OK && !a.quiet) {
+        int w, h;
+        sr_scene_window(&film, NULL, NULL, &w, &h);
+        fprintf(stderr, "symray: %s: %d frames of %dx%d at %d fps, %zu bytes, in %.2f s; %ld rays, %ld steps\n",
+                a.output_path, film.animation.frames, w, h, film.animation.fps, webp.len, seconds, stats.rays,
+                stats.steps);
+    }
+    free(webp.data);
+    sr_sky_free(sky);
     free_args(&a);
     return st == SR_OK ? EXIT_SUCCESS : report(st, &err);
 }
@@ -667,6 +756,16 @@ static const cli_command commands[] = {
                 "kept; its camera direction and fov are the rung's. One deflection table serves\n"
                 "every rung.\n"
                 "Exit codes: 0, 1 (I/O), 2 (bad scene or usage)."},
+    {.name = "animate", .run = run_animate, .bit = FOR_ANIMATE,
+     .usage = "symray animate [SCENE.json | -] -o FILM.webp [--frames-dir DIR] [options]",
+     .summary = "render a film (animation.path orbit, infall, zoom or turn) to an animated WebP",
+     .details = "Renders animation.frames frames of the scene's film and writes them as one\n"
+                "looping animated WebP (lossy at animation.quality, or animation.lossless), shown\n"
+                "at animation.fps. Each frame is a still scene (its animation fields the\n"
+                "defaults); --frames-dir DIR also writes frame K as DIR/frame-K.png with that\n"
+                "scene in its symray:scene chunk, so `symray render` of the chunk gives the same\n"
+                "pixels. The scene is built as for render; a progress bar is drawn when stderr\n"
+                "is a terminal. Exit codes: 0, 1 (I/O), 2 (bad scene or usage)."},
     {.name = "serve", .run = run_serve, .bit = 0, .usage = "symray serve [options]",
      .summary = "serve renders and traces over HTTP",
      .details = "Starts the render service; \"symray serve --help\" lists its settings."},

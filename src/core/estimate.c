@@ -73,3 +73,24 @@ void sr_estimate_scene(const sr_scene *s, sr_estimate *out)
     out->table_steps = table ? TABLE_RAYS_ESTIMATE * out->ray_steps : 0;
     out->cost = out->rays * out->steps_per_ray + out->table_steps;
 }
+
+/* A film's pixel costs its frame's share and, beyond that, its encoding:
+ * WebP at FILM_WEBP_METHOD measured ~40 ns a pixel here against ~190 ns a
+ * ray-step (bench/bench_film), so a quarter of a step, rounded up. */
+#define FILM_ENCODE_STEPS_PER_PIXEL 0.5
+
+void sr_estimate_film(const sr_scene *film, sr_estimate *out)
+{
+    sr_scene first;
+    if (sr_film_frame(film, 0, &first, NULL) != SR_OK)
+        first = *film; /* an invalid film is refused before it costs anything: any figure will do */
+    sr_estimate_scene(&first, out);
+    const double frames = film->animation.frames;
+    int w, h;
+    sr_scene_window(film, NULL, NULL, &w, &h);
+    /* one table serves every frame from one eye; a fall needs one a frame */
+    const double tables = film->animation.path == SR_FILM_INFALL ? frames : 1;
+    out->rays *= frames;
+    out->table_steps *= tables;
+    out->cost = out->rays * out->steps_per_ray + out->table_steps + frames * w * h * FILM_ENCODE_STEPS_PER_PIXEL;
+}

@@ -761,6 +761,28 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     }
 }
 
+void sr_render_stats_add(sr_render_stats *sum, const sr_render_stats *s)
+{
+    sum->rays += s->rays;
+    sum->steps += s->steps;
+    sum->escaped += s->escaped;
+    sum->captured += s->captured;
+    sum->failed += s->failed;
+    sum->undecided += s->undecided;
+    sum->max_steps += s->max_steps;
+    sum->samples += s->samples;
+    sum->orders |= s->orders;
+    sum->reasons |= s->reasons;
+    sum->mode = s->mode;
+    sum->mode_reason = s->mode_reason;
+    if (s->table_nodes) { /* the first piece built or found the table */
+        sum->table_error = s->table_error;
+        sum->disk_error = s->disk_error;
+        sum->table_nodes = s->table_nodes;
+        sum->table_cached |= s->table_cached;
+    }
+}
+
 void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, uint8_t *rgb8)
 {
     canvas w = {rgb8, scene->camera.width, scene->camera.height, 0, 0, 0, 0};

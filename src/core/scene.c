@@ -41,7 +41,17 @@ void sr_scene_defaults(sr_scene *s)
     s->output = SR_OUTPUT_IMAGE;
     /* a tenth of the accuracy bar (1e-8 rad), leaving the rest to the integrator */
     s->table_tolerance = 1e-9;
+    s->animation.path = SR_FILM_ORBIT;
+    s->animation.frames = 120;
+    s->animation.fps = 30;
+    s->animation.to_r = sr_default_film_to_r(s->rg);
+    s->animation.from_rung = SR_FILM_MIN_RUNG;
+    s->animation.rungs = 2;
+    s->animation.quality = 80;
+    s->animation.lossless = 0;
 }
+
+double sr_default_film_to_r(double rg) { return SR_FILM_TO_R_RG * (rg > 0 ? rg : 1.0); }
 
 /* In units of rg (of 1 without a hole, as the default step: a disk needs a
  * hole, but the field keeps a valid value). */
@@ -56,6 +66,8 @@ void sr_scene_sync_follows(sr_scene *s)
         s->disk.inner = sr_default_disk_inner(s->rg);
     if (!s->disk.outer_given)
         s->disk.outer = sr_default_disk_outer(s->rg);
+    if (!s->animation.to_r_given)
+        s->animation.to_r = sr_default_film_to_r(s->rg);
 }
 
 int sr_output_is_diagnostic(sr_output o) { return o >= SR_OUTPUT_STEPS && o <= SR_OUTPUT_STATUS; }
@@ -306,40 +318,55 @@ static void cross3(const double a[3], const double b[3], double out[3])
 
 sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_rung *rung, sr_error *err)
 {
+    if (k < 0 || k > SR_LADDER_MAX_RUNG)
+        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
+                             "a ladder rung must be in [0, %d] (got %d): deeper "
+                             "images are thinner than double precision resolves",
+                             SR_LADDER_MAX_RUNG, k);
+    return sr_ladder_scene_at(base, k, out, rung, err);
+}
+
+/* epsilon where the exact swept angle is target (swept falls as eps grows:
+ * bisect on ln eps); NaN if no ray from this eye winds that far. */
+static double eps_for_swept(const ladder_eye *e, double target)
+{
+    double lo = log(1e-13), hi = log(LADDER_PI - e->beta_c); /* beta runs from beta_c to pi */
+    while (isnan(ladder_swept(e, exp(lo))) && lo < hi) /* from the first ray `exact` decides */
+        lo += 0.5;
+    if (!(ladder_swept(e, exp(lo)) > target))
+        return NAN;
+    for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
+        double mid = 0.5 * (lo + hi), sw = ladder_swept(e, exp(mid));
+        if (sw > target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return exp(0.5 * (lo + hi));
+}
+
+static ladder_eye eye_of(const sr_scene *base)
+{
+    return (ladder_eye){base->rg, base->observer.r, base->sky.radius, sr_critical_angle(base->rg, base->observer.r)};
+}
+
+static sr_status ladder_checks(const sr_scene *base, sr_error *err)
+{
     sr_status st = sr_scene_validate(base, err);
     if (st != SR_OK)
         return st;
     if (!(base->rg > 0))
         return sr_fail_rule(err, SR_ERR_RULE, "rg", "the ladder zooms toward the shadow's edge: rg must be > 0", "%s",
                             "");
-    if (k < 0 || k > SR_LADDER_MAX_RUNG)
-        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
-                             "a ladder rung must be in [0, %d] (got %d): deeper "
-                             "images are thinner than double precision resolves",
-                             SR_LADDER_MAX_RUNG, k);
+    return SR_OK;
+}
+
+/* base framed on the aim point eps outside the shadow's edge. */
+static sr_status aim_at(const sr_scene *base, const ladder_eye *e, double eps, sr_scene *out, sr_error *err)
+{
     const double DEG = LADDER_PI / 180.0;
-    ladder_eye e = {base->rg, base->observer.r, base->sky.radius, sr_critical_angle(base->rg, base->observer.r)};
-    const double room = LADDER_PI - e.beta_c; /* beta runs from beta_c to pi */
-
-    /* epsilon where the exact swept angle is (anchor + 1/2) pi: swept falls
-     * as eps grows, so bisect on ln eps */
-    double target = (LADDER_ANCHOR + 0.5) * LADDER_PI, lo = log(1e-13), hi = log(room);
-    while (isnan(ladder_swept(&e, exp(lo))) && lo < hi) /* from the first ray `exact` decides */
-        lo += 0.5;
-    if (!(ladder_swept(&e, exp(lo)) > target))
-        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %d half-turns", e.r0,
-                       LADDER_ANCHOR);
-    for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
-        double mid = 0.5 * (lo + hi), sw = ladder_swept(&e, exp(mid));
-        if (sw > target)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    double eps = exp(0.5 * (lo + hi) + LADDER_PI * (LADDER_ANCHOR - k));
-    if (eps > 0.5 * room)
-        eps = 0.5 * room; /* shallow rungs of an observer with a narrow escape cone */
-
+    if (eps > 0.5 * (LADDER_PI - e->beta_c))
+        eps = 0.5 * (LADDER_PI - e->beta_c); /* shallow rungs of an observer with a narrow escape cone */
     double P[3], th = base->observer.theta * DEG, ph = base->observer.phi * DEG;
     P[0] = sin(th) * cos(ph);
     P[1] = sin(th) * sin(ph);
@@ -352,19 +379,54 @@ sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_
         cross3(hole, fabs(hole[0]) < 0.9 ? x : y, side);
         n = sqrt(side[0] * side[0] + side[1] * side[1] + side[2] * side[2]);
     }
-    double beta = e.beta_c + eps;
+    double beta = e->beta_c + eps;
     *out = *base;
     for (int i = 0; i < 3; i++)
         out->camera.forward[i] = cos(beta) * hole[i] + sin(beta) * side[i] / n;
     out->camera.forward_set = 1;
     out->camera.fov = fmin(LADDER_SPAN * eps / DEG, 150.0);
-    if (rung) {
-        rung->rung = k;
-        rung->epsilon = eps;
-        rung->fov = out->camera.fov;
-        rung->centre_order = ladder_swept(&e, eps) / LADDER_PI;
-    }
     return sr_scene_validate(out, err);
+}
+
+sr_status sr_ladder_scene_at(const sr_scene *base, double k, sr_scene *out, sr_ladder_rung *rung, sr_error *err)
+{
+    sr_status st = ladder_checks(base, err);
+    if (st != SR_OK)
+        return st;
+    if (!(k >= 0 && k <= SR_LADDER_MAX_RUNG))
+        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
+                             "a ladder rung must be in [0, %d] (got %g): deeper "
+                             "images are thinner than double precision resolves",
+                             SR_LADDER_MAX_RUNG, k);
+    ladder_eye e = eye_of(base);
+    /* epsilon_0 from where the exact swept angle is (anchor + 1/2) pi */
+    double anchor = eps_for_swept(&e, (LADDER_ANCHOR + 0.5) * LADDER_PI);
+    if (isnan(anchor))
+        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %d half-turns", e.r0,
+                       LADDER_ANCHOR);
+    double eps = anchor * exp(LADDER_PI * (LADDER_ANCHOR - k));
+    if ((st = aim_at(base, &e, eps, out, err)) != SR_OK)
+        return st;
+    if (rung) {
+        rung->rung = (int)floor(k);
+        rung->epsilon = fmin(eps, 0.5 * (LADDER_PI - e.beta_c));
+        rung->fov = out->camera.fov;
+        rung->centre_order = ladder_swept(&e, rung->epsilon) / LADDER_PI;
+    }
+    return SR_OK;
+}
+
+sr_status sr_zoom_scene(const sr_scene *base, double from, double to, double f, sr_scene *out, sr_error *err)
+{
+    sr_status st = ladder_checks(base, err);
+    if (st != SR_OK)
+        return st;
+    ladder_eye e = eye_of(base);
+    double a = eps_for_swept(&e, (from + 0.5) * LADDER_PI), b = eps_for_swept(&e, (to + 0.5) * LADDER_PI);
+    if (isnan(a) || isnan(b))
+        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %g half-turns", e.r0,
+                       to + 0.5);
+    return aim_at(base, &e, a * pow(b / a, f), out, err);
 }
 
 const char *sr_sky_kind_name(sr_sky_kind k)

@@ -47,6 +47,7 @@ static const char *const outputs[] = {"image", "order", "steps", "hamiltonian", 
 static const char *const disk_kinds[] = {"none", "thin", NULL};
 static const char *const emissions[] = {"page-thorne", "uniform", "checker", NULL};
 static const char *const opacities[] = {"opaque", "transparent", NULL};
+static const char *const film_paths[] = {"orbit", "infall", "zoom", "turn", NULL};
 
 /* One row per field, one line per row where it fits. */
 /* clang-format off */
@@ -209,10 +210,47 @@ static const row rows[] = {
            .help = "Height of the window rendered (the output's height); crop.y + crop.height <= "
                    "camera.height. 0 (with crop.width 0): no crop."},
      .kind = AT_INT, .offset = AT(crop.height)},
+    {.p = {.path = "animation.path", .type = SR_PARAM_ENUM, .unit = "", .choices = film_paths,
+           .help = "A film's path (GET /v1/animation.webp, symray animate; still renders take the defaults): "
+                   "orbit: once round the eye's circular orbit (frames equally spaced in orbital angle, the "
+                   "camera fixed in the eye's local frame); infall: radial free fall from observer.r to "
+                   "animation.to_r (equal steps of the eye's proper time); zoom: a static eye zooming toward "
+                   "the shadow's edge from rung animation.from_rung for animation.rungs rungs (a rung is "
+                   "e^pi, as symray ladder), looping seamlessly; turn: the camera's yaw once round."},
+     .kind = AT_ENUM, .offset = AT(animation.path)},
+    {.p = {.path = "animation.frames", .type = SR_PARAM_INT, .unit = "", .min = 2, .max = SR_FILM_MAX_FRAMES,
+           .help = "Frames in the film."},
+     .kind = AT_INT, .offset = AT(animation.frames)},
+    {.p = {.path = "animation.fps", .type = SR_PARAM_INT, .unit = "1/s", .min = 1, .max = SR_FILM_MAX_FPS,
+           .help = "Frames per second when the film plays."},
+     .kind = AT_INT, .offset = AT(animation.fps)},
+    {.p = {.path = "animation.to_r", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 1e9,
+           .min_exclusive = 1, .follows = "rg",
+           .help = "Infall only: where the fall ends, greater than rg and less than observer.r. Not given, it "
+                   "is 1.1 rg and follows rg; given, it is an absolute length."},
+     .kind = AT_DOUBLE, .offset = AT(animation.to_r), .given_offset = AT(animation.to_r_given),
+     .follow = sr_default_film_to_r},
+    {.p = {.path = "animation.from_rung", .type = SR_PARAM_INT, .unit = "", .min = SR_FILM_MIN_RUNG,
+           .max = SR_LADDER_MAX_RUNG,
+           .help = "Zoom only: the first frame's rung (from 3, where each rung's e^pi has converged)."},
+     .kind = AT_INT, .offset = AT(animation.from_rung)},
+    {.p = {.path = "animation.rungs", .type = SR_PARAM_INT, .unit = "", .min = 2, .max = SR_LADDER_MAX_RUNG,
+           .help = "Zoom only: how many rungs the film zooms, even (the same stars return every second "
+                   "rung, so the last frame leads back into the first); from_rung + rungs at most the "
+                   "ladder's deepest rung."},
+     .kind = AT_INT, .offset = AT(animation.rungs)},
+    {.p = {.path = "animation.quality", .type = SR_PARAM_INT, .unit = "", .min = 0, .max = 100,
+           .help = "Lossy WebP quality (ignored when animation.lossless)."},
+     .kind = AT_INT, .offset = AT(animation.quality)},
+    {.p = {.path = "animation.lossless", .type = SR_PARAM_BOOL, .unit = "",
+           .help = "Encode the film's frames losslessly."},
+     .kind = AT_INT, .offset = AT(animation.lossless)},
 };
 /* clang-format on */
 
 #define N_ROWS (sizeof rows / sizeof rows[0])
+
+int sr_param_is_film(const sr_param *p) { return p && strncmp(p->path, "animation.", 10) == 0; }
 
 size_t sr_param_count(void)
 {
@@ -365,6 +403,7 @@ int sr_param_range_text(const sr_param *p, char *buf, size_t n)
     case SR_PARAM_ENUM: return choices_text(p, buf, n);
     case SR_PARAM_STRING: return snprintf(buf, n, "at most %.0f characters", p->max);
     case SR_PARAM_INT: return snprintf(buf, n, "[%.0f, %.0f]", p->min, p->max);
+    case SR_PARAM_BOOL: return snprintf(buf, n, "true | false");
     default: return snprintf(buf, n, "%c%g, %g]", p->min_exclusive ? '(' : '[', p->min, p->max);
     }
 }
@@ -406,6 +445,7 @@ static void expected_text(const sr_param *p, char *buf, size_t n)
         snprintf(buf, n, "one of %s", choices);
         break;
     case SR_PARAM_STRING: snprintf(buf, n, "a string"); break;
+    case SR_PARAM_BOOL: snprintf(buf, n, "true or false"); break;
     }
 }
 
@@ -504,6 +544,8 @@ static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s
 
     case SR_PARAM_ENUM: store_choice(r, s, v->choice); return SR_OK;
 
+    case SR_PARAM_BOOL: *(int *)slot(r, s) = v->x[0] != 0; return SR_OK;
+
     case SR_PARAM_STRING:
         if (v->len > (size_t)p->max || v->len >= r->size || memchr(v->str, '\0', v->len))
             return sr_fail_range(err, p->path, 0, p->max, 0, "%s must be at most %.0f characters (got %zu)", p->path,
@@ -593,6 +635,11 @@ sr_status sr_param_apply_json(const sr_param *p, const json_t *j, sr_scene *s, s
         v.str = json_string_value(j);
         v.len = json_string_length(j);
         break;
+    case SR_PARAM_BOOL:
+        if (!json_is_boolean(j))
+            return type_error(p, got, err);
+        v.x[0] = json_is_true(j);
+        break;
     }
     return check_and_store(r, &v, s, err);
 }
@@ -610,6 +657,7 @@ json_t *sr_param_get_json(const sr_param *p, const sr_scene *s)
     switch (p->type) {
     case SR_PARAM_NUMBER: return number_json(*(const double *)cslot(r, s));
     case SR_PARAM_INT: return json_integer((json_int_t)int_value(r, s));
+    case SR_PARAM_BOOL: return json_boolean(int_value(r, s) != 0);
     case SR_PARAM_VEC3: {
         const double *x = cslot(r, s);
         if (!vec_is_set(r, s))
@@ -765,6 +813,12 @@ sr_status sr_param_apply_text(const sr_param *p, const char *text, sr_scene *s, 
         v.str = t;
         v.len = len;
         break;
+    case SR_PARAM_BOOL:
+        if (equals_nocase(t, len, "true"))
+            v.x[0] = 1;
+        else if (!equals_nocase(t, len, "false"))
+            return type_error(p, got, err);
+        break;
     }
     return check_and_store(r, &v, s, err);
 }
@@ -786,6 +840,7 @@ int sr_param_get_text(const sr_param *p, const sr_scene *s, char *buf, size_t n)
     switch (p->type) {
     case SR_PARAM_NUMBER: return number_text(buf, n, *(const double *)cslot(r, s));
     case SR_PARAM_INT: return snprintf(buf, n, "%ld", int_value(r, s));
+    case SR_PARAM_BOOL: return snprintf(buf, n, "%s", int_value(r, s) ? "true" : "false");
     case SR_PARAM_VEC3: {
         const double *x = cslot(r, s);
         char c[3][32];
@@ -842,7 +897,8 @@ int sr_param_equal(const sr_param *p, const sr_scene *a, const sr_scene *b)
         return 0;
     switch (p->type) {
     case SR_PARAM_NUMBER: return *(const double *)cslot(r, a) == *(const double *)cslot(r, b);
-    case SR_PARAM_INT: return int_value(r, a) == int_value(r, b);
+    case SR_PARAM_INT:
+    case SR_PARAM_BOOL: return int_value(r, a) == int_value(r, b);
     case SR_PARAM_VEC3: {
         const double *x = cslot(r, a), *y = cslot(r, b);
         if (vec_is_set(r, a) != vec_is_set(r, b))

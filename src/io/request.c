@@ -101,6 +101,24 @@ sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky *
 
 /* ----------------------------------------------------------------- render */
 
+sr_status sr_scene_check_still(const sr_scene *scene, sr_error *err)
+{
+    if (sr_scene_is_still(scene))
+        return SR_OK;
+    const char *field = "animation.path";
+    for (size_t i = 0; i < sr_param_count(); i++) {
+        const sr_param *p = sr_param_at(i);
+        if (sr_param_is_film(p) && !sr_param_is_default(p, scene)) {
+            field = p->path;
+            break;
+        }
+    }
+    return sr_fail_rule(err, SR_ERR_RULE, field,
+                        "animation fields describe a film: GET /v1/animation.webp, or symray animate; a still takes "
+                        "none",
+                        " (got %s)", field);
+}
+
 sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_render_control *ctl,
                         sr_bytes *png, sr_render_stats *stats, sr_error *err)
 {
@@ -109,6 +127,8 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     if (!sky)
         return sr_fail(err, SR_ERR_INTERNAL, "sky", "no sky to render against");
     sr_status st = sr_scene_validate(scene, err);
+    if (st == SR_OK)
+        st = sr_scene_check_still(scene, err);
     if (st != SR_OK)
         return st;
 
@@ -142,6 +162,78 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     }
     *png = encoded;
     return SR_OK;
+}
+
+/* ------------------------------------------------------------------- films */
+
+typedef struct {
+    const sr_render_control *outer;
+    int k, n;
+} film_progress;
+
+/* A frame's progress as the film's. */
+static int frame_progress(void *ctx, double fraction)
+{
+    const film_progress *fp = ctx;
+    return fp->outer->progress(fp->outer->ctx, (fp->k + fraction) / fp->n);
+}
+
+/* Tables a film keeps when its caller keeps none (one per eye: turn and
+ * zoom need one, orbit one, infall one a frame and never the last again). */
+#define FILM_TABLE_BYTES (16u << 20)
+
+sr_status sr_render_film(const sr_scene *film, const sr_sky *sky, const sr_render_control *ctl,
+                         sr_film_frame_fn frame, void *frame_ctx, sr_bytes *webp, sr_render_stats *stats,
+                         sr_error *err)
+{
+    webp->data = NULL;
+    webp->len = webp->cap = 0;
+    sr_render_stats sum = {.table_error = NAN, .disk_error = NAN};
+    if (!sky)
+        return sr_fail(err, SR_ERR_INTERNAL, "sky", "no sky to render against");
+    sr_status st = sr_film_validate(film, err);
+    if (st != SR_OK)
+        return st;
+    int w, h;
+    sr_scene_window(film, NULL, NULL, &w, &h);
+    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    sr_table_cache *own = NULL;
+    sr_render_control c = ctl ? *ctl : (sr_render_control){0};
+    if (!c.tables && !(c.tables = own = sr_table_cache_new(FILM_TABLE_BYTES)))
+        st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory");
+    if (!rgb)
+        st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory for a %dx%d frame", w, h);
+    sr_webp_film *enc = NULL;
+    if (st == SR_OK)
+        st = sr_webp_film_begin(w, h, film->animation.fps, film->animation.quality, film->animation.lossless, &enc,
+                                err);
+    film_progress fp = {ctl, 0, film->animation.frames};
+    if (ctl && ctl->progress) {
+        c.progress = frame_progress;
+        c.ctx = &fp;
+    }
+    for (int k = 0; st == SR_OK && k < film->animation.frames; k++) {
+        sr_scene still;
+        sr_render_stats s = {0};
+        fp.k = k;
+        if ((st = sr_film_frame(film, k, &still, err)) != SR_OK || (st = sr_render(&still, sky, rgb, &c, &s, err)) != SR_OK)
+            break;
+        sr_render_stats_add(&sum, &s);
+        if (frame && frame(frame_ctx, k, &still, rgb, w, h) != 0)
+            st = sr_fail(err, SR_ERR_CANCELLED, "", "the film was stopped at frame %d", k);
+        else
+            st = sr_webp_film_add(enc, rgb, err);
+    }
+    if (st == SR_OK) {
+        st = sr_webp_film_finish(enc, webp, err);
+        enc = NULL;
+    }
+    sr_webp_film_abort(enc);
+    sr_table_cache_free(own);
+    free(rgb);
+    if (stats)
+        *stats = sum;
+    return st;
 }
 
 /* ------------------------------------------------------------------ trace */

@@ -59,6 +59,13 @@ void png_release(srv_png *p)
 
 const uint8_t *png_data(const srv_png *p) { return p->bytes.data; }
 size_t png_size(const srv_png *p) { return p->bytes.len; }
+
+const char *png_content_type(const srv_png *p)
+{
+    const uint8_t *b = p->bytes.data;
+    return p->bytes.len >= 12 && memcmp(b, "RIFF", 4) == 0 && memcmp(b + 8, "WEBP", 4) == 0 ? "image/webp"
+                                                                                             : "image/png";
+}
 double png_render_ms(const srv_png *p) { return p->render_ms; }
 const sr_render_stats *png_stats(const srv_png *p) { return &p->stats; }
 

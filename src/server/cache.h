@@ -35,6 +35,8 @@ void png_retain(srv_png *p);
 void png_release(srv_png *p); /* NULL is a no-op */
 const uint8_t *png_data(const srv_png *p);
 size_t png_size(const srv_png *p);
+/* "image/webp" for a film (its RIFF/WEBP signature), else "image/png". */
+const char *png_content_type(const srv_png *p);
 double png_render_ms(const srv_png *p);
 const sr_render_stats *png_stats(const srv_png *p);
 

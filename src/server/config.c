@@ -81,6 +81,11 @@ static const srv_setting settings[] = {
     {.name = "max-pixels", .type = SET_INT, .metavar = "N", .min = 1, .max = 16777216, .def = 4194304,
      .help = "largest camera.width x camera.height (or crop.width x crop.height) per render; beyond: 422",
      .offset = AT(max_pixels)},
+    {.name = "film-frame-pixels", .type = SET_INT, .metavar = "N", .min = 1, .max = 1e10, .def = 48000000,
+     .help = "largest animation.frames x camera.width x camera.height of a film answered at once by GET "
+             "/v1/animation.webp (the default holds 10 s at 30 fps of 480 x 270); beyond: 422, pointing to "
+             "POST /v1/jobs",
+     .offset = AT(film_frame_pixels)},
     {.name = "max-samples", .type = SET_INT, .metavar = "N", .min = 1, .max = 16, .def = 4,
      .help = "largest camera.samples (n x n rays per pixel); beyond: 422",
      .offset = AT(max_samples)},

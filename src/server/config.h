@@ -38,6 +38,7 @@ typedef struct {
     long body_min_rate;      /* bytes per second a body must average after body_grace */
     double body_grace;       /* seconds before the rate counts */
     long max_pixels;
+    long film_frame_pixels; /* frames x pixels of one film answered at once (GET /v1/animation.webp) */
     long max_samples;
     long max_steps;
     double max_cost;         /* estimated ray-steps per request */

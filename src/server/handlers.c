@@ -169,7 +169,9 @@ static enum MHD_Result collect_kv(void *cls, enum MHD_ValueKind kind, const char
     return MHD_YES;
 }
 
-enum MHD_Result h_render_get(srv_request *r)
+/* A still or a film from the query parameters, then the render path. */
+static enum MHD_Result serve_query(srv_request *r,
+                                   int (*from_query)(srv_app *, const srv_kv *, size_t, srv_render_req *, srv_problem *))
 {
     kv_list *q = calloc(1, sizeof *q);
     srv_render_req rq = {0};
@@ -179,7 +181,7 @@ enum MHD_Result h_render_get(srv_request *r)
     MHD_get_connection_values(r->conn, MHD_GET_ARGUMENT_KIND, collect_kv, q);
     int rc = q->overflow ? problem_set(&pb, PB_MALFORMED_QUERY, "",
                                        "at most %zu query parameters", sizeof q->kv / sizeof q->kv[0])
-                         : render_req_from_query(r->app, q->kv, q->n, &rq, &pb);
+                         : from_query(r->app, q->kv, q->n, &rq, &pb);
     free(q);
     if (rc != 0) {
         render_req_free(&rq);
@@ -189,6 +191,11 @@ enum MHD_Result h_render_get(srv_request *r)
     render_req_free(&rq);
     return res;
 }
+
+enum MHD_Result h_render_get(srv_request *r) { return serve_query(r, render_req_from_query); }
+
+/* GET /v1/animation.webp: a film answered at once, as renders are. */
+enum MHD_Result h_animation_get(srv_request *r) { return serve_query(r, film_req_from_query); }
 
 enum MHD_Result h_render_post(srv_request *r)
 {
@@ -287,6 +294,15 @@ enum MHD_Result h_job_image(srv_request *r)
     srv_problem pb;
     srv_png *png;
     char etag[32], canonical[SRV_JOB_URL_MAX];
+    sr_scene scene;
+    int film = 0;
+    if (jobs_scene(r->app->jobs, r->param, &scene, &film, &pb) != 0)
+        return problem(r, &pb);
+    if (film != (strstr(r->route->pattern, ".webp") != NULL)) { /* a film's image is its WebP, a still's its PNG */
+        problem_set(&pb, PB_NOT_FOUND, "", "job %s is %s: its image is /v1/jobs/%s/image.%s", r->param,
+                    film ? "a film" : "a still", r->param, film ? "webp" : "png");
+        return problem(r, &pb);
+    }
     if (jobs_image(r->app->jobs, r->param, &png, etag, canonical, sizeof canonical, &pb) != 0)
         return problem(r, &pb);
     if (if_none_match(r, etag)) {
@@ -295,6 +311,43 @@ enum MHD_Result h_job_image(srv_request *r)
         return reply_empty(r, 304, h);
     }
     return reply_image(r, etag, canonical, "private, max-age=60", png, "job");
+}
+
+/* GET /v1/jobs/{id}/frames/{k}.png: the still of frame k's scene, served as
+ * any render (its ETag, the cache, admission), so no frame is kept. */
+enum MHD_Result h_job_frame(srv_request *r)
+{
+    srv_problem pb;
+    char id[SRV_PARAM_MAX];
+    snprintf(id, sizeof id, "%s", r->param);
+    char *slash = strchr(id, '/'), *end = NULL;
+    long k = slash ? strtol(slash + 1, &end, 10) : -1;
+    if (slash)
+        *slash = '\0';
+    sr_scene film;
+    int is_film = 0;
+    if (jobs_scene(r->app->jobs, id, &film, &is_film, &pb) != 0)
+        return problem(r, &pb);
+    if (!is_film) {
+        problem_set(&pb, PB_NOT_FOUND, "", "job %s is a still: it has no frames", id);
+        return problem(r, &pb);
+    }
+    if (!end || *end != '\0' || end == slash + 1 || k < 0 || k >= film.animation.frames) {
+        problem_set(&pb, PB_NOT_FOUND, "", "job %s has frames 0 to %d", id, film.animation.frames - 1);
+        return problem(r, &pb);
+    }
+    srv_render_req rq = {0};
+    sr_error err = {0};
+    sr_status st = sr_film_frame(&film, (int)k, &rq.scene, &err);
+    if (st != SR_OK || render_req_finish(r->app, &rq, BUDGET_RENDER, &pb) != 0) {
+        if (st != SR_OK)
+            problem_from_sr(&pb, st, &err);
+        render_req_free(&rq);
+        return problem(r, &pb);
+    }
+    enum MHD_Result res = serve_render(r, &rq);
+    render_req_free(&rq);
+    return res;
 }
 
 /* --------------------------------------------------------------- skies */

@@ -19,6 +19,8 @@ int h_sky_put_check(const srv_request *r, srv_problem *pb); /* storage on, name 
 enum MHD_Result h_sky_delete(srv_request *r);
 enum MHD_Result h_render_get(srv_request *r);
 enum MHD_Result h_render_post(srv_request *r);
+enum MHD_Result h_animation_get(srv_request *r);
+enum MHD_Result h_job_frame(srv_request *r);
 enum MHD_Result h_trace(srv_request *r);
 enum MHD_Result h_estimate_get(srv_request *r);
 enum MHD_Result h_estimate_post(srv_request *r);

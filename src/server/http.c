@@ -189,7 +189,7 @@ enum MHD_Result reply_png(srv_request *r, unsigned status, srv_png *png, const s
         png_release(png);
         return MHD_NO;
     }
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "image/png");
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, png_content_type(png));
     return send_response(r, status, resp, len, headers);
 }
 

@@ -15,6 +15,8 @@
 #include "app.h"
 #include "problem.h"
 
+enum { SCENE_QUERY_STILL = 1, SCENE_QUERY_FILM = 2 };
+
 typedef enum { BODY_NONE, BODY_JSON, BODY_PNG } srv_body_kind;
 
 /* Who may call a route: anyone; a holder of an --admin-token-file
@@ -38,7 +40,10 @@ typedef struct srv_route {
     srv_handler handler;
     srv_body_kind body;
     const char *body_schema; /* BODY_JSON: its schema in /openapi.json ("Scene", "TraceRequest") */
-    int scene_query;         /* 1: the query parameters are a scene's dotted paths (/openapi.json lists them) */
+    /* The query parameters are a scene's dotted paths (/openapi.json lists
+     * them): SCENE_QUERY_STILL without the film's (sr_param_is_film),
+     * SCENE_QUERY_FILM with them. 0: none. */
+    int scene_query;
     srv_access access;       /* who may call it */
     int (*precheck)(const struct srv_request *r, srv_problem *pb); /* before the body is read; may be NULL */
     const char *summary;  /* one line, for /openapi.json */

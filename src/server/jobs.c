@@ -161,7 +161,8 @@ static void *worker_main(void *arg)
         srv_render_req rq = jb->rq;
         rq.key = strdup(jb->rq.key);
         rq.canonical_url = NULL;
-        rc = rq.key ? render_run_pieces(app, &rq, &jb->ticket, job_progress, jb, &png, &pb)
+        rc = rq.key ? (rq.film ? render_run_film_pieces : render_run_pieces)(app, &rq, &jb->ticket, job_progress,
+                                                                             jb, &png, &pb)
                     : problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory");
         pthread_mutex_lock(&j->lock);
         char *old = jb->rq.key;
@@ -235,13 +236,18 @@ static void make_room_locked(srv_jobs *j)
 
 static json_t *job_json_locked(const job *jb)
 {
-    char url[64], image[80];
+    char url[64], image[80], frames[96];
     snprintf(url, sizeof url, "/v1/jobs/%s", jb->id);
-    snprintf(image, sizeof image, "/v1/jobs/%s/image.png", jb->id);
+    snprintf(image, sizeof image, "/v1/jobs/%s/image.%s", jb->id, jb->rq.film ? "webp" : "png");
+    snprintf(frames, sizeof frames, "/v1/jobs/%s/frames/{k}.png", jb->id);
     double progress = (double)atomic_load(&jb->progress_ppm) / 1e6;
     json_t *o = json_pack("{s:s, s:s, s:f, s:s, s:s, s:s, s:s}", "id", jb->id, "state", state_names[jb->state],
                           "progress", progress, "url", url, "image_url", image, "etag", jb->rq.etag,
                           "canonical_url", jb->rq.canonical_url ? jb->rq.canonical_url : "");
+    if (o && jb->rq.film) { /* frame k: the still of its scene, rendered (and cached) when asked for */
+        json_object_set_new(o, "frames", json_integer(jb->rq.scene.animation.frames));
+        json_object_set_new(o, "frame_url", json_string(frames));
+    }
     if (o && jb->state == JOB_DONE && jb->png) {
         json_object_set_new(o, "render_ms", json_real(round(png_render_ms(jb->png) * 10) / 10));
         json_object_set_new(o, "bytes", json_integer((json_int_t)png_size(jb->png)));
@@ -353,6 +359,18 @@ json_t *jobs_get(srv_jobs *j, const char *id, srv_problem *pb)
     if (!jb)
         not_found(id, pb);
     return o;
+}
+
+int jobs_scene(srv_jobs *j, const char *id, sr_scene *scene, int *film, srv_problem *pb)
+{
+    pthread_mutex_lock(&j->lock);
+    job *jb = find_locked(j, id);
+    if (jb) {
+        *scene = jb->rq.scene;
+        *film = jb->rq.film;
+    }
+    pthread_mutex_unlock(&j->lock);
+    return jb ? 0 : not_found(id, pb);
 }
 
 int jobs_image(srv_jobs *j, const char *id, srv_png **png, char etag[32], char *canonical, size_t cap,

@@ -21,6 +21,8 @@ int jobs_submit(srv_jobs *j, srv_render_req *rq, const char *client, json_t **jo
                 size_t cap, srv_problem *pb);
 /* The job's JSON (a new reference) or NULL with a 404 problem. */
 json_t *jobs_get(srv_jobs *j, const char *id, srv_problem *pb);
+/* A job's scene (a copy) and whether it is a film; 404 if there is no such job. */
+int jobs_scene(srv_jobs *j, const char *id, sr_scene *scene, int *film, srv_problem *pb);
 /* The longest canonical URL jobs_image copies out. */
 #define SRV_JOB_URL_MAX 4096
 /* A referenced finished image, its ETag and the canonical URL of its scene

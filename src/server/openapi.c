@@ -46,6 +46,7 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
         json_object_set_new(s, "enum", values);
         break;
     }
+    case SR_PARAM_BOOL: json_object_set_new(s, "type", json_string("boolean")); break;
     case SR_PARAM_STRING:
         json_object_set_new(s, "type", json_string("string"));
         json_object_set_new(s, "maxLength", srv_json_number(p->max));
@@ -106,11 +107,13 @@ static json_t *scene_schema(const sr_scene *defaults)
     return root;
 }
 
-static json_t *query_parameters(const sr_scene *defaults)
+static json_t *query_parameters(const sr_scene *defaults, int film)
 {
     json_t *list = json_array();
     for (size_t i = 0; i < sr_param_count(); i++) {
         const sr_param *p = sr_param_at(i);
+        if (!film && sr_param_is_film(p))
+            continue; /* a still takes none */
         json_t *schema = param_schema(p, defaults, 1);
         json_t *desc = json_incref(json_object_get(schema, "description"));
         json_object_del(schema, "description");
@@ -246,7 +249,7 @@ static json_t *operation(const srv_app *app, const srv_route *rt, const sr_scene
                                                 "required", 1, "schema", "type", "string", "pattern",
                                                 SR_SKY_NAME_PATTERN));
     if (rt->scene_query) {
-        json_t *query = query_parameters(defaults);
+        json_t *query = query_parameters(defaults, rt->scene_query == SCENE_QUERY_FILM);
         json_array_extend(params, query);
         json_decref(query);
     }

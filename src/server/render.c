@@ -86,6 +86,39 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, sr
                           which == BUDGET_RENDER ? "; use fewer pixels or samples, or POST /v1/jobs" : NULL, pb);
 }
 
+int srv_check_film_limits(const srv_app *app, const sr_scene *film, srv_budget which, srv_problem *pb)
+{
+    const srv_config *c = &app->cfg;
+    int w, h;
+    sr_scene_window(film, NULL, NULL, &w, &h);
+    if ((long long)w * h > c->max_pixels) /* each frame is a render */
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "camera.width", "max-pixels", (double)c->max_pixels,
+                             "camera.width x camera.height = %d x %d; this server renders at most %ld pixels a frame "
+                             "(--max-pixels)",
+                             w, h, c->max_pixels);
+    if (film->camera.samples > c->max_samples)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "camera.samples", "max-samples", (double)c->max_samples,
+                             "camera.samples = %d; this server allows at most %ld (--max-samples)",
+                             film->camera.samples, c->max_samples);
+    if (film->integrator.max_steps > c->max_steps)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)c->max_steps,
+                             "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
+                             film->integrator.max_steps, c->max_steps);
+    const double frame_pixels = (double)film->animation.frames * w * h;
+    if (which == BUDGET_RENDER && frame_pixels > (double)c->film_frame_pixels)
+        return problem_limit(pb, PB_LIMIT_EXCEEDED, "animation.frames", "film-frame-pixels",
+                             (double)c->film_frame_pixels,
+                             "animation.frames x camera.width x camera.height = %d x %d x %d = %.0f; this server "
+                             "answers films of at most %ld at once (--film-frame-pixels): use fewer frames or "
+                             "pixels, or POST /v1/jobs with the film (an <img> cannot follow a job)",
+                             film->animation.frames, w, h, frame_pixels, c->film_frame_pixels);
+    sr_estimate e;
+    sr_estimate_film(film, &e);
+    return srv_check_cost(app, e.cost, app->threads, which, "animation.frames",
+                          which == BUDGET_RENDER ? "; use fewer frames or pixels, or POST /v1/jobs with the film" : NULL,
+                          pb);
+}
+
 /* The calibration workload: rays across the default scene's image, traced
  * directly with the default integrator (what a ray-step of the cost model
  * is), the fastest of a few passes (the least disturbed by other work). */
@@ -127,9 +160,10 @@ static int by_path(const void *a, const void *b)
     return strcmp((*(const sr_param *const *)a)->path, (*(const sr_param *const *)b)->path);
 }
 
-/* /v1/render.png?k=v&... : the parameters whose text differs from the
- * default's, sorted by path, percent-encoded. */
-static char *canonical_url(const sr_scene *s)
+/* base?k=v&... (base /v1/render.png, or /v1/animation.webp for a film):
+ * the parameters whose text differs from the default's, sorted by path,
+ * percent-encoded. */
+static char *canonical_url(const sr_scene *s, const char *base)
 {
     size_t n = sr_param_count();
     const sr_param **rows = malloc(n * sizeof *rows);
@@ -143,7 +177,7 @@ static char *canonical_url(const sr_scene *s)
     for (size_t i = 0; i < n; i++)
         rows[i] = sr_param_at(i);
     qsort(rows, n, sizeof *rows, by_path);
-    len = (size_t)snprintf(url, cap, "/v1/render.png");
+    len = (size_t)snprintf(url, cap, "%s", base);
     int first = 1, ok = 1;
     for (size_t i = 0; ok && i < n; i++) {
         char value[512];
@@ -181,7 +215,8 @@ static int make_key(srv_render_req *rq)
         free(json);
         return -1;
     }
-    snprintf(key, need, "symray %s\n%s\nsky %016llx", SYMRAY_VERSION, json, (unsigned long long)rq->sky_hash);
+    snprintf(key, need, "symray %s%s\n%s\nsky %016llx", SYMRAY_VERSION, rq->film ? " film" : "", json,
+             (unsigned long long)rq->sky_hash);
     free(json);
     free(rq->key);
     rq->key = key;
@@ -198,11 +233,16 @@ static int out_of_memory(srv_problem *pb)
 
 int render_req_finish(srv_app *app, srv_render_req *rq, srv_budget which, srv_problem *pb)
 {
-    if (srv_check_limits(app, &rq->scene, which, pb) != 0)
+    sr_error err = {0};
+    sr_status st = rq->film ? sr_film_validate(&rq->scene, &err) : sr_scene_check_still(&rq->scene, &err);
+    if (st != SR_OK)
+        return problem_from_sr(pb, st, &err);
+    if ((rq->film ? srv_check_film_limits(app, &rq->scene, which, pb) : srv_check_limits(app, &rq->scene, which, pb)) != 0)
         return -1;
     if (skies_scene_hash(app->skies, &rq->scene, &rq->sky_hash, pb) != 0)
         return -1;
-    if (make_key(rq) != 0 || !(rq->canonical_url = canonical_url(&rq->scene)))
+    if (make_key(rq) != 0 ||
+        !(rq->canonical_url = canonical_url(&rq->scene, rq->film ? "/v1/animation.webp" : "/v1/render.png")))
         return out_of_memory(pb);
     return 0;
 }
@@ -244,6 +284,7 @@ int render_req_from_json(srv_app *app, const char *body, size_t len, srv_budget 
     memset(rq, 0, sizeof *rq);
     if (srv_scene_from_json(body, len, &rq->scene, pb) != 0)
         return -1;
+    rq->film = which == BUDGET_JOB && !sr_scene_is_still(&rq->scene); /* a job may be a film; a render not */
     return render_req_finish(app, rq, which, pb);
 }
 
@@ -255,11 +296,20 @@ int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_r
     return render_req_finish(app, rq, BUDGET_RENDER, pb);
 }
 
+int film_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb)
+{
+    memset(rq, 0, sizeof *rq);
+    rq->film = 1;
+    if (srv_scene_from_query(kv, n, &rq->scene, pb) != 0)
+        return -1;
+    return render_req_finish(app, rq, BUDGET_RENDER, pb);
+}
+
 /* Whether a request of this cost budget would be admitted: {"admitted", "limit"}. */
-static json_t *admission_json(const srv_app *app, const sr_scene *s, srv_budget which)
+static json_t *admission_json(const srv_app *app, const sr_scene *s, int film, srv_budget which)
 {
     srv_problem pb;
-    if (srv_check_limits(app, s, which, &pb) == 0)
+    if ((film ? srv_check_film_limits(app, s, which, &pb) : srv_check_limits(app, s, which, &pb)) == 0)
         return json_pack("{s:b, s:n}", "admitted", 1, "limit");
     return json_pack("{s:b, s:{s:s, s:o, s:s}}", "admitted", 0, "limit", "name", pb.limit ? pb.limit : "", "value",
                      srv_json_number(pb.limit_value), "field", pb.field);
@@ -271,9 +321,20 @@ json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb)
     if (skies_scene_hash(app->skies, s, &sky_hash, pb) != 0) /* a render would refuse it as well */
         return NULL;
     sr_estimate e;
-    sr_estimate_scene(s, &e);
-    json_t *render = admission_json(app, s, BUDGET_RENDER);
-    json_t *job = admission_json(app, s, BUDGET_JOB);
+    const int film = !sr_scene_is_still(s);
+    if (film) {
+        sr_error err = {0};
+        sr_status st = sr_film_validate(s, &err);
+        if (st != SR_OK) {
+            problem_from_sr(pb, st, &err);
+            return NULL;
+        }
+        sr_estimate_film(s, &e);
+    } else {
+        sr_estimate_scene(s, &e);
+    }
+    json_t *render = admission_json(app, s, film, BUDGET_RENDER);
+    json_t *job = admission_json(app, s, film, BUDGET_JOB);
     json_t *o = json_pack("{s:s, s:o, s:o, s:o, s:o, s:o, s:f, s:O, s:O, s:o}", "mode", sr_mode_name(e.mode), "rays",
                           srv_json_number(e.rays), "steps_per_ray", srv_json_number(e.steps_per_ray), "ray_steps",
                           srv_json_number(e.ray_steps), "table_steps", srv_json_number(e.table_steps), "cost",
@@ -361,7 +422,8 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
     sr_bytes png = {0};
     sr_error err = {0};
     double started = srv_now();
-    sr_status st = sr_render_png(&rq->scene, sky_ref_sky(sky), &ctl, &png, &stats, &err);
+    sr_status st = rq->film ? sr_render_film(&rq->scene, sky_ref_sky(sky), &ctl, NULL, NULL, &png, &stats, &err)
+                            : sr_render_png(&rq->scene, sky_ref_sky(sky), &ctl, &png, &stats, &err);
     double seconds = srv_now() - started;
     sky_ref_release(sky);
     if (st != SR_OK) {
@@ -372,6 +434,59 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
 }
 
 /* ------------------------------------------------------- jobs, in pieces */
+
+typedef struct {
+    srv_app *app;
+    srv_ticket *t;
+    srv_problem *pb;
+    int failed;
+} film_pieces;
+
+/* Between a film job's frames: give the slot back and wait for it behind
+ * every waiting render and trace (each frame is a piece). */
+static int yield_between_frames(void *ctx, int k, const sr_scene *frame, const uint8_t *rgb, int w, int h)
+{
+    (void)k, (void)frame, (void)rgb, (void)w, (void)h;
+    film_pieces *fp = ctx;
+    admit_release_slot(fp->app->admit, fp->t);
+    if (admit_slot(fp->app->admit, fp->t, ADMIT_PIECE, fp->pb) != 0) {
+        fp->failed = 1;
+        return 1;
+    }
+    return 0;
+}
+
+int render_run_film_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
+                           void *progress_ctx, srv_png **out, srv_problem *pb)
+{
+    *out = NULL;
+    srv_sky_ref *sky = NULL;
+    if (acquire_sky(app, rq, &sky, pb) != 0)
+        return -1;
+    if (admit_slot(app->admit, t, ADMIT_PIECE, pb) != 0) {
+        sky_ref_release(sky);
+        return t->cancel ? cancelled(app, t, pb) : -1;
+    }
+    film_pieces fp = {app, t, pb, 0};
+    sr_render_control ctl = {.progress = progress, .ctx = progress_ctx, .cancel = &t->cancel,
+                             .threads = app->threads, .tables = app->tables};
+    sr_render_stats stats = {0};
+    sr_bytes webp = {0};
+    sr_error err = {0};
+    double started = srv_now();
+    sr_status st = sr_render_film(&rq->scene, sky_ref_sky(sky), &ctl, yield_between_frames, &fp, &webp, &stats, &err);
+    double seconds = srv_now() - started;
+    if (!fp.failed)
+        admit_release_slot(app->admit, t);
+    sky_ref_release(sky);
+    if (st != SR_OK) {
+        free(webp.data);
+        if (fp.failed)
+            return t->cancel ? cancelled(app, t, pb) : -1;
+        return st == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, st, &err);
+    }
+    return publish(app, rq, t, &webp, seconds, &stats, out, pb);
+}
 
 /* A job's piece aims at about this long, so a render that arrives waits at
  * most about this for the slot a job holds. */
@@ -387,28 +502,6 @@ static int progress_of_piece(void *ctx, double fraction)
 {
     piece_progress *p = ctx;
     return p->progress ? p->progress(p->ctx, p->done + p->share * fraction) : 0;
-}
-
-static void add_stats(sr_render_stats *sum, const sr_render_stats *s)
-{
-    sum->rays += s->rays;
-    sum->steps += s->steps;
-    sum->escaped += s->escaped;
-    sum->captured += s->captured;
-    sum->failed += s->failed;
-    sum->undecided += s->undecided;
-    sum->max_steps += s->max_steps;
-    sum->samples += s->samples;
-    sum->orders |= s->orders;
-    sum->reasons |= s->reasons;
-    sum->mode = s->mode;
-    sum->mode_reason = s->mode_reason;
-    if (s->table_nodes) { /* the first piece built or found the table */
-        sum->table_error = s->table_error;
-        sum->disk_error = s->disk_error;
-        sum->table_nodes = s->table_nodes;
-        sum->table_cached |= s->table_cached;
-    }
 }
 
 int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
@@ -459,7 +552,7 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
         if (s != SR_OK)
             rc = s == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, s, &err);
         else
-            add_stats(&sum, &st);
+            sr_render_stats_add(&sum, &st);
     }
     sky_ref_release(sky);
     sr_bytes png = {0};

@@ -24,6 +24,7 @@ typedef struct {
     uint64_t key_hash;
     char etag[32];       /* "\"sr-<16 hex>\"" */
     char *canonical_url; /* /v1/render.png?<sorted non-default params> (malloc'd) */
+    int film;            /* 1: an animated WebP of scene's film (/v1/animation.webp), 0: a still PNG */
 } srv_render_req;
 
 /* Defaults + JSON body (or query parameters, each in order through
@@ -39,7 +40,12 @@ typedef enum { BUDGET_RENDER, BUDGET_JOB } srv_budget;
 int render_req_from_json(srv_app *app, const char *body, size_t len, srv_budget which, srv_render_req *rq,
                          srv_problem *pb);
 int render_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb);
-/* Checks the daemon's limits, looks up the sky hash, computes key, ETag and canonical URL. */
+/* The same for a film (GET /v1/animation.webp): the film's rules
+ * (sr_film_validate), --film-frame-pixels, and its cost and time as one
+ * render's (sr_estimate_film against --max-cost and --deadline). */
+int film_req_from_query(srv_app *app, const srv_kv *kv, size_t n, srv_render_req *rq, srv_problem *pb);
+/* Checks the daemon's limits, looks up the sky hash, computes key, ETag and
+ * canonical URL; a still (rq->film 0) takes no animation field. */
 int render_req_finish(srv_app *app, srv_render_req *rq, srv_budget which, srv_problem *pb);
 void render_req_free(srv_render_req *rq);
 
@@ -48,6 +54,10 @@ void render_req_free(srv_render_req *rq);
  * at the calibrated seconds per step on the server's threads per render:
  * a render that cannot finish before its deadline is refused up front). */
 int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, srv_problem *pb);
+/* The same for a film: each frame's pixels, samples and steps, then (a film
+ * answered at once) --film-frame-pixels over the whole, and
+ * sr_estimate_film against the budget's cost and time. */
+int srv_check_film_limits(const srv_app *app, const sr_scene *film, srv_budget which, srv_problem *pb);
 /* The cost and time part alone, for work that is not one scene (a trace's
  * methods): field names the member to blame. */
 int srv_check_cost(const srv_app *app, double cost, int threads, srv_budget which, const char *field,
@@ -67,11 +77,16 @@ double srv_estimated_seconds(const srv_app *app, double cost, int threads);
  * sky does not exist (a render would refuse it too) or memory runs out. */
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);
 
-/* Renders rq with the slot t holds; progress may be NULL. On success *out
+/* Renders rq (a still's PNG, or rq->film's WebP) with the slot t holds; progress may be NULL. On success *out
  * is a referenced PNG, also put in the cache. On cancellation the problem
  * says why (504 deadline, 503 shutdown, status 0 client gone, 409 user). */
 int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                void *progress_ctx, srv_png **out, srv_problem *pb);
+
+/* A film job: each frame a piece (the slot given back and taken again
+ * between frames), the WebP cached and into *out. */
+int render_run_film_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
+                           void *progress_ctx, srv_png **out, srv_problem *pb);
 
 /* The same for a job: in row bands of about 0.2 s each, each band taking a
  * slot as a job piece (behind every waiting render and trace, round robin

@@ -37,8 +37,13 @@ static const srv_route routes[] = {
      .summary = "Engine and library versions"},
     {.method = "GET", .pattern = "/v1/integrators", .handler = h_integrators, .produces = JSON, .success = 200,
      .summary = "The integrator registry: name, order, flags, frames"},
-    {.method = "GET", .pattern = "/v1/render.png", .handler = h_render_get, .scene_query = 1, .produces = "image/png",
+    {.method = "GET", .pattern = "/v1/render.png", .handler = h_render_get, .scene_query = SCENE_QUERY_STILL, .produces = "image/png",
      .success = 200, .summary = "Render the scene given as query parameters (dotted paths; defaults for the rest)",
+     .more = {NOT_MODIFIED, DEADLINE}},
+    {.method = "GET", .pattern = "/v1/animation.webp", .handler = h_animation_get, .scene_query = SCENE_QUERY_FILM,
+     .produces = "image/webp", .success = 200,
+     .summary = "Render the film given as query parameters (the scene's dotted paths and animation.*) as an "
+                "animated WebP that an <img> plays; over --film-frame-pixels or the cost limits: 422",
      .more = {NOT_MODIFIED, DEADLINE}},
     {.method = "POST", .pattern = "/v1/render", .handler = h_render_post, .body = BODY_JSON, .body_schema = "Scene",
      .produces = "image/png", .success = 200, .summary = "Render the scene in the JSON body",
@@ -48,7 +53,7 @@ static const srv_route routes[] = {
     {.method = "POST", .pattern = "/v1/estimate", .handler = h_estimate_post, .body = BODY_JSON, .body_schema = "Scene", .produces = JSON,
      .success = 200, .summary = "What rendering the scene in the body would cost, and whether a render or a job "
                                 "of it would be admitted (nothing is rendered)"},
-    {.method = "GET", .pattern = "/v1/estimate", .handler = h_estimate_get, .scene_query = 1, .produces = JSON, .success = 200,
+    {.method = "GET", .pattern = "/v1/estimate", .handler = h_estimate_get, .scene_query = SCENE_QUERY_FILM, .produces = JSON, .success = 200,
      .summary = "The same for the scene given as query parameters (as /v1/render.png)"},
     {.method = "POST", .pattern = "/v1/jobs", .handler = h_job_post, .body = BODY_JSON, .body_schema = "Scene", .produces = JSON,
      .success = 202, .summary = "Start a long render as a job; 202 with its URL in Location"},
@@ -58,6 +63,12 @@ static const srv_route routes[] = {
      .summary = "Cancel a job (freeing its slot) and forget it"},
     {.method = "GET", .pattern = "/v1/jobs/{id}/image.png", .handler = h_job_image, .produces = "image/png",
      .success = 200, .summary = "A finished job's image (409 until it is done)", .more = {NOT_MODIFIED}},
+    {.method = "GET", .pattern = "/v1/jobs/{id}/image.webp", .handler = h_job_image, .produces = "image/webp",
+     .success = 200, .summary = "A finished film job's animated WebP (409 until it is done)", .more = {NOT_MODIFIED}},
+    {.method = "GET", .pattern = "/v1/jobs/{id}/frames/{k}.png", .handler = h_job_frame, .produces = "image/png",
+     .success = 200, .summary = "Frame k (0 .. animation.frames - 1) of a film job as a PNG: the still render of "
+                                "the frame's scene (in its symray:scene chunk), rendered when asked",
+     .more = {NOT_MODIFIED, DEADLINE}},
     {.method = "GET", .pattern = "/v1/skies", .handler = h_skies, .produces = JSON, .success = 200,
      .summary = "Built-in sky kinds and stored sky images"},
     {.method = "GET", .pattern = "/v1/skies/{name}", .handler = h_sky_get, .produces = "image/png",
@@ -114,20 +125,30 @@ static int is_static_path(const char *path)
     return path[0] == '/' && strncmp(path, "/v1/", 4) != 0 && strcmp(path, "/v1") != 0;
 }
 
-/* Does path match pattern? A "{name}" takes one non-empty segment into param. */
+/* Does path match pattern? A "{name}" takes a non-empty part of one
+ * segment, up to the pattern's next character ("{k}.png" takes "3" of
+ * "3.png"), into param; a second one is appended after a '/' (which no
+ * segment holds): "/v1/jobs/{id}/frames/{k}.png" gives "ID/K". */
 static int match(const char *pattern, const char *path, char *param, size_t cap)
 {
     if (strcmp(pattern, STATIC_PATTERN) == 0)
         return 0; /* the fallback, tried last */
     const char *p = pattern, *u = path;
+    size_t used = 0;
     while (*p && *u) {
         if (*p == '{') {
             const char *close = strchr(p, '}');
-            size_t n = strcspn(u, "/");
-            if (!close || n == 0 || n >= cap)
+            if (!close)
                 return 0;
-            memcpy(param, u, n);
-            param[n] = '\0';
+            char stop[3] = {'/', close[1], '\0'};
+            size_t n = strcspn(u, stop), sep = used > 0;
+            if (n == 0 || used + sep + n >= cap)
+                return 0;
+            if (sep)
+                param[used++] = '/';
+            memcpy(param + used, u, n);
+            used += n;
+            param[used] = '\0';
             p = close + 1;
             u += n;
             continue;

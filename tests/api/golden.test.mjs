@@ -34,7 +34,8 @@ before(async () => {
   d = await startDaemon(['--max-pixels', '300000', '--max-samples', '3', '--max-steps', '1000000', '--max-cost', '5e7',
     '--max-trace-states', '100']);
   const doc = await (await fetch(d.url + '/openapi.json')).json();
-  paramsByPath = new Map(doc.paths['/v1/render.png'].get.parameters.map(p => [p.name, p.schema]));
+  // every scene field a request can carry: a film's (GET /v1/animation.webp) include a still's
+  paramsByPath = new Map(doc.paths['/v1/animation.webp'].get.parameters.map(p => [p.name, p.schema]));
 });
 after(async () => { assert.equal((await d.stop()).code, 0); });
 

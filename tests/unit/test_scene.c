@@ -676,7 +676,8 @@ TEST(canonical_json_is_compact_sorted_and_complete)
     CHECK(strcmp(json_string_value(json_object_get(json_object_get(doc, "integrator"), "method")),
                  "yoshida6-grouped") == 0);
     json_decref(doc);
-    CHECK(strncmp(text, "{\"camera\":{\"exposure\":0.0,\"forward\":null,\"fov\":60.0,", 52) == 0);
+    CHECK(strncmp(text, "{\"animation\":{\"fps\":30,\"frames\":120,\"from_rung\":3,\"lossless\":false,", 64) == 0);
+    CHECK(strstr(text, ",\"camera\":{\"exposure\":0.0,\"forward\":null,\"fov\":60.0,") != NULL);
     free(text);
 }
 
@@ -684,7 +685,7 @@ TEST(canonical_json_is_compact_sorted_and_complete)
 
 TEST(every_row_has_a_path_help_and_a_sane_range)
 {
-    CHECK(sr_param_count() == 35);
+    CHECK(sr_param_count() == 43);
     for (size_t i = 0; i < sr_param_count(); i++) {
         const sr_param *p = sr_param_at(i);
         CHECK(p && p->path && p->path[0] && p->help && strlen(p->help) > 10 && p->unit);
@@ -703,6 +704,7 @@ TEST(every_row_has_a_path_help_and_a_sane_range)
                 CHECK(sr_param_choice_at(p, c) && sr_param_choice_at(p, c)[0]);
             break;
         case SR_PARAM_STRING: CHECK(p->min == 0 && p->max >= 1 && p->max < 64); break;
+        case SR_PARAM_BOOL: break;
         }
     }
     CHECK(sr_param_at(sr_param_count()) == NULL);

@@ -288,6 +288,15 @@ typedef enum {
     SR_OPACITY_TRANSPARENT = 1  /* optically thin: every crossing inside adds its light, the ray goes on */
 } sr_disk_opacity;
 
+/* A film's path (animation.path): how frame k's scene follows from the
+ * film's (src/core/film.c). */
+typedef enum {
+    SR_FILM_ORBIT = 0,  /* once round the eye's circular orbit, equal steps of orbital angle */
+    SR_FILM_INFALL = 1, /* radial free fall from observer.r to animation.to_r, equal steps of proper time */
+    SR_FILM_ZOOM = 2,   /* the ladder's zoom toward the shadow's edge, rung from_rung for rungs rungs */
+    SR_FILM_TURN = 3    /* the camera's yaw once round */
+} sr_film_path;
+
 /* How a render finds each pixel's sky point. */
 typedef enum {
     SR_MODE_TABLE = 0, /* one deflection table per observer, then a lookup and a rotation per pixel */
@@ -362,6 +371,18 @@ typedef struct {
     struct {
         int x, y, width, height;
     } crop;
+    /* A film (GET /v1/animation.webp, symray animate): the scene is its
+     * first frame's, and these say how the rest follow. Still renders take
+     * the defaults only (sr_scene_is_still). */
+    struct {
+        sr_film_path path;
+        int frames, fps;
+        double to_r; /* infall's end; not given, 1.1 rg and follows rg */
+        int to_r_given;
+        int from_rung, rungs; /* zoom */
+        int quality;          /* lossy WebP quality, 0-100 */
+        int lossless;         /* 0 or 1 */
+    } animation;
 } sr_scene;
 
 void sr_scene_defaults(sr_scene *s);
@@ -380,6 +401,13 @@ double sr_default_disk_outer(double rg);
 #define SR_EXPOSURE_MAX 20.0
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
+/* animation.to_r when not given: 1.1 rg. */
+#define SR_FILM_TO_R_RG 1.1
+double sr_default_film_to_r(double rg);
+/* The parameter table's bounds for a film. */
+#define SR_FILM_MAX_FRAMES 600
+#define SR_FILM_MAX_FPS 60
+#define SR_FILM_MIN_RUNG 3
 /* 1 if name may be sky.image, the name of a stored sky:
  * ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ with no "..", so it names a file in one
  * directory and nothing outside it. SR_SKY_NAME_PATTERN is the same rule as
@@ -417,6 +445,9 @@ typedef struct {
  * integrated). */
 double sr_estimate_ray_steps(const sr_scene *s);
 void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
+/* A film's: its frames' rays and tables (one table for every path but
+ * infall, which needs one a frame) and the encoding of its pixels. */
+void sr_estimate_film(const sr_scene *film, sr_estimate *out);
 
 /* ------------------------------------------------------------- colour
  * Light with a spectrum (src/core/colour.c; docs/physics.md, "Light and
@@ -560,6 +591,10 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8,
  * into rgb8, which holds the window sr_scene_window gives: what sr_render
  * draws at its end unless skip_legend. orders and reasons: the union of the
  * pieces' sr_render_stats. */
+/* Adds render s's counts into sum (pieces of one image, frames of one
+ * film): rays, steps and fates summed, orders and reasons joined, the mode
+ * and the table's figures from the last piece that had a table. */
+void sr_render_stats_add(sr_render_stats *sum, const sr_render_stats *s);
 void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, uint8_t *rgb8);
 
 /* The colour output "order" gives order k (sRGB bytes); k >= SR_ORDER_COLOURS
@@ -721,5 +756,26 @@ typedef struct {
  * border. Requires rg > 0 and 0 <= k <= SR_LADDER_MAX_RUNG. */
 #define SR_LADDER_MAX_RUNG 9
 sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_rung *rung, sr_error *err);
+/* The same framing at a fractional rung x in [0, SR_LADDER_MAX_RUNG] (a
+ * zoom film's frames lie between rungs). */
+sr_status sr_ladder_scene_at(const sr_scene *base, double x, sr_scene *out, sr_ladder_rung *rung, sr_error *err);
+/* A zoom from rung `from` to rung `to` at fraction f in [0, 1]: framed as
+ * the ladder, on aim points a geometric step apart from the one whose exact
+ * swept angle is (from + 1/2) pi to the one at (to + 1/2) pi, so a zoom of
+ * two rungs ends on the same sky it began with, one turn deeper. */
+sr_status sr_zoom_scene(const sr_scene *base, double from, double to, double f, sr_scene *out, sr_error *err);
+
+/* ------------------------------------------------------------ films
+ * A film is a scene whose animation fields say how its frames follow
+ * (src/core/film.c); each frame is a still scene, rendered as any other. */
+
+/* 1 if s asks for a still: its animation fields are the defaults. */
+int sr_scene_is_still(const sr_scene *s);
+/* The rules a film adds to sr_scene_validate's (from_rung + rungs within
+ * the ladder, rungs even so the zoom loops, to_r between rg and observer.r,
+ * ...), each a 422 naming its animation field. */
+sr_status sr_film_validate(const sr_scene *film, sr_error *err);
+/* Frame k (0 <= k < animation.frames) of film as a still scene. */
+sr_status sr_film_frame(const sr_scene *film, int k, sr_scene *frame, sr_error *err);
 
 #endif

@@ -19,6 +19,7 @@ typedef enum {
     SR_PARAM_NUMBER,  /* double */
     SR_PARAM_INT,     /* int or long, see is_long */
     SR_PARAM_ENUM,    /* one of choices[] */
+    SR_PARAM_BOOL,    /* true or false (an int, 0 or 1) */
     SR_PARAM_VEC3,    /* double[3] */
     SR_PARAM_STRING   /* char[] */
 } sr_param_type;
@@ -40,6 +41,8 @@ typedef struct {
 size_t sr_param_count(void);
 const sr_param *sr_param_at(size_t i);
 const sr_param *sr_param_find(const char *path);
+/* 1 if p is a film's field (animation.*): stills take their defaults only. */
+int sr_param_is_film(const sr_param *p);
 
 /* The choices of an ENUM row (0 for other rows; the integrator registry's
  * names for integrator.method); NULL past the end. */
@@ -101,6 +104,19 @@ typedef struct {
  * "symray:scene" = scene_json. Deterministic bytes for the same input. */
 sr_status sr_png_encode_rgb8(const uint8_t *rgb, int width, int height,
                              const char *scene_json, sr_bytes *out, sr_error *err);
+
+/* ------------------------------------------------------------------- WebP */
+
+/* An animated WebP written frame by frame (src/io/webp_io.c): frames of
+ * width x height 8-bit RGB, shown at fps, lossy at quality (0-100) or
+ * lossless, looping forever. finish hands over the file's bytes and frees
+ * the film; abort frees it without them. */
+typedef struct sr_webp_film sr_webp_film;
+sr_status sr_webp_film_begin(int width, int height, int fps, int quality, int lossless, sr_webp_film **film,
+                             sr_error *err);
+sr_status sr_webp_film_add(sr_webp_film *film, const uint8_t *rgb, sr_error *err);
+sr_status sr_webp_film_finish(sr_webp_film *film, sr_bytes *out, sr_error *err);
+void sr_webp_film_abort(sr_webp_film *film);
 
 /* Decodes an 8- or 16-bit PNG (any colour type) into RGB floats in [0,1]
  * (the file's own encoding, no gamma change) (malloc'd into *rgb, rows top first). Refuses images wider or
@@ -173,9 +189,24 @@ char *sr_integrators_to_json(void);
 sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky **sky,
                             sr_error *err);
 
-/* Scene -> PNG bytes (canonical scene JSON in the PNG's tEXt). */
+/* SR_OK if the scene is a still (its animation fields the defaults), else a
+ * 422 rule naming the first animation field given. */
+sr_status sr_scene_check_still(const sr_scene *scene, sr_error *err);
+
+/* Scene -> PNG bytes (canonical scene JSON in the PNG's tEXt); a still only. */
 sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_render_control *ctl,
                         sr_bytes *png, sr_render_stats *stats, sr_error *err);
+
+/* A film, frame by frame (sr_film_frame), into an animated WebP: each frame
+ * rendered as a still (one table serves every frame from the same eye when
+ * ctl->tables is set or, if it is NULL, a cache kept for the film), handed
+ * to frame (if not NULL; nonzero return: stop with SR_ERR_CANCELLED) with
+ * its still scene and pixels, then encoded. ctl->progress sees the whole
+ * film's fraction. stats: the frames' sums (rays, steps, fates). */
+typedef int (*sr_film_frame_fn)(void *ctx, int k, const sr_scene *frame, const uint8_t *rgb, int width, int height);
+sr_status sr_render_film(const sr_scene *film, const sr_sky *sky, const sr_render_control *ctl,
+                         sr_film_frame_fn frame, void *frame_ctx, sr_bytes *webp, sr_render_stats *stats,
+                         sr_error *err);
 
 /* Answers the centre of pixel (i, j) of the scene's camera the way the
  * scene's mode does (sr_scene_effective_mode): mode table looks it up in the
