@@ -1,4 +1,5 @@
-/* camera.c — the static observer's pinhole camera (the issue's convention).
+/* camera.c — the eye's pinhole camera (the issue's convention), in the
+ * eye's own frame (a moving eye's: observer.c maps its directions).
  * Hole at the origin; P = r (sin th cos ph, sin th sin ph, cos th);
  * f = normalize(forward), right = normalize(f x up), u = right x f,
  * t = tan(fov/2); pixel centre (i + 0.5, j + 0.5) looks along
@@ -54,6 +55,8 @@ sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err)
     cam->tan_half_fov = tan(0.5 * s->camera.fov * DEG);
     cam->width = s->camera.width;
     cam->height = s->camera.height;
+    cam->moving = s->observer.motion != SR_MOTION_STATIC;
+    sr_observer_velocity(s, cam->velocity);
     return SR_OK;
 }
 

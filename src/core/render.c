@@ -176,7 +176,22 @@ typedef struct {
     const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
     int disk;                   /* the scene has a disk */
     disk_shading shading;
+    /* A moving eye (cam.moving): mode table maps each sample's direction to
+     * the static frame by sr_aberrate, traced samples start from the eye's
+     * own frame (observer.c), so the two modes check each other. */
+    sr_observer_frame frame;
 } render_ctx;
+
+/* The static-frame direction d of the sample the eye sees along d_cam, as
+ * a traced ray starts it (from the eye's tetrad); returns D. */
+static double traced_direction(const render_ctx *c, const double d_cam[3], double d[3])
+{
+    if (!c->cam.moving) {
+        memcpy(d, d_cam, 3 * sizeof *d);
+        return 1.0;
+    }
+    return sr_observer_frame_direction(&c->frame, d_cam, d);
+}
 
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
  * can take tens of ms, a row of them tens of seconds past a deadline. */
@@ -295,6 +310,8 @@ static uint8_t to_byte(double v)
 static int frame_leaves_shadow(const render_ctx *c)
 {
     const sr_camera *cam = &c->cam;
+    if (cam->moving) /* aberration moves the shadow's edge in the eye's frame */
+        return 1;
     double hole_cos = -(cam->forward[0] * c->e1[0] + cam->forward[1] * c->e1[1] + cam->forward[2] * c->e1[2]);
     double to_hole = acos(hole_cos > 1 ? 1 : hole_cos < -1 ? -1 : hole_cos);
     double aspect = (double)cam->height / cam->width;
@@ -534,7 +551,9 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
         double acc[3] = {0, 0, 0};
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 float rgb[3];
@@ -592,7 +611,9 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
         sr_ray_reason worst_reason = SR_REASON_NONE;
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 count(c, t, res.status, res.swept);
@@ -696,7 +717,13 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
         for (int k = 0; k < m; k++) {
-            sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
+            if (c->cam.moving) { /* the table's way: aberration per sample */
+                double d_cam[3];
+                sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d_cam);
+                sr_aberrate(c->cam.velocity, d_cam, d[k]);
+            } else {
+                sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
+            }
             next_sample(n, &gi, &ga, &gb);
         }
         if (c->table && c->disk) {
@@ -755,6 +782,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     for (int k = 0; k < 3; k++)
         c.e1[k] = c.cam.position[k] / scene->observer.r;
     c.disk = scene->disk.kind != SR_DISK_NONE;
+    if (c.cam.moving)
+        sr_observer_frame_from_scene(scene, &c.frame);
     if (c.disk)
         sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;

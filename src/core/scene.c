@@ -30,6 +30,9 @@ void sr_scene_defaults(sr_scene *s)
     s->sky.kind = SR_SKY_STARS;
     s->sky.radius = INFINITY;
     s->sky.image[0] = '\0';
+    s->sky.temperature = SR_SKY_T_DEFAULT;
+    s->observer.motion = SR_MOTION_STATIC;
+    s->observer.velocity_set = 0;
     s->disk.kind = SR_DISK_NONE;
     s->disk.emission = SR_EMISSION_PAGE_THORNE;
     s->disk.temperature = 9000.0;
@@ -90,6 +93,43 @@ static sr_status validate_disk(const sr_scene *s, sr_error *err)
                             "an eye in the disk's plane must be outside the annulus [disk.inner, disk.outer]",
                             " (got observer.r = %.15g in [%.15g, %.15g])", s->observer.r, s->disk.inner,
                             s->disk.outer);
+    return SR_OK;
+}
+
+/* The moving eye's rules: an orbit needs a circular light-slower orbit
+ * (outside the photon sphere) and a direction to move in (not on the
+ * axis); a velocity is given exactly when motion is velocity, and is
+ * slower than light. */
+static sr_status validate_motion(const sr_scene *s, sr_error *err)
+{
+    const sr_motion m = s->observer.motion;
+    if (!(m >= SR_MOTION_STATIC && m <= SR_MOTION_VELOCITY))
+        return sr_fail(err, SR_ERR_TYPE, "observer.motion", "observer.motion must be static, orbit, infall or velocity");
+    if (m == SR_MOTION_ORBIT) {
+        char rule[160];
+        snprintf(rule, sizeof rule, "observer.motion orbit needs observer.r greater than 1.5 rg = %.15g (no "
+                                    "circular orbit at or inside the photon sphere)", SR_PHOTON_SPHERE * s->rg);
+        if (!(s->observer.r > SR_PHOTON_SPHERE * s->rg))
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion", rule, " (got observer.r = %.15g)", s->observer.r);
+        if (s->observer.theta == 0.0 || s->observer.theta == 180.0)
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
+                                "observer.motion orbit moves along z x r-hat, which vanishes at a pole: "
+                                "observer.theta must not be 0 or 180", " (got %.15g)", s->observer.theta);
+    }
+    if (m == SR_MOTION_VELOCITY && !s->observer.velocity_set)
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                            "observer.motion velocity needs observer.velocity [vx, vy, vz]", "%s", "");
+    if (m != SR_MOTION_VELOCITY && s->observer.velocity_set)
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                            "observer.velocity is only for observer.motion velocity", " (got motion %s)",
+                            sr_motion_name(m));
+    if (m == SR_MOTION_VELOCITY) {
+        const double *v = s->observer.velocity;
+        const double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (!(speed < 1.0))
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                                "observer.velocity must be slower than light: |v| < 1", " (got |v| = %.15g)", speed);
+    }
     return SR_OK;
 }
 
@@ -229,6 +269,12 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
     sr_status dst = validate_disk(s, err);
     if (dst != SR_OK)
         return dst;
+    if ((dst = validate_motion(s, err)) != SR_OK)
+        return dst;
+    if (s->sky.kind == SR_SKY_UNIFORM && !(s->sky.temperature >= SR_SKY_T_MIN && s->sky.temperature <= SR_SKY_T_MAX))
+        return sr_fail_range(err, "sky.temperature", SR_SKY_T_MIN, SR_SKY_T_MAX, 0,
+                             "sky.temperature must be in [%g, %g] K (got %.15g)", SR_SKY_T_MIN, SR_SKY_T_MAX,
+                             s->sky.temperature);
     if (!(s->table_tolerance > 0 && isfinite(s->table_tolerance)))
         return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1,
                              "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
@@ -375,6 +421,7 @@ const char *sr_sky_kind_name(sr_sky_kind k)
     case SR_SKY_FOUR_COLOR: return "four-color";
     case SR_SKY_GRID: return "grid";
     case SR_SKY_IMAGE: return "image";
+    case SR_SKY_UNIFORM: return "uniform";
     }
     return "unknown";
 }

@@ -42,7 +42,7 @@
 
 /* ----------------------------------------------------------- the sky object */
 
-typedef enum { SKY_FOUR_COLOR, SKY_GRID, SKY_STARS, SKY_CATALOGUE, SKY_IMAGE } sky_type;
+typedef enum { SKY_FOUR_COLOR, SKY_GRID, SKY_STARS, SKY_CATALOGUE, SKY_IMAGE, SKY_UNIFORM } sky_type;
 
 typedef struct {
     double x, y, z;  /* unit direction */
@@ -675,6 +675,9 @@ static sr_sky *sky_alloc(sky_type t) {
 sr_sky *sr_sky_new_four_color(void) { return sky_alloc(SKY_FOUR_COLOR); }
 
 sr_sky *sr_sky_new_grid(void) { return sky_alloc(SKY_GRID); }
+
+/* Paints nothing: the light of sky.kind uniform is the scene's (render.c). */
+sr_sky *sr_sky_new_uniform(void) { return sky_alloc(SKY_UNIFORM); }
 
 sr_sky *sr_sky_new_stars(void) {
     sr_sky *s = sky_alloc(SKY_STARS);

@@ -39,7 +39,8 @@ typedef struct {
 #define AT(member) offsetof(sr_scene, member)
 #define SIZE_OF(member) sizeof(((sr_scene *)0)->member)
 
-static const char *const sky_kinds[] = {"stars", "bsc", "four-color", "grid", "image", NULL};
+static const char *const sky_kinds[] = {"stars", "bsc", "four-color", "grid", "image", "uniform", NULL};
+static const char *const motions[] = {"static", "orbit", "infall", "velocity", NULL};
 static const char *const frames[] = {"planar", "global", NULL};
 static const char *const step_policies[] = {"fixed", "hybrid", NULL};
 static const char *const modes[] = {"table", "direct", NULL};
@@ -65,6 +66,17 @@ static const row rows[] = {
     {.p = {.path = "observer.phi", .type = SR_PARAM_NUMBER, .unit = "deg", .min = -360, .max = 360,
            .help = "Observer's longitude about the z axis, from +x toward +y."},
      .kind = AT_DOUBLE, .offset = AT(observer.phi)},
+    {.p = {.path = "observer.motion", .type = SR_PARAM_ENUM, .unit = "", .choices = motions,
+           .help = "static: at rest in the hole's frame; orbit: a circular geodesic moving along z x r-hat at "
+                   "v = sqrt(M/(r - 2M)) (needs observer.r > 1.5 rg, not at a pole); infall: radial free fall "
+                   "from rest at infinity, v = sqrt(rg/r) inward; velocity: observer.velocity. Speeds are the "
+                   "static observer's; the camera looks from the moving frame (aberration and Doppler)."},
+     .kind = AT_ENUM, .offset = AT(observer.motion)},
+    {.p = {.path = "observer.velocity", .type = SR_PARAM_VEC3, .unit = "c", .min = -1, .max = 1,
+           .nullable = 1,
+           .help = "The eye's velocity [vx, vy, vz] in the hole's axes as the static observer there measures "
+                   "it, |v| < 1; only with observer.motion velocity (required there), otherwise null."},
+     .kind = AT_VEC3, .offset = AT(observer.velocity), .set_offset = AT(observer.velocity_set)},
     {.p = {.path = "camera.forward", .type = SR_PARAM_VEC3, .unit = "", .min = -1e6, .max = 1e6,
            .nullable = 1,
            .help = "Viewing direction [x, y, z] in the hole's Cartesian axes, any length; "
@@ -93,7 +105,9 @@ static const row rows[] = {
      .kind = AT_DOUBLE, .offset = AT(camera.exposure)},
     {.p = {.path = "sky.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = sky_kinds,
            .help = "Background: embedded star field, Yale Bright Star Catalogue, "
-                   "the paper's four-colour sky, a 15-degree grid, or a stored image."},
+                   "the paper's four-colour sky, a 15-degree grid, a stored image (those three are painted "
+                   "maps of direction: never shifted), or uniform: an isotropic blackbody at sky.temperature, "
+                   "light that a moving or deep eye sees shifted."},
      .kind = AT_ENUM, .offset = AT(sky.kind)},
     {.p = {.path = "sky.radius", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = 1e12,
            .min_exclusive = 1, .nullable = 1,
@@ -105,6 +119,12 @@ static const row rows[] = {
            .help = "Name of a stored equirectangular sky for kind image: a letter or digit, "
                    "then letters, digits, '_', '.' or '-'."},
      .kind = AT_CHARS, .offset = AT(sky.image), .size = SIZE_OF(sky.image)},
+    {.p = {.path = "sky.temperature", .type = SR_PARAM_NUMBER, .unit = "K", .min = SR_SKY_T_MIN,
+           .max = SR_SKY_T_MAX,
+           .help = "sky.kind uniform: the blackbody's temperature as a static observer at the sky sphere "
+                   "sees it; the eye sees it at s T (s: the gravitational and Doppler shift). At "
+                   "camera.exposure 0 it has luminance 1 before the tone curve when s = 1."},
+     .kind = AT_DOUBLE, .offset = AT(sky.temperature)},
     {.p = {.path = "disk.kind", .type = SR_PARAM_ENUM, .unit = "", .choices = disk_kinds,
            .help = "none: no disk (nothing computed); thin: a geometrically thin disk in the hole's "
                    "equatorial plane z = 0, matter on prograde circular orbits about +z."},

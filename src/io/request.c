@@ -87,6 +87,9 @@ sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky *
     case SR_SKY_GRID:
         *sky = sr_sky_new_grid();
         break;
+    case SR_SKY_UNIFORM:
+        *sky = sr_sky_new_uniform();
+        break;
     case SR_SKY_BSC:
         return sky_from_catalogue(sky, err);
     case SR_SKY_IMAGE:
@@ -183,6 +186,24 @@ static int sample_state(void *ctx, const sr_ray_state *st)
     return 0;
 }
 
+/* The static-frame direction of mode->direction (the camera's frame) as
+ * the render finds it in that mode: the aberration formula for a lookup,
+ * the eye's own tetrad for a traced ray (observer.c); and its Doppler factor. */
+static void eye_to_static(const sr_scene *scene, const sr_camera *cam, sr_mode how, sr_trace_mode *mode)
+{
+    mode->has_direction = 1;
+    if (!cam->moving) {
+        memcpy(mode->static_direction, mode->direction, sizeof mode->static_direction);
+        mode->doppler = 1.0;
+    } else if (how == SR_MODE_TABLE) {
+        mode->doppler = sr_aberrate(cam->velocity, mode->direction, mode->static_direction);
+    } else {
+        sr_observer_frame frame;
+        sr_observer_frame_from_scene(scene, &frame);
+        mode->doppler = sr_observer_frame_direction(&frame, mode->direction, mode->static_direction);
+    }
+}
+
 /* The disk's view of a traced ray (from setup's eye along its direction). */
 static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res,
                         sr_disk_report *out)
@@ -207,12 +228,16 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
         return st;
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
-    memcpy(setup.direction, dir, sizeof setup.direction);
+    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
+    double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    for (int k = 0; k < 3; k++)
+        mode.direction[k] = dn > 0 && isfinite(dn) ? dir[k] / dn : dir[k]; /* the tracer names a bad one */
+    eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
+    memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
     sr_ray_result res;
     if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
         return st;
     sr_disk_report disk;
-    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, &setup, &res, &disk);
         mode.disk = &disk;
@@ -224,9 +249,15 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
 /* Mode table: the pixel looked up in the observer's table; nothing traced.
  * Returns SR_OK with *json NULL when the table cannot answer the pixel's
  * disk crossings: the caller traces it. */
-static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_ray_setup *setup,
-                                  char **json, sr_error *err)
+static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_camera *cam,
+                                  const double d_cam[3], char **json, sr_error *err)
 {
+    sr_ray_setup su, *setup = &su;
+    sr_ray_setup_from_scene(scene, cam, &su);
+    sr_trace_mode mode = {.mode = SR_MODE_TABLE};
+    memcpy(mode.direction, d_cam, sizeof mode.direction);
+    eye_to_static(scene, cam, SR_MODE_TABLE, &mode);
+    memcpy(su.direction, mode.static_direction, sizeof su.direction);
     sr_table_spec spec;
     sr_table_spec_from_scene(scene, &spec);
     const sr_table *table = NULL;
@@ -240,8 +271,9 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     sr_table_release(tables, table);
     if (!answered)
         return SR_OK;
-    sr_trace_mode mode = {
-        .mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes, .disk_error = info.disk_error};
+    mode.table_error = info.error;
+    mode.table_nodes = info.nodes;
+    mode.disk_error = info.disk_error;
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, setup, &res, &disk);
@@ -277,12 +309,13 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
 
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
-    sr_camera_direction(&cam, i + 0.5, j + 0.5, setup.direction);
-
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
+    sr_camera_direction(&cam, i + 0.5, j + 0.5, mode.direction);
+    eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
+    memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
         if (max_states == 0) {
-            st = table_pixel_json(scene, tables, &setup, json, err);
+            st = table_pixel_json(scene, tables, &cam, mode.direction, json, err);
             if (st != SR_OK || *json)
                 return st;
             mode.mode_reason = "the table does not cover this pixel's disk crossings: it was traced directly";

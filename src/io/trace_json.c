@@ -161,6 +161,18 @@ static json_t *crossings_array(const sr_disk_report *d)
     return arr;
 }
 
+/* [x, y, z], or null on allocation failure. */
+static json_t *vector_or_null(const double v[3])
+{
+    json_t *a = json_array();
+    for (int k = 0; a && k < 3; k++)
+        if (json_array_append_new(a, number_or_null(v[k])) != 0) {
+            json_decref(a);
+            return json_null();
+        }
+    return a ? a : json_null();
+}
+
 char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
                        const sr_ray_state *states, size_t n_states)
 {
@@ -187,6 +199,9 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     put(root, "frame", name_or_null(in ? sr_frame_name(in->frame) : NULL), &ok);
     put(root, "step", name_or_null(in ? sr_step_policy_name(in->step) : NULL), &ok);
     put(root, "tau", in ? number_or_null(in->tau) : json_null(), &ok);
+    put(root, "direction", mode->has_direction ? vector_or_null(mode->direction) : json_null(), &ok);
+    put(root, "static_direction", mode->has_direction ? vector_or_null(mode->static_direction) : json_null(), &ok);
+    put(root, "doppler", mode->has_direction ? number_or_null(mode->doppler) : json_null(), &ok);
     put(root, "b", number_or_null(res->b), &ok);
     put(root, "delta", number_or_null(res->delta), &ok);
     put(root, "steps", json_integer(res->steps), &ok);

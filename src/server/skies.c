@@ -49,7 +49,7 @@ struct srv_skies {
     pthread_mutex_t lock;
     entry *entries;
     size_t n, cap;
-    srv_sky_ref *builtin[SR_SKY_IMAGE]; /* by sr_sky_kind; bsc built on first use */
+    srv_sky_ref *builtin[SR_SKY_KINDS]; /* by sr_sky_kind; bsc built on first use */
     unsigned long clock;
     atomic_uint tmp_counter;
 };

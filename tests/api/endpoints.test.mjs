@@ -62,7 +62,7 @@ describe('service endpoints', () => {
   test('GET /v1/skies lists the built-in kinds and no stored sky yet', async () => {
     const { body } = await getJson(d.url + '/v1/skies');
     assert.equal(body.storage, true);
-    assert.deepEqual(body.builtin, ['stars', 'bsc', 'four-color', 'grid']);
+    assert.deepEqual(body.builtin, ['stars', 'bsc', 'four-color', 'grid', 'uniform']);
     assert.deepEqual(body.stored, []);
   });
 });

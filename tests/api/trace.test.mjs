@@ -45,6 +45,26 @@ describe('POST /v1/trace', () => {
     assert.equal(results[0].sky, null);
   });
 
+  test('a moving eye reports the camera-frame direction and the static-frame one it maps to, in both modes', async () => {
+    const scene = { camera: { width: 64, height: 36 }, observer: { r: 6, motion: 'orbit' }, pixel: [50, 10] };
+    const one = async mode => (await (await trace({ ...scene, mode })).json()).results[0];
+    const [table, direct] = [await one('table'), await one('direct')];
+    for (const r of [table, direct]) {
+      assert.equal(r.direction.length, 3);
+      assert.equal(r.static_direction.length, 3);
+      // an orbit at 6 rg moves along +y at v = sqrt(0.5/5): d_y = (d'_y - v) / (1 - v d'_y)
+      const v = Math.sqrt(0.1);
+      assert.ok(Math.abs(r.static_direction[1] - (r.direction[1] - v) / (1 - v * r.direction[1])) < 1e-12);
+      assert.ok(Math.abs(r.doppler - Math.sqrt(1 - v * v) / (1 - v * r.direction[1])) < 1e-12);
+    }
+    assert.deepEqual(table.direction, direct.direction);
+    for (let k = 0; k < 3; k++) assert.ok(Math.abs(table.static_direction[k] - direct.static_direction[k]) < 1e-13);
+    // a static eye: the two are one
+    const still = (await (await trace({ camera: { width: 64, height: 36 }, pixel: [50, 10] })).json()).results[0];
+    assert.deepEqual(still.direction, still.static_direction);
+    assert.equal(still.doppler, 1);
+  });
+
   test('states are recorded for a pixel, at most as many as asked', async () => {
     const { results } = await (await trace({ pixel: [10, 10], states: 5, methods: ['rk4'] })).json();
     assert.equal(results[0].states.length, 5);

@@ -684,7 +684,7 @@ TEST(canonical_json_is_compact_sorted_and_complete)
 
 TEST(every_row_has_a_path_help_and_a_sane_range)
 {
-    CHECK(sr_param_count() == 35);
+    CHECK(sr_param_count() == 38);
     for (size_t i = 0; i < sr_param_count(); i++) {
         const sr_param *p = sr_param_at(i);
         CHECK(p && p->path && p->path[0] && p->help && strlen(p->help) > 10 && p->unit);
@@ -750,9 +750,13 @@ TEST(every_row_reads_back_what_it_writes)
 TEST(enum_choices_are_the_core_names)
 {
     const sr_param *kind = sr_param_find("sky.kind");
-    CHECK(sr_param_choice_count(kind) == SR_SKY_IMAGE + 1);
-    for (int k = SR_SKY_STARS; k <= SR_SKY_IMAGE; k++)
+    CHECK(sr_param_choice_count(kind) == SR_SKY_KINDS);
+    for (int k = SR_SKY_STARS; k < SR_SKY_KINDS; k++)
         CHECK(strcmp(sr_param_choice_at(kind, (size_t)k), sr_sky_kind_name((sr_sky_kind)k)) == 0);
+    const sr_param *motion = sr_param_find("observer.motion");
+    CHECK(sr_param_choice_count(motion) == SR_MOTION_VELOCITY + 1);
+    for (int m = SR_MOTION_STATIC; m <= SR_MOTION_VELOCITY; m++)
+        CHECK(strcmp(sr_param_choice_at(motion, (size_t)m), sr_motion_name((sr_motion)m)) == 0);
     const sr_param *frame = sr_param_find("integrator.frame");
     CHECK(sr_param_choice_count(frame) == SR_FRAME_GLOBAL + 1);
     for (int f = SR_FRAME_PLANAR; f <= SR_FRAME_GLOBAL; f++)

@@ -270,8 +270,10 @@ typedef enum {
     SR_SKY_BSC,       /* Yale Bright Star Catalogue (xplanet's stars/BSC) */
     SR_SKY_FOUR_COLOR,/* the paper's Fig. 7 */
     SR_SKY_GRID,      /* lines every 15 degrees */
-    SR_SKY_IMAGE      /* equirectangular image */
+    SR_SKY_IMAGE,     /* equirectangular image */
+    SR_SKY_UNIFORM    /* an isotropic blackbody at sky.temperature: light, shifted like every light */
 } sr_sky_kind;
+#define SR_SKY_KINDS (SR_SKY_UNIFORM + 1)
 
 const char *sr_sky_kind_name(sr_sky_kind k);
 
@@ -287,6 +289,16 @@ typedef enum {
     SR_OPACITY_OPAQUE = 0,      /* a ray ends at its first crossing inside the annulus */
     SR_OPACITY_TRANSPARENT = 1  /* optically thin: every crossing inside adds its light, the ray goes on */
 } sr_disk_opacity;
+
+/* How the eye moves (src/core/observer.c; docs/physics.md, "The moving eye"). */
+typedef enum {
+    SR_MOTION_STATIC = 0,  /* at rest in the hole's frame (the static observer) */
+    SR_MOTION_ORBIT = 1,   /* a circular geodesic along z x r-hat: v = sqrt(M / (r - 2M)) */
+    SR_MOTION_INFALL = 2,  /* radial free fall from rest at infinity: v = sqrt(rg / r) inward */
+    SR_MOTION_VELOCITY = 3 /* observer.velocity, as the static observer measures it */
+} sr_motion;
+
+const char *sr_motion_name(sr_motion m);
 
 /* How a render finds each pixel's sky point. */
 typedef enum {
@@ -322,6 +334,9 @@ typedef struct {
     double rg;
     struct {
         double r, theta, phi;
+        sr_motion motion;
+        double velocity[3]; /* motion velocity: [vx, vy, vz] in the hole's axes, |v| < 1 */
+        int velocity_set;   /* 0: null (every other motion) */
     } observer;
     struct {
         double forward[3];
@@ -334,6 +349,7 @@ typedef struct {
     struct {
         sr_sky_kind kind;
         double radius;   /* INFINITY: at infinity */
+        double temperature; /* K: kind uniform's blackbody, seen by a static eye at the sky sphere */
         char image[64];  /* name of a stored sky (kind image) */
     } sky;
     struct {
@@ -378,6 +394,10 @@ double sr_default_disk_outer(double rg);
 #define SR_DISK_T_MIN 500.0
 #define SR_DISK_T_MAX 100000.0
 #define SR_EXPOSURE_MAX 20.0
+/* sky.temperature (kind uniform) bounds and default. */
+#define SR_SKY_T_MIN 500.0
+#define SR_SKY_T_MAX 100000.0
+#define SR_SKY_T_DEFAULT 5800.0
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
 /* 1 if name may be sky.image, the name of a stored sky:
@@ -472,12 +492,18 @@ double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi);
 
 /* ---------------------------------------------------------------- camera */
 
-/* Pinhole camera of a static observer (the exact convention). */
+/* Pinhole camera (the issue's exact convention). Its frame is the eye's:
+ * the static observer's, boosted by velocity without rotation, so forward,
+ * right and up are components along the hole's axes in the eye's frame and
+ * sr_camera_direction gives a direction there (sr_aberrate maps it to the
+ * static frame that rays are traced in). */
 typedef struct {
     double position[3];
     double forward[3], right[3], up[3];
     double tan_half_fov;
     int width, height;
+    int moving;         /* observer.motion is not static (velocity may still be 0: infall with rg = 0) */
+    double velocity[3]; /* the eye's velocity, measured by the static observer (sr_observer_velocity) */
 } sr_camera;
 
 sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err);
@@ -489,6 +515,43 @@ void sr_ray_setup_from_scene(const sr_scene *s, const sr_camera *cam, sr_ray_set
 /* Direction through image point (x, y) in pixels; the centre of pixel (i, j)
  * is (i + 0.5, j + 0.5); i = 0 left, j = 0 top. */
 void sr_camera_direction(const sr_camera *cam, double x, double y, double d[3]);
+
+/* ------------------------------------------------------------ the moving eye
+ * (src/core/observer.c; docs/physics.md, "The moving eye"). Directions are
+ * unit vectors toward the source, in the hole's axes; v is the eye's
+ * velocity measured by the static observer at its position, |v| < 1. */
+
+/* The velocity observer.motion gives (a valid scene: sr_scene_validate). */
+void sr_observer_velocity(const sr_scene *s, double v[3]);
+/* Aberration: the direction d' seen by an eye moving with v, as the static
+ * observer sees it, d = [(d'par - v) + d'perp / gamma] / (1 - v.d').
+ * Returns the Doppler factor D = nu_eye / nu_static = 1 / (gamma (1 - v.d')).
+ * Its inverse is the boost by -v. */
+double sr_aberrate(const double v[3], const double d_moving[3], double d_static[3]);
+/* D from the static direction: gamma (1 + v.d). */
+double sr_doppler_static(const double v[3], const double d_static[3]);
+/* The shift s = nu_eye / nu_emit of light from a static source on the sky
+ * sphere (radius R, INFINITY: at infinity) seen with Doppler factor D by an
+ * eye at r_obs: D sqrt(1 - rg/R) / sqrt(1 - rg/r_obs). */
+double sr_sky_shift(double rg, double r_obs, double sky_radius, double doppler);
+
+/* The eye's local frame from the metric: its 4-velocity u and its spatial
+ * legs along the hole's axes (the static legs boosted from n to u), with
+ * components on (t, r, theta-hat, phi-hat), where the metric is
+ * diag(-f, 1/f, 1, 1). Mode direct starts its rays here, not from
+ * sr_aberrate, so the two modes check each other. */
+typedef struct {
+    double f;                     /* 1 - rg / r at the eye */
+    double u[4], n[4];            /* the eye's and the static observer's 4-velocities */
+    double leg[3][4];             /* the eye's legs along x, y, z */
+    double er[3], eth[3], eph[3]; /* r-hat, theta-hat, phi-hat at the eye, in the hole's axes */
+} sr_observer_frame;
+
+void sr_observer_frame_from_scene(const sr_scene *s, sr_observer_frame *frame);
+/* The static direction of the light an eye sees along d_cam (its frame's
+ * unit direction), from the photon's 4-momentum projected on the static
+ * observer; returns D, the ratio of the two energies. */
+double sr_observer_frame_direction(const sr_observer_frame *frame, const double d_cam[3], double d_static[3]);
 
 /* ------------------------------------------------------------------- sky */
 
@@ -503,6 +566,9 @@ typedef struct {
 sr_sky *sr_sky_new_stars(void);                 /* embedded field */
 sr_sky *sr_sky_new_four_color(void);
 sr_sky *sr_sky_new_grid(void);
+/* sky.kind uniform: samples black; the render draws its light from the
+ * scene (sky.temperature, shifted per sample). */
+sr_sky *sr_sky_new_uniform(void);
 /* Copies the catalogue. */
 sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
 /* Copies w*h*3 floats in [0,1] (the file's own encoding, no gamma change),

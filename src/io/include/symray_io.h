@@ -139,7 +139,11 @@ char *sr_trace_to_json(const sr_integration *in, const sr_ray_result *res,
  * every crossing of the plane z = 0 before the ray ended, and `disk_hit`
  * {psi, r, g, order}, the crossing that coloured the pixel, or null; without
  * one both are null. `disk_error`: mode table with a disk, the table's error
- * estimate for crossing radii (relative, in the bar's unit); else null. */
+ * estimate for crossing radii (relative, in the bar's unit); else null.
+ * `direction`: the ray's direction in the camera's (the eye's) frame,
+ * `static_direction`: the same light's direction as the static observer at
+ * the eye sees it (what was traced or looked up; equal for a static eye),
+ * `doppler`: D = nu_eye / nu_static along it (null when has_direction is 0). */
 typedef struct {
     sr_mode mode;
     const char *mode_reason;
@@ -147,6 +151,8 @@ typedef struct {
     long table_nodes;
     const sr_disk_report *disk;
     double disk_error; /* mode table with a disk: the table's disk estimate (key `disk_error`); else NaN */
+    int has_direction;
+    double direction[3], static_direction[3], doppler;
 } sr_trace_mode;
 
 /* sr_trace_to_json plus the mode keys (mode NULL: direct, no table);
