@@ -117,7 +117,7 @@ double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi)
 }
 
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
-                        sr_disk_report *out)
+                        double doppler, sr_disk_report *out)
 {
     out->n = res->n_crossings;
     out->hit = -1;
@@ -133,7 +133,7 @@ void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3]
         double half_turns = floor(c->psi / PI);
         c->order = half_turns > 0 ? (half_turns < 1e6 ? (int)half_turns : 1000000) : 0;
         c->inside = c->r >= s->disk.inner && c->r <= s->disk.outer;
-        c->g = c->inside ? sr_disk_redshift(s->rg, c->r, s->observer.r, lz) : NAN;
+        c->g = c->inside ? doppler * sr_disk_redshift(s->rg, c->r, s->observer.r, lz) : NAN;
         if (c->inside && out->hit < 0)
             out->hit = k;
     }

@@ -180,6 +180,10 @@ typedef struct {
      * the static frame by sr_aberrate, traced samples start from the eye's
      * own frame (observer.c), so the two modes check each other. */
     sr_observer_frame frame;
+    /* sky.kind uniform: light, shifted per sample by s = D sqrt(1 - rg/R) / sqrt(1 - rg/r_o) */
+    int uniform_sky;
+    const sr_colour_table *colours;
+    double sky_scale; /* 2^exposure / Y(sky.temperature) */
 } render_ctx;
 
 /* The static-frame direction d of the sample the eye sees along d_cam, as
@@ -197,14 +201,23 @@ static double traced_direction(const render_ctx *c, const double d_cam[3], doubl
  * can take tens of ms, a row of them tens of seconds past a deadline. */
 static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
 
-/* What a sample shows for its fate: the sky (or its order's colour), black
+/* What a sample shows for its fate: the sky (or its order's colour; the
+ * uniform sky's light at its shift, doppler being the sample's D), black
  * for the hole (captured, and undecided rays hugging the photon sphere),
  * magenta where the method broke down, so an error is never passed off as sky. */
-static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, float rgb[3])
+static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, double doppler,
+                  float rgb[3])
 {
     switch (st) {
     case SR_RAY_ESCAPED:
-        if (c->scene->output == SR_OUTPUT_ORDER) {
+        if (c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
+            const sr_scene *s = c->scene;
+            double light[3];
+            sr_colour_blackbody(c->colours, sr_sky_shift(s->rg, s->observer.r, s->sky.radius, doppler) *
+                                s->sky.temperature, c->sky_scale, light);
+            for (int k = 0; k < 3; k++)
+                rgb[k] = sr_tone(c->colours, light[k]);
+        } else if (c->scene->output == SR_OUTPUT_ORDER) {
             int order = order_of(swept);
             const uint8_t *p = ORDER_PALETTE[order < SR_ORDER_COLOURS ? order : SR_ORDER_COLOURS - 1];
             for (int k = 0; k < 3; k++)
@@ -271,16 +284,17 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 
 /* A sample with a disk: the disk's crossings over what lies behind them
  * (the sky, or the shadow), which is not looked at where the disk hides it. */
-static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, float rgb[3])
+static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
+                            float rgb[3])
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
-    sr_disk_report_ray(s, c->e1, d, res, &rep);
+    sr_disk_report_ray(s, c->e1, d, res, doppler, &rep);
     const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};
     if (!hidden) {
-        shade(c, res->status, res->sky, res->swept, under);
+        shade(c, res->status, res->sky, res->swept, doppler, under);
         if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
             for (int ch = 0; ch < 3; ch++)
                 under[ch] = REDSHIFT_SKY[ch];
@@ -553,14 +567,14 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
             for (int b = 0; b < n; b++) {
                 double d_cam[3];
                 sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
-                traced_direction(c, d_cam, su.direction);
+                const double D = traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 float rgb[3];
                 if (c->disk)
-                    shade_with_disk(c, su.direction, &res, rgb);
+                    shade_with_disk(c, su.direction, &res, D, rgb);
                 else
-                    shade(c, res.status, res.sky, res.swept, rgb);
+                    shade(c, res.status, res.sky, res.swept, D, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
                 count(c, t, res.status, res.swept);
@@ -682,8 +696,9 @@ static void next_sample(int n, int *i, int *a, int *b)
 /* A table sample with a disk: its crossings from the table (n of them, in
  * x), or, where the table cannot answer them (n < 0), the ray traced
  * (counted in the tally). */
-static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_status fate, const double sky[3],
-                             double swept, int n, const sr_crossing *x, double b, tally *t, float rgb[3])
+static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
+                             const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
+                             float rgb[3])
 {
     sr_ray_result res;
     if (n < 0) {
@@ -700,7 +715,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_stat
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, rgb);
+    shade_with_disk(c, d, &res, doppler, rgb);
 }
 
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
@@ -713,16 +728,17 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     double acc[3] = {0, 0, 0};
     for (long q0 = 0; q0 < total; q0 += SR_TABLE_BATCH) {
         int m = total - q0 < SR_TABLE_BATCH ? (int)(total - q0) : SR_TABLE_BATCH;
-        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH];
+        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH], D[SR_TABLE_BATCH];
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
         for (int k = 0; k < m; k++) {
             if (c->cam.moving) { /* the table's way: aberration per sample */
                 double d_cam[3];
                 sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d_cam);
-                sr_aberrate(c->cam.velocity, d_cam, d[k]);
+                D[k] = sr_aberrate(c->cam.velocity, d_cam, d[k]);
             } else {
                 sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
+                D[k] = 1.0;
             }
             next_sample(n, &gi, &ga, &gb);
         }
@@ -737,9 +753,10 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         for (int k = 0; k < m; k++) {
             float rgb[3];
             if (c->disk)
-                shade_table_disk(c, d[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t, rgb);
+                shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t,
+                                 rgb);
             else
-                shade(c, fate[k], sky[k], swept[k], rgb);
+                shade(c, fate[k], sky[k], swept[k], D[k], rgb);
             for (int ch = 0; ch < 3; ch++)
                 acc[ch] += rgb[ch];
             count(c, t, fate[k], swept[k]);
@@ -784,6 +801,11 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     c.disk = scene->disk.kind != SR_DISK_NONE;
     if (c.cam.moving)
         sr_observer_frame_from_scene(scene, &c.frame);
+    c.uniform_sky = scene->sky.kind == SR_SKY_UNIFORM;
+    if (c.uniform_sky) { /* exposure 0: the sky seen unshifted has Y = 1 */
+        c.colours = sr_colour_table_get();
+        c.sky_scale = exp2(scene->camera.exposure) / sr_colour_luminance(c.colours, scene->sky.temperature);
+    }
     if (c.disk)
         sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;

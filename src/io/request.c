@@ -205,7 +205,7 @@ static void eye_to_static(const sr_scene *scene, const sr_camera *cam, sr_mode h
 }
 
 /* The disk's view of a traced ray (from setup's eye along its direction). */
-static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res,
+static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res, double doppler,
                         sr_disk_report *out)
 {
     double e1[3], d[3], r0 = sqrt(setup->position[0] * setup->position[0] + setup->position[1] * setup->position[1] +
@@ -216,7 +216,7 @@ static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const 
         e1[k] = setup->position[k] / r0;
         d[k] = setup->direction[k] / dn;
     }
-    sr_disk_report_ray(scene, e1, d, res, out);
+    sr_disk_report_ray(scene, e1, d, res, doppler, out);
 }
 
 sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err)
@@ -239,7 +239,7 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
         return st;
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, &setup, &res, &disk);
+        disk_report(scene, &setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
@@ -276,7 +276,7 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     mode.disk_error = info.disk_error;
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, setup, &res, &disk);
+        disk_report(scene, setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
@@ -346,7 +346,7 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
     }
     sr_disk_report disk;
     if (st == SR_OK && scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, &setup, &res, &disk);
+        disk_report(scene, &setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     if (st == SR_OK) {

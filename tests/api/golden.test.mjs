@@ -235,6 +235,11 @@ const SCENES = [
   ['disk-uniform', 'disk.kind=thin&disk.emission=uniform&disk.temperature=6000&camera.exposure=-1&observer.theta=88'],
   ['disk-redshift', 'disk.kind=thin&output=redshift&observer.r=30&observer.theta=80&camera.fov=70'],
   ['disk-order', 'disk.kind=thin&output=order&observer.r=6&observer.theta=45&camera.fov=120'],
+  ['orbit-grid', 'observer.motion=orbit&observer.r=6&camera.fov=100&sky.kind=grid'],
+  ['infall-direct', 'observer.motion=infall&observer.r=3&camera.fov=120&sky.kind=four-color&mode=direct&camera.width=48&camera.height=27'],
+  ['uniform', 'sky.kind=uniform&observer.r=4&camera.fov=120&camera.exposure=-2'],
+  ['uniform-velocity', 'sky.kind=uniform&observer.motion=velocity&observer.velocity=0,0.6,0.3&camera.fov=120&camera.exposure=-2'],
+  ['disk-orbit', 'disk.kind=thin&observer.motion=orbit&observer.r=30&observer.theta=80&camera.fov=70'],
 ];
 const SIZE = 'camera.width=96&camera.height=54';
 

@@ -108,7 +108,7 @@ static void compare_with_exact(const sr_scene *s, int n, tally *t)
                 }
             m = shared;
             sr_disk_report rep;
-            sr_disk_report_ray(s, e1, d, &res, &rep);
+            sr_disk_report_ray(s, e1, d, &res, 1.0, &rep);
             const double unit = bar_unit(res.delta);
             for (int k = 0; k < m; k++) {
                 if (isnan(res.crossing[k].r)) { /* the table keeps no radius here: it must be far from the annulus */
@@ -220,7 +220,7 @@ static void trace_at(const sr_scene *s, const sr_camera *cam, double x, double y
         e1[k] = cam->position[k] / s->observer.r;
         d[k] = su.direction[k] / dn;
     }
-    sr_disk_report_ray(s, e1, d, res, rep);
+    sr_disk_report_ray(s, e1, d, res, 1.0, rep);
 }
 
 static double luma(const uint8_t *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }

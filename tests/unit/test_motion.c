@@ -6,7 +6,9 @@
  * mode table against mode direct, and each against `exact`, for orbiting,
  * falling and given-velocity eyes. */
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "check.h"
@@ -263,6 +265,134 @@ TEST(a_moving_eye_in_table_mode_matches_direct_mode_within_the_tracer_s_bar)
     }
 }
 
+/* ------------------------------------------------------ the uniform sky */
+
+/* The test's own light, not the renderer's tables: the blackbody's XYZ by
+ * the CIE integration itself (sr_blackbody_xyz, no 4096-entry table, no
+ * interpolation), to linear sRGB, the exposure, 1 - e^-x and the sRGB
+ * transfer by pow, rounded to a byte. */
+static void expected_bytes(double T, double T_ref, double exposure, uint8_t out[3])
+{
+    double xyz[3], ref[3], rgb[3];
+    sr_blackbody_xyz(T, xyz);
+    sr_blackbody_xyz(T_ref, ref);
+    sr_xyz_to_linear_srgb(xyz, rgb);
+    for (int k = 0; k < 3; k++) {
+        double lin = rgb[k] / ref[1] * exp2(exposure);
+        double c = lin > 0 ? 1.0 - exp(-lin) : 0.0;
+        double v = c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
+        out[k] = (uint8_t)lround(fmin(fmax(v, 0.0), 1.0) * 255.0);
+    }
+}
+
+/* The shift of the light an eye sees along d_cam, from the photon's own
+ * 4-momentum: p = (1, -d_cam) on the eye's orthonormal frame (unit energy,
+ * -p.u = 1), carried to the static frame by the Lorentz matrix of v
+ * (Lambda^0_0 = gamma, Lambda^0_i = Lambda^i_0 = gamma v_i, Lambda^i_j =
+ * delta_ij + (gamma - 1) v_i v_j / v^2); the static observer at R measures
+ * -p.u_R = p_t / sqrt(1 - rg/R) with p_t = sqrt(f) p^0 conserved. s = 1 / that.
+ * d_static: where it comes from, for the ray's fate. */
+static double shift_of(const sr_scene *s, const double v[3], const double d_cam[3], double d_static[3])
+{
+    const double v2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2], gamma = 1.0 / sqrt(1.0 - v2);
+    const double p_eye[4] = {1.0, -d_cam[0], -d_cam[1], -d_cam[2]};
+    double L[4][4] = {{gamma, gamma * v[0], gamma * v[1], gamma * v[2]}};
+    for (int i = 0; i < 3; i++) {
+        L[i + 1][0] = gamma * v[i];
+        for (int j = 0; j < 3; j++)
+            L[i + 1][j + 1] = (i == j) + (v2 > 0 ? (gamma - 1.0) * v[i] * v[j] / v2 : 0.0);
+    }
+    double p[4] = {0, 0, 0, 0};
+    for (int a = 0; a < 4; a++)
+        for (int b = 0; b < 4; b++)
+            p[a] += L[a][b] * p_eye[b];
+    for (int k = 0; k < 3; k++)
+        d_static[k] = -p[k + 1] / p[0];
+    const double pt = sqrt(1.0 - s->rg / s->observer.r) * p[0];
+    const double at_R = isinf(s->sky.radius) ? 1.0 : sqrt(1.0 - s->rg / s->sky.radius);
+    return at_R / pt;
+}
+
+/* Renders s (samples 1) and checks every pixel against its closed form:
+ * the shadow black, every escaped pixel the blackbody at s T. Returns the
+ * worst byte difference; *distinct: how many different sky colours. */
+static int uniform_sky_against_closed_form(const sr_scene *s, int *distinct)
+{
+    const int W = s->camera.width, H = s->camera.height;
+    uint8_t *img = malloc((size_t)W * H * 3);
+    sr_sky *sky = sr_sky_new_uniform();
+    CHECK(img && sky && sr_render(s, sky, img, NULL, NULL, NULL) == SR_OK);
+    sr_camera cam;
+    CHECK(sr_camera_from_scene(s, &cam, NULL) == SR_OK);
+    double v[3];
+    sr_observer_velocity(s, v);
+    int worst = 0, checked = 0;
+    uint8_t seen[64][3];
+    *distinct = 0;
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            double d_cam[3], d[3];
+            sr_camera_direction(&cam, i + 0.5, j + 0.5, d_cam);
+            const double shift = shift_of(s, v, d_cam, d);
+            sr_ray_setup su;
+            sr_ray_setup_from_scene(s, &cam, &su);
+            memcpy(su.direction, d, sizeof d);
+            sr_ray_result ex = exact_of(&su);
+            if (fabs(ex.delta) < 1e-6 || ex.status == SR_RAY_UNDECIDED)
+                continue; /* at the shadow's edge: the fate is a knife's */
+            uint8_t want[3] = {0, 0, 0};
+            if (ex.status == SR_RAY_ESCAPED)
+                expected_bytes(shift * s->sky.temperature, s->sky.temperature, s->camera.exposure, want);
+            const uint8_t *got = img + 3 * ((size_t)j * W + i);
+            for (int k = 0; k < 3; k++)
+                worst = abs(got[k] - want[k]) > worst ? abs(got[k] - want[k]) : worst;
+            checked++;
+            if (ex.status == SR_RAY_ESCAPED) {
+                int known = 0;
+                for (int q = 0; q < *distinct && !known; q++)
+                    known = memcmp(seen[q], got, 3) == 0;
+                if (!known && *distinct < 64)
+                    memcpy(seen[(*distinct)++], got, 3);
+            }
+        }
+    CHECK(checked > W * H / 2);
+    free(img);
+    sr_sky_free(sky);
+    return worst;
+}
+
+TEST(the_uniform_sky_matches_its_closed_form_to_8_bit_rounding)
+{
+    sr_scene eyes[5] = {eye(SR_MOTION_STATIC, 4, 90), eye(SR_MOTION_ORBIT, 6, 90), eye(SR_MOTION_INFALL, 3, 90),
+                        eye(SR_MOTION_VELOCITY, 10, 70), eye(SR_MOTION_INFALL, 2, 50)};
+    const char *names[5] = {"static 4 rg", "orbit 6 rg", "infall 3 rg", "velocity 10 rg, sky at 40 rg",
+                            "infall 2 rg, direct, 9000 K"};
+    eyes[3].observer.velocity_set = 1;
+    eyes[3].observer.velocity[0] = -0.6;
+    eyes[3].observer.velocity[1] = 0.2;
+    eyes[3].sky.radius = 40;
+    eyes[4].mode = SR_MODE_DIRECT;
+    eyes[4].sky.temperature = 9000;
+    int overall = 0;
+    for (int q = 0; q < 5; q++) {
+        sr_scene *s = &eyes[q];
+        s->sky.kind = SR_SKY_UNIFORM;
+        s->camera.width = 64;
+        s->camera.height = 36;
+        s->camera.fov = 120;
+        s->camera.exposure = -2.5;
+        int distinct;
+        int worst = uniform_sky_against_closed_form(s, &distinct);
+        printf("  %-30s worst byte error %d, %d distinct sky colours\n", names[q], worst, distinct);
+        CHECK(worst <= 1);
+        overall = worst > overall ? worst : overall;
+        if (q == 0) /* a static eye: one colour all around the shadow, no seams */
+            CHECK(distinct == 1);
+        else /* a moving eye: the D pattern */
+            CHECK(distinct > 8);
+    }
+}
+
 int main(void)
 {
     RUN(zero_velocity_is_the_identity);
@@ -272,5 +402,6 @@ int main(void)
     RUN(the_eye_s_tetrad_and_the_aberration_formula_agree);
     RUN(bad_motions_are_refused_naming_the_field);
     RUN(a_moving_eye_in_table_mode_matches_direct_mode_within_the_tracer_s_bar);
+    RUN(the_uniform_sky_matches_its_closed_form_to_8_bit_rounding);
     return CHECK_EXIT();
 }

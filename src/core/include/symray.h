@@ -483,9 +483,11 @@ typedef struct {
 } sr_disk_report;
 
 /* The report of the ray from the scene's eye (unit position e1) along unit
- * direction d, whose result res holds its crossings and impact parameter. */
+ * static-frame direction d, whose result res holds its crossings and impact
+ * parameter; doppler: the eye's D along it (1 for a static eye), which every
+ * g gains. */
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
-                        sr_disk_report *out);
+                        double doppler, sr_disk_report *out);
 /* The azimuth in [0, 2 pi), in the hole's axes, of the point at in-plane
  * angle psi on the ray from the eye (unit position e1) along unit direction d. */
 double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi);
