@@ -60,6 +60,7 @@ add_library(symray_core STATIC
   src/core/scene.c
   src/core/camera.c
   src/core/observer.c
+  src/core/stars.c
   src/core/sky.c
   src/core/table_build.c
   src/core/table_disk.c

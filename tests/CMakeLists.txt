@@ -8,7 +8,7 @@ function(symray_unit name)
   set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT 300)
 endfunction()
 
-foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky test_png test_scene test_cli_request test_table test_hardcases test_diagnostics test_crop test_disk test_disk_rays test_motion)
+foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky test_png test_scene test_cli_request test_table test_hardcases test_diagnostics test_crop test_disk test_disk_rays test_motion test_stars)
   symray_unit(${t})
 endforeach()
 

@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "disk.h"
+#include "stars.h"
 #include "table.h"
 
 static const double PI = 3.14159265358979323846;
@@ -184,6 +185,10 @@ typedef struct {
     int uniform_sky;
     const sr_colour_table *colours;
     double sky_scale; /* 2^exposure / Y(sky.temperature) */
+    /* A star sky in output image: its stars are points (stars.c), drawn
+     * over each row; the per-sample pass reads only its diffuse part. */
+    int point_stars;
+    star_field stars;
 } render_ctx;
 
 /* The static-frame direction d of the sample the eye sees along d_cam, as
@@ -222,6 +227,8 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
             const uint8_t *p = ORDER_PALETTE[order < SR_ORDER_COLOURS ? order : SR_ORDER_COLOURS - 1];
             for (int k = 0; k < 3; k++)
                 rgb[k] = p[k] / 255.0f;
+        } else if (c->point_stars) {
+            sr_sky_sample_diffuse(c->sky, sky, rgb);
         } else {
             sr_sky_sample(c->sky, sky, rgb);
         }
@@ -825,6 +832,28 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         sr_table_get_info(c.table, &info);
     }
 
+    /* Point stars: found in the observer's table (mode direct: a table of
+     * `exact`'s rays, as a point has no pixel of its own to trace). */
+    const sr_table *star_table = c.table;
+    sr_table_spec star_spec;
+    c.point_stars = scene->output == SR_OUTPUT_IMAGE && sr_sky_star_count(sky) > 0;
+    if (c.point_stars && c.mode == SR_MODE_DIRECT) {
+        sr_table_spec_from_scene(scene, &star_spec);
+        star_spec.integrator.method = sr_method_find("exact");
+        star_spec.integrator.frame = SR_FRAME_PLANAR;
+        if ((st = sr_table_acquire(cache, &star_spec, threads, &star_table, NULL, err)) != SR_OK) {
+            sr_table_release(cache, c.table);
+            return st;
+        }
+    }
+    if (c.point_stars && (st = stars_prepare(scene, sky, &c.cam, star_table, threads, &c.stars, err)) != SR_OK) {
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
+        sr_table_release(cache, c.table);
+        return st;
+    }
+    const sr_colour_table *star_colours = sr_colour_table_get();
+
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
     const int diag = sr_output_is_diagnostic(scene->output); /* mode direct: sr_scene_effective_mode */
@@ -849,6 +878,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
             row_table(&c, (const double (*)[3])base, row, &t);
         else
             row_direct(&c, (const double (*)[3])base, row, &t);
+        if (c.point_stars)
+            stars_paint_row(&c.stars, star_colours, j, row);
         rays += t.rays;
         steps += t.steps;
         esc += t.escaped;
@@ -890,6 +921,11 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->table_cached = c.table != NULL && !built;
         stats->orders = orders;
         stats->reasons = reasons;
+    }
+    if (c.point_stars) {
+        stars_free(&c.stars);
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))

@@ -48,6 +48,7 @@ typedef struct {
     double x, y, z;  /* unit direction */
     float peak;      /* profile peak, display units; > 1 saturates */
     float rgb[3];    /* tint, max component 1 */
+    float temperature; /* K: the blackbody a point star is (render.c, stars.c) */
 } sky_star;
 
 /* Star index: a cube map of INDEX_N x INDEX_N cells per face (0.9 degree at
@@ -451,6 +452,9 @@ static const float TINT[6][3] = {
     {1.00f, 0.94f, 0.82f}, {1.00f, 0.84f, 0.66f}, {1.00f, 0.74f, 0.56f},
 };
 static const unsigned TINT_CUM[6] = {12, 32, 50, 68, 92, 100}; /* percent */
+/* The classes' blackbody temperatures (K), typical of their main-sequence
+ * stars: what a point star's light is. */
+static const float CLASS_T[6] = {15000.0f, 9500.0f, 6900.0f, 5700.0f, 4400.0f, 3300.0f};
 
 /* Star populations of the embedded field: a field population to 7.0 mag with
  * counts N(<m) ~ 10^(0.5 m), as in the real sky (~14 stars brighter than
@@ -499,6 +503,7 @@ static int stars_generate(star_index *ix) {
             int t = 0;
             while (cls >= TINT_CUM[t]) t++;
             memcpy(s->rgb, TINT[t], sizeof s->rgb);
+            s->temperature = CLASS_T[t];
             i++;
         }
     }
@@ -691,7 +696,8 @@ sr_sky *sr_sky_new_stars(void) {
 }
 
 /* Stars with a non-finite direction or magnitude are left out; the rest are
- * white (a catalogue row carries no colour). */
+ * white (a catalogue row carries no colour): as light, blackbodies at
+ * SR_CATALOGUE_STAR_T. */
 sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n) {
     if (!stars && n > 0) return NULL;
     if (n > UINT32_MAX / 16) return NULL; /* the index counts <= 12 cells a star in uint32 */
@@ -715,6 +721,7 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n) {
         o->z = ct;
         o->peak = star_peak(m);
         o->rgb[0] = o->rgb[1] = o->rgb[2] = 1.0f;
+        o->temperature = (float)SR_CATALOGUE_STAR_T;
     }
     s->index.n = k;
     if (index_build(&s->index) != 0) {
@@ -750,6 +757,32 @@ void sr_sky_free(sr_sky *sky) {
 }
 
 /* ----------------------------------------------------------------- sampler */
+
+void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]) {
+    rgb[0] = rgb[1] = rgb[2] = 0.0f;
+    if (!sky || (sky->type != SKY_STARS && sky->type != SKY_CATALOGUE)) {
+        sr_sky_sample(sky, dir, rgb);
+        return;
+    }
+    if (!sky->glow || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2]) ||
+        (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0))
+        return;
+    cube_sample(sky->glow, GLOW_N, dir, rgb);
+    for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
+}
+
+size_t sr_sky_star_count(const sr_sky *sky) {
+    return sky && (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) ? sky->index.n : 0;
+}
+
+void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness) {
+    const sky_star *s = &sky->index.stars[i];
+    dir[0] = s->x;
+    dir[1] = s->y;
+    dir[2] = s->z;
+    *temperature = s->temperature;
+    *brightness = s->peak;
+}
 
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]) {
     rgb[0] = rgb[1] = rgb[2] = 0.0f;

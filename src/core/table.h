@@ -41,4 +41,13 @@ typedef struct {
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
                                 double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk);
 
+/* Point stars (stars.c): the swept angle of the escaping ray at beta (rad,
+ * from the direction to the hole) and its slope dswept/dbeta, from the
+ * interval's polynomial (0; -1 where the table has no escaping ray), and
+ * the beta whose ray sweeps target (swept falls from the shadow's edge to
+ * 0 at beta = pi: one answer, or -1 when it lies closer to the edge than
+ * the table resolves). */
+int sr_table_swept_slope(const sr_table *t, double beta, double *swept, double *slope);
+int sr_table_beta_for_swept(const sr_table *t, double target, double *beta);
+
 #endif

@@ -10,6 +10,8 @@
 
 #include "table_impl.h"
 
+#define PI_TABLE 3.14159265358979323846
+
 /* The interval holding u among iv's, through its uniform lookup cells. */
 static long find_in(const interval *iv, const int32_t *cell, long n_cells, double lo_u, double inv_cell, double u)
 {
@@ -332,4 +334,93 @@ void sr_table_get_info(const sr_table *t, sr_table_info *info)
 const sr_table_spec *sr_table_get_spec(const sr_table *t)
 {
     return &t->spec;
+}
+
+/* ------------------------------------------------------- point stars
+ * A star is a point, so its images are found by inverting the table: the
+ * beta whose ray sweeps a given angle, and there the slope dswept/dbeta that
+ * the magnification needs (stars.c). */
+
+/* Straight lines: swept and its slope by central differences (swept is
+ * smooth and the answer is only a magnification). */
+static void flat_swept_slope(const sr_table *t, double beta, double *swept, double *slope)
+{
+    const double h = 1e-7;
+    *swept = flat_swept(t, -cos(beta), sin(beta));
+    *slope = (flat_swept(t, -cos(beta + h), sin(beta + h)) - flat_swept(t, -cos(beta - h), sin(beta - h))) / (2 * h);
+}
+
+/* swept and dswept/du at u = ln tan((beta - beta_c)/2); -1 unless escaped. */
+static int swept_at_u(const sr_table *t, double u, double *swept, double *dswept_du)
+{
+    if (!(u >= log(t->t_decided)) || !(exp(u) >= t->t_first))
+        return -1;
+    const interval *iv = find_interval(t, u);
+    if (iv->status != SR_RAY_ESCAPED)
+        return -1;
+    const double x = (u - iv->u0) * iv->inv_w;
+    *swept = poly_eval(iv, x);
+    double d = 0;
+    for (int k = STENCIL - 1; k >= 1; k--)
+        d = d * x + k * iv->c[k];
+    *dswept_du = d * iv->inv_w;
+    return 0;
+}
+
+int sr_table_swept_slope(const sr_table *t, double beta, double *swept, double *slope)
+{
+    if (t->flat) {
+        flat_swept_slope(t, beta, swept, slope);
+        return 0;
+    }
+    const double beta_c = atan2(t->sin_bc, t->cos_bc), eps = beta - beta_c;
+    double dsdu;
+    if (!(eps > 0) || swept_at_u(t, log(tan(0.5 * eps)), swept, &dsdu) != 0)
+        return -1;
+    *slope = dsdu / sin(eps); /* du/dbeta = 1 / sin eps */
+    return 0;
+}
+
+int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
+{
+    if (t->flat) { /* swept falls from pi (beta = 0) to 0 (beta = pi): bisect */
+        double lo = 0, hi = PI_TABLE;
+        for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
+            double mid = 0.5 * (lo + hi), s, d;
+            flat_swept_slope(t, mid, &s, &d);
+            if (s > target)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        *beta = 0.5 * (lo + hi);
+        return target > 0 && target < PI_TABLE ? 0 : -1;
+    }
+    const double beta_c = atan2(t->sin_bc, t->cos_bc);
+    /* swept falls with u: from the first decided node to beta = pi */
+    double lo = log(fmax(t->t_decided, t->t_first)), hi = log(tan(0.5 * (PI_TABLE - beta_c)));
+    double s_lo, s_hi, d;
+    if (swept_at_u(t, lo, &s_lo, &d) != 0 || swept_at_u(t, hi, &s_hi, &d) != 0 || !(target < s_lo) ||
+        !(target >= s_hi))
+        return -1;
+    double u = 0.5 * (lo + hi);
+    for (int it = 0; it < 200; it++) { /* Newton's steps, kept inside the bracket by bisection */
+        double s;
+        if (swept_at_u(t, u, &s, &d) != 0)
+            return -1;
+        if (s > target)
+            lo = u;
+        else
+            hi = u;
+        double next = d < 0 ? u - (s - target) / d : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi))
+            next = 0.5 * (lo + hi);
+        if (fabs(next - u) <= 1e-15 * (1.0 + fabs(u)) || hi - lo <= 1e-15 * (1.0 + fabs(u))) {
+            u = next;
+            break;
+        }
+        u = next;
+    }
+    *beta = beta_c + 2.0 * atan(exp(u));
+    return 0;
 }

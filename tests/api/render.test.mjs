@@ -167,7 +167,7 @@ describe('scene errors are problems naming the field and the rule', () => {
     assert.equal(body.exclusive_minimum, true);
     const e = await expectProblem(await postJson(d.url + '/v1/render', { sky: { kind: 'plaid' } }), 422,
       { field: 'sky.kind' });
-    assert.deepEqual(e.allowed_values, ['stars', 'bsc', 'four-color', 'grid', 'image']);
+    assert.deepEqual(e.allowed_values, ['stars', 'bsc', 'four-color', 'grid', 'image', 'uniform']);
     await expectProblem(await render('integrator.method=euler'), 422, { field: 'integrator.method' });
   });
 

@@ -135,7 +135,7 @@ test('the page loads from the daemon, builds its controls from /openapi.json and
   /* Ranges come from the parameter table. */
   assert.equal(await page.$eval('#f-camera-fov', e => e.max), '179.9');
   assert.deepEqual(await page.$$eval('#f-sky-kind option', os => os.map(o => o.value)),
-    ['stars', 'bsc', 'four-color', 'grid', 'image']);
+    ['stars', 'bsc', 'four-color', 'grid', 'image', 'uniform']);
   for (const id of ['#f-mode', '#f-output', '#f-integrator-method', '#f-integrator-frame', '#f-integrator-step']) assert.ok(await page.$(id), id);
   /* Every control has a label. */
   const unlabelled = await page.$$eval('#controls input, #controls select', els => els

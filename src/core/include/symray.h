@@ -578,8 +578,50 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
  * v = theta/180deg so a panorama is not mirrored when seen from inside. */
 sr_sky *sr_sky_new_image(const float *rgb, int w, int h);
 void sr_sky_free(sr_sky *sky); /* NULL is a no-op */
-/* Colour (display RGB in [0,1]) seen along unit direction dir. Thread-safe. */
+/* Colour (display RGB in [0,1]) seen along unit direction dir, the sky as
+ * a map (stars as small discs). Thread-safe. */
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* What a render draws under its point stars: a star sky's diffuse part
+ * alone (the embedded field's Milky Way glow, a painted texture; black for
+ * a catalogue); any other sky, sr_sky_sample. */
+void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* Catalogue stars carry no colour: as light they are blackbodies at this
+ * temperature (K), whose colour is near the sRGB white (D65, 6504 K). */
+#define SR_CATALOGUE_STAR_T 6500.0
+/* The stars a render draws as points (0 for a sky that has none), and star
+ * i: its unit direction, its blackbody temperature (K) and its brightness at
+ * rest (the display peak its magnitude gives, 1.2 at magnitude 1). */
+size_t sr_sky_star_count(const sr_sky *sky);
+void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness);
+
+/* ------------------------------------------------------------ point stars
+ * A star is a point: its images are where the deflection, inverted, sends
+ * rays to it, each half-turn one more (src/core/stars.c; docs/physics.md,
+ * "Light with a spectrum"). */
+
+typedef struct {
+    double x, y;                /* where it is drawn: pixels of the full image (sr_camera_direction's convention) */
+    double direction[3];        /* toward it, in the camera's frame */
+    double static_direction[3]; /* the same light as the static observer at the eye sees it */
+    double swept;               /* rad: the angle its light swept around the hole */
+    double magnification;       /* |mu|: the image's solid angle in the camera's frame over its source's on the
+                                   sky, sin beta / |sin swept dswept/dbeta| / D^2, |sin swept| clamped below by
+                                   SR_STAR_SIN_CAUSTIC near the caustics (the star on the eye's axis) */
+    double shift;               /* s = nu_eye / nu_emit (sr_sky_shift) */
+    int order;                  /* floor(swept / pi) */
+    int in_front;               /* in front of the camera (x, y are meaningless otherwise) */
+} sr_star_image;
+
+#define SR_STAR_MAX_IMAGES 6
+#define SR_STAR_SIN_CAUSTIC 2e-3
+/* The images of a star at unit direction star (from the hole, in its axes)
+ * that the scene's eye (cam) sees, found in the observer's table t (the
+ * eye's position's; sr_table_build): orders 0 to 5, those the table
+ * resolves. Returns how many. Bolometrically an image's flux is s^4 |mu|
+ * times the star's at rest at infinity; its light a blackbody at s T. */
+struct sr_table;
+int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
+                   sr_star_image out[SR_STAR_MAX_IMAGES]);
 
 /* ---------------------------------------------------------------- render */
 
