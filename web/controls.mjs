@@ -26,6 +26,8 @@ const LAYOUT = [
     ['observer.r', 'Distance r', { slider: 'log', lo: 1.02, hi: 1000, per: 'rg' }],
     ['observer.theta', 'Colatitude θ', { slider: 'lin' }],
     ['observer.phi', 'Longitude φ', { slider: 'lin', lo: -180, hi: 180 }],
+    ['observer.motion', 'Motion'],
+    ['observer.velocity', 'Velocity [vx, vy, vz] (c)'],
   ] },
   { id: 'g-view', legend: 'Where the camera looks', rows: [
     ['view.yaw', 'Yaw', { slider: 'lin' }],
@@ -45,6 +47,7 @@ const LAYOUT = [
     ['sky.kind', 'Sky'],
     ['sky.image', 'Stored sky'],
     ['sky.radius', 'Sky radius'],
+    ['sky.temperature', 'Uniform sky temperature'],
   ] },
   { id: 'g-integrator', legend: 'Integrator', rows: [
     ['integrator.method', 'Method'],

@@ -1,5 +1,5 @@
 /* presets.mjs — the page's content: the scenes its preset buttons set (the
- * paper's figures, the nested-images zoom, the defaults), the values the
+ * paper's figures, the nested-images zoom, the moving eyes, the defaults), the values the
  * page starts from, and the methods it first offers to compare.
  * Presets name scene values on purpose; everything else is the table's
  * defaults (params.mjs).
@@ -44,6 +44,17 @@ function presetValues(name) {
       d['view.yaw'] = fmt(shadowRadius(d) + 0.2 * fov, 12);
       return d;
     }
+    case 'orbit6':
+      /* A circular orbit at 6 rg (v = 0.32 c eastward): the sky ahead crowds
+       * toward the direction of motion and blueshifts, behind it reddens. */
+      return Object.assign(d, { 'observer.r': '6', 'observer.motion': 'orbit', 'camera.fov': '90' });
+    case 'infall':
+    case 'infall-back':
+      /* Falling from rest at infinity, now at 3 rg (v = 0.58 c inward):
+       * looking at the hole its shadow shrinks; looking back up the way it
+       * came, the sky is redshifted and spread out. */
+      return Object.assign(d, { 'observer.r': '3', 'observer.motion': 'infall', 'camera.fov': '90' },
+        name === 'infall-back' ? { 'view.yaw': '180' } : {});
     default:
       return d;
   }

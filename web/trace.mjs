@@ -103,6 +103,7 @@ const TRACE_ROWS = [
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
+  ['direction', 'Direction, camera frame'], ['static_direction', 'Direction, static frame'], ['doppler', 'Doppler D'],
 ];
 
 function showTrace(results, i, j, v) {
@@ -127,6 +128,7 @@ function showTrace(results, i, j, v) {
         if (!ref || r === ref || !r.sky || !ref.sky || !r.sky.direction || !ref.sky.direction) return '—';
         return fmtNum(angleBetween(r.sky.direction, ref.sky.direction));
       }
+      if (Array.isArray(r[key])) return r[key].map(fmtNum).join(', ');
       return fmtNum(r[key]);
     });
     if (key === 'error' && !ref) continue;
