@@ -270,8 +270,10 @@ typedef enum {
     SR_SKY_BSC,       /* Yale Bright Star Catalogue (xplanet's stars/BSC) */
     SR_SKY_FOUR_COLOR,/* the paper's Fig. 7 */
     SR_SKY_GRID,      /* lines every 15 degrees */
-    SR_SKY_IMAGE      /* equirectangular image */
+    SR_SKY_IMAGE,     /* equirectangular image */
+    SR_SKY_UNIFORM    /* an isotropic blackbody at sky.temperature: light, shifted like every light */
 } sr_sky_kind;
+#define SR_SKY_KINDS (SR_SKY_UNIFORM + 1)
 
 const char *sr_sky_kind_name(sr_sky_kind k);
 
@@ -296,6 +298,16 @@ typedef enum {
     SR_FILM_ZOOM = 2,   /* the ladder's zoom toward the shadow's edge, rung from_rung for rungs rungs */
     SR_FILM_TURN = 3    /* the camera's yaw once round */
 } sr_film_path;
+
+/* How the eye moves (src/core/observer.c; docs/physics.md, "The moving eye"). */
+typedef enum {
+    SR_MOTION_STATIC = 0,  /* at rest in the hole's frame (the static observer) */
+    SR_MOTION_ORBIT = 1,   /* a circular geodesic along z x r-hat: v = sqrt(M / (r - 2M)) */
+    SR_MOTION_INFALL = 2,  /* radial free fall from rest at infinity: v = sqrt(rg / r) inward */
+    SR_MOTION_VELOCITY = 3 /* observer.velocity, as the static observer measures it */
+} sr_motion;
+
+const char *sr_motion_name(sr_motion m);
 
 /* How a render finds each pixel's sky point. */
 typedef enum {
@@ -331,6 +343,9 @@ typedef struct {
     double rg;
     struct {
         double r, theta, phi;
+        sr_motion motion;
+        double velocity[3]; /* motion velocity: [vx, vy, vz] in the hole's axes, |v| < 1 */
+        int velocity_set;   /* 0: null (every other motion) */
     } observer;
     struct {
         double forward[3];
@@ -343,6 +358,7 @@ typedef struct {
     struct {
         sr_sky_kind kind;
         double radius;   /* INFINITY: at infinity */
+        double temperature; /* K: kind uniform's blackbody, seen by a static eye at the sky sphere */
         char image[64];  /* name of a stored sky (kind image) */
     } sky;
     struct {
@@ -399,6 +415,10 @@ double sr_default_disk_outer(double rg);
 #define SR_DISK_T_MIN 500.0
 #define SR_DISK_T_MAX 100000.0
 #define SR_EXPOSURE_MAX 20.0
+/* sky.temperature (kind uniform) bounds and default. */
+#define SR_SKY_T_MIN 500.0
+#define SR_SKY_T_MAX 100000.0
+#define SR_SKY_T_DEFAULT 5800.0
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
 /* animation.to_r when not given: 1.1 rg. */
@@ -494,21 +514,29 @@ typedef struct {
 } sr_disk_report;
 
 /* The report of the ray from the scene's eye (unit position e1) along unit
- * direction d, whose result res holds its crossings and impact parameter. */
+ * static-frame direction d, whose result res holds its crossings and impact
+ * parameter; doppler: the eye's D along it (1 for a static eye), which every
+ * g gains. */
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
-                        sr_disk_report *out);
+                        double doppler, sr_disk_report *out);
 /* The azimuth in [0, 2 pi), in the hole's axes, of the point at in-plane
  * angle psi on the ray from the eye (unit position e1) along unit direction d. */
 double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi);
 
 /* ---------------------------------------------------------------- camera */
 
-/* Pinhole camera of a static observer (the exact convention). */
+/* Pinhole camera (the issue's exact convention). Its frame is the eye's:
+ * the static observer's, boosted by velocity without rotation, so forward,
+ * right and up are components along the hole's axes in the eye's frame and
+ * sr_camera_direction gives a direction there (sr_aberrate maps it to the
+ * static frame that rays are traced in). */
 typedef struct {
     double position[3];
     double forward[3], right[3], up[3];
     double tan_half_fov;
     int width, height;
+    int moving;         /* observer.motion is not static (velocity may still be 0: infall with rg = 0) */
+    double velocity[3]; /* the eye's velocity, measured by the static observer (sr_observer_velocity) */
 } sr_camera;
 
 sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err);
@@ -520,6 +548,43 @@ void sr_ray_setup_from_scene(const sr_scene *s, const sr_camera *cam, sr_ray_set
 /* Direction through image point (x, y) in pixels; the centre of pixel (i, j)
  * is (i + 0.5, j + 0.5); i = 0 left, j = 0 top. */
 void sr_camera_direction(const sr_camera *cam, double x, double y, double d[3]);
+
+/* ------------------------------------------------------------ the moving eye
+ * (src/core/observer.c; docs/physics.md, "The moving eye"). Directions are
+ * unit vectors toward the source, in the hole's axes; v is the eye's
+ * velocity measured by the static observer at its position, |v| < 1. */
+
+/* The velocity observer.motion gives (a valid scene: sr_scene_validate). */
+void sr_observer_velocity(const sr_scene *s, double v[3]);
+/* Aberration: the direction d' seen by an eye moving with v, as the static
+ * observer sees it, d = [(d'par - v) + d'perp / gamma] / (1 - v.d').
+ * Returns the Doppler factor D = nu_eye / nu_static = 1 / (gamma (1 - v.d')).
+ * Its inverse is the boost by -v. */
+double sr_aberrate(const double v[3], const double d_moving[3], double d_static[3]);
+/* D from the static direction: gamma (1 + v.d). */
+double sr_doppler_static(const double v[3], const double d_static[3]);
+/* The shift s = nu_eye / nu_emit of light from a static source on the sky
+ * sphere (radius R, INFINITY: at infinity) seen with Doppler factor D by an
+ * eye at r_obs: D sqrt(1 - rg/R) / sqrt(1 - rg/r_obs). */
+double sr_sky_shift(double rg, double r_obs, double sky_radius, double doppler);
+
+/* The eye's local frame from the metric: its 4-velocity u and its spatial
+ * legs along the hole's axes (the static legs boosted from n to u), with
+ * components on (t, r, theta-hat, phi-hat), where the metric is
+ * diag(-f, 1/f, 1, 1). Mode direct starts its rays here, not from
+ * sr_aberrate, so the two modes check each other. */
+typedef struct {
+    double f;                     /* 1 - rg / r at the eye */
+    double u[4], n[4];            /* the eye's and the static observer's 4-velocities */
+    double leg[3][4];             /* the eye's legs along x, y, z */
+    double er[3], eth[3], eph[3]; /* r-hat, theta-hat, phi-hat at the eye, in the hole's axes */
+} sr_observer_frame;
+
+void sr_observer_frame_from_scene(const sr_scene *s, sr_observer_frame *frame);
+/* The static direction of the light an eye sees along d_cam (its frame's
+ * unit direction), from the photon's 4-momentum projected on the static
+ * observer; returns D, the ratio of the two energies. */
+double sr_observer_frame_direction(const sr_observer_frame *frame, const double d_cam[3], double d_static[3]);
 
 /* ------------------------------------------------------------------- sky */
 
@@ -534,6 +599,9 @@ typedef struct {
 sr_sky *sr_sky_new_stars(void);                 /* embedded field */
 sr_sky *sr_sky_new_four_color(void);
 sr_sky *sr_sky_new_grid(void);
+/* sky.kind uniform: samples black; the render draws its light from the
+ * scene (sky.temperature, shifted per sample). */
+sr_sky *sr_sky_new_uniform(void);
 /* Copies the catalogue. */
 sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
 /* Copies w*h*3 floats in [0,1] (the file's own encoding, no gamma change),
@@ -541,8 +609,50 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
  * v = theta/180deg so a panorama is not mirrored when seen from inside. */
 sr_sky *sr_sky_new_image(const float *rgb, int w, int h);
 void sr_sky_free(sr_sky *sky); /* NULL is a no-op */
-/* Colour (display RGB in [0,1]) seen along unit direction dir. Thread-safe. */
+/* Colour (display RGB in [0,1]) seen along unit direction dir, the sky as
+ * a map (stars as small discs). Thread-safe. */
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* What a render draws under its point stars: a star sky's diffuse part
+ * alone (the embedded field's Milky Way glow, a painted texture; black for
+ * a catalogue); any other sky, sr_sky_sample. */
+void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* Catalogue stars carry no colour: as light they are blackbodies at this
+ * temperature (K), whose colour is near the sRGB white (D65, 6504 K). */
+#define SR_CATALOGUE_STAR_T 6500.0
+/* The stars a render draws as points (0 for a sky that has none), and star
+ * i: its unit direction, its blackbody temperature (K) and its brightness at
+ * rest (the display peak its magnitude gives, 1.2 at magnitude 1). */
+size_t sr_sky_star_count(const sr_sky *sky);
+void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness);
+
+/* ------------------------------------------------------------ point stars
+ * A star is a point: its images are where the deflection, inverted, sends
+ * rays to it, each half-turn one more (src/core/stars.c; docs/physics.md,
+ * "Light with a spectrum"). */
+
+typedef struct {
+    double x, y;                /* where it is drawn: pixels of the full image (sr_camera_direction's convention) */
+    double direction[3];        /* toward it, in the camera's frame */
+    double static_direction[3]; /* the same light as the static observer at the eye sees it */
+    double swept;               /* rad: the angle its light swept around the hole */
+    double magnification;       /* |mu|: the image's solid angle in the camera's frame over its source's on the
+                                   sky, sin beta / |sin swept dswept/dbeta| / D^2, |sin swept| clamped below by
+                                   SR_STAR_SIN_CAUSTIC near the caustics (the star on the eye's axis) */
+    double shift;               /* s = nu_eye / nu_emit (sr_sky_shift) */
+    int order;                  /* floor(swept / pi) */
+    int in_front;               /* in front of the camera (x, y are meaningless otherwise) */
+} sr_star_image;
+
+#define SR_STAR_MAX_IMAGES 6
+#define SR_STAR_SIN_CAUSTIC 2e-3
+/* The images of a star at unit direction star (from the hole, in its axes)
+ * that the scene's eye (cam) sees, found in the observer's table t (the
+ * eye's position's; sr_table_build): orders 0 to 5, those the table
+ * resolves. Returns how many. Bolometrically an image's flux is s^4 |mu|
+ * times the star's at rest at infinity; its light a blackbody at s T. */
+struct sr_table;
+int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
+                   sr_star_image out[SR_STAR_MAX_IMAGES]);
 
 /* ---------------------------------------------------------------- render */
 
