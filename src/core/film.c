@@ -31,8 +31,54 @@ sr_status sr_film_validate(const sr_scene *film, sr_error *err)
     if (st != SR_OK)
         return st;
     const int from = film->animation.from_rung, rungs = film->animation.rungs;
+    const sr_motion m = film->observer.motion;
+    const int thin = film->disk.kind != SR_DISK_NONE;
     switch (film->animation.path) {
+    case SR_FILM_ORBIT:
+        if (m != SR_MOTION_STATIC && m != SR_MOTION_ORBIT)
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
+                                "animation.path orbit moves the eye on its orbit: observer.motion must be orbit (or "
+                                "left static)",
+                                " (got %s)", sr_motion_name(m));
+        if (!(film->observer.r > SR_PHOTON_SPHERE * film->rg) || film->observer.theta == 0.0 ||
+            film->observer.theta == 180.0) { /* the orbit's own rules, named as the moving eye names them */
+            sr_scene orbiting = *film;
+            orbiting.observer.motion = SR_MOTION_ORBIT;
+            return sr_scene_validate(&orbiting, err);
+        }
+        if (thin && film->observer.r >= film->disk.inner && film->observer.r <= film->disk.outer)
+            return sr_fail_rule(err, SR_ERR_RULE, "animation.path",
+                                "an orbit crosses the plane z = 0 at its radius: with a disk, observer.r must lie "
+                                "outside [disk.inner, disk.outer]",
+                                " (got observer.r = %.15g in [%.15g, %.15g])", film->observer.r, film->disk.inner,
+                                film->disk.outer);
+        break;
+    case SR_FILM_INFALL:
+        if (m != SR_MOTION_STATIC && m != SR_MOTION_INFALL)
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
+                                "animation.path infall lets the eye fall: observer.motion must be infall (or left "
+                                "static)",
+                                " (got %s)", sr_motion_name(m));
+        if (!(film->rg > 0))
+            return sr_fail_rule(err, SR_ERR_RULE, "rg", "a fall needs a hole: rg must be > 0", "%s", "");
+        if (!(film->animation.to_r > film->rg && film->animation.to_r < film->observer.r))
+            return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r",
+                                "animation.to_r must be greater than rg and less than observer.r",
+                                " (got animation.to_r = %.15g, rg = %.15g, observer.r = %.15g)",
+                                film->animation.to_r, film->rg, film->observer.r);
+        if (thin && film->observer.theta == 90.0 && film->animation.to_r <= film->disk.outer &&
+            film->observer.r >= film->disk.inner)
+            return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r",
+                                "a fall in the plane z = 0 must not enter the disk: [animation.to_r, observer.r] "
+                                "must miss [disk.inner, disk.outer]",
+                                " (got [%.15g, %.15g] and [%.15g, %.15g])", film->animation.to_r, film->observer.r,
+                                film->disk.inner, film->disk.outer);
+        break;
     case SR_FILM_ZOOM:
+        if (m != SR_MOTION_STATIC)
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
+                                "animation.path zoom is a static eye's: observer.motion must be static",
+                                " (got %s)", sr_motion_name(m));
         if (!(film->rg > 0))
             return sr_fail_rule(err, SR_ERR_RULE, "rg", "a zoom film zooms toward the shadow's edge: rg must be > 0",
                                 "%s", "");
@@ -46,14 +92,6 @@ sr_status sr_film_validate(const sr_scene *film, sr_error *err)
                                 "an even count loops without a jump",
                                 " (got %d)", rungs);
         break;
-    case SR_FILM_INFALL:
-        if (!(film->animation.to_r > film->rg && film->animation.to_r < film->observer.r))
-            return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r",
-                                "animation.to_r must be greater than rg and less than observer.r",
-                                " (got animation.to_r = %.15g, rg = %.15g, observer.r = %.15g)",
-                                film->animation.to_r, film->rg, film->observer.r);
-        break;
-    case SR_FILM_ORBIT:
     case SR_FILM_TURN:
         break;
     }
@@ -74,6 +112,69 @@ static sr_status turned(const sr_scene *film, double a, sr_scene *frame, sr_erro
     }
     frame->camera.forward_set = 1;
     return SR_OK;
+}
+
+static void spherical(double theta_deg, double phi_deg, double er[3], double eth[3], double eph[3])
+{
+    const double th = theta_deg * FILM_PI / 180.0, ph = phi_deg * FILM_PI / 180.0;
+    const double st = sin(th), ct = cos(th), sp = sin(ph), cp = cos(ph);
+    er[0] = st * cp, er[1] = st * sp, er[2] = ct;
+    eth[0] = ct * cp, eth[1] = ct * sp, eth[2] = -st;
+    eph[0] = -sp, eph[1] = cp, eph[2] = 0;
+}
+
+/* v in the basis (a, b, c) and back: the camera keeps its place in the
+ * eye's frame (r-hat, direction of motion, the orbit's normal). */
+static void to_basis(const double v[3], const double a[3], const double b[3], const double c[3], double out[3])
+{
+    out[0] = v[0] * a[0] + v[1] * a[1] + v[2] * a[2];
+    out[1] = v[0] * b[0] + v[1] * b[1] + v[2] * b[2];
+    out[2] = v[0] * c[0] + v[1] * c[1] + v[2] * c[2];
+}
+
+static void from_basis(const double x[3], const double a[3], const double b[3], const double c[3], double out[3])
+{
+    for (int i = 0; i < 3; i++)
+        out[i] = x[0] * a[i] + x[1] * b[i] + x[2] * c[i];
+}
+
+/* The eye at orbital angle alpha along its circular geodesic: the great
+ * circle through its start in the plane of r-hat and phi-hat, moving along
+ * phi-hat at first with the orbit's speed sqrt(M / (r - 2M)). In the plane
+ * z = 0 every frame is motion orbit; elsewhere the eastward rule of
+ * observer.motion orbit no longer points along the path, so the frame
+ * states its velocity. */
+static sr_status orbiting(const sr_scene *still, double alpha, sr_scene *frame, sr_error *err)
+{
+    double er[3], eth[3], eph[3], p[3], t[3], n[3];
+    spherical(still->observer.theta, still->observer.phi, er, eth, eph);
+    const double c = cos(alpha), s = sin(alpha);
+    for (int i = 0; i < 3; i++) {
+        p[i] = c * er[i] + s * eph[i];
+        t[i] = -s * er[i] + c * eph[i];
+        n[i] = -eth[i]; /* r-hat x phi-hat */
+    }
+    *frame = *still;
+    frame->observer.theta = acos(p[2] > 1 ? 1 : p[2] < -1 ? -1 : p[2]) * 180.0 / FILM_PI;
+    frame->observer.phi = atan2(p[1], p[0]) * 180.0 / FILM_PI;
+    if (still->observer.theta == 90.0) {
+        frame->observer.theta = 90.0;
+        frame->observer.motion = SR_MOTION_ORBIT;
+    } else {
+        const double speed = sqrt(0.5 * still->rg / (still->observer.r - still->rg));
+        frame->observer.motion = SR_MOTION_VELOCITY;
+        frame->observer.velocity_set = 1;
+        for (int i = 0; i < 3; i++)
+            frame->observer.velocity[i] = speed * t[i];
+    }
+    double x[3];
+    if (still->camera.forward_set) {
+        to_basis(still->camera.forward, er, eph, n, x);
+        from_basis(x, p, t, n, frame->camera.forward);
+    }
+    to_basis(still->camera.up, er, eph, n, x);
+    from_basis(x, p, t, n, frame->camera.up);
+    return sr_scene_validate(frame, err);
 }
 
 sr_status sr_film_frame(const sr_scene *film, int k, sr_scene *frame, sr_error *err)
@@ -98,9 +199,19 @@ sr_status sr_film_frame(const sr_scene *film, int k, sr_scene *frame, sr_error *
         return sr_zoom_scene(&still, film->animation.from_rung, film->animation.from_rung + film->animation.rungs, f,
                              frame, err);
     case SR_FILM_ORBIT:
-    case SR_FILM_INFALL:
-        break;
+        return orbiting(&still, 2.0 * FILM_PI * f, frame, err);
+    case SR_FILM_INFALL: {
+        /* from rest at infinity, dr/dtau = -sqrt(rg / r): r^(3/2) falls
+         * linearly in proper time; the last frame is at to_r */
+        const double a = pow(film->observer.r, 1.5), b = pow(film->animation.to_r, 1.5);
+        *frame = still;
+        frame->observer.motion = SR_MOTION_INFALL;
+        if (k == n - 1)
+            frame->observer.r = film->animation.to_r;
+        else if (k > 0) /* frame 0 is the film's own eye, exactly */
+            frame->observer.r = pow(a - (a - b) * k / (n - 1), 2.0 / 3.0);
+        return sr_scene_validate(frame, err);
     }
-    return sr_fail_rule(err, SR_ERR_RULE, "animation.path", "animation.path orbit and infall need a moving eye",
-                        "%s", "");
+    }
+    return sr_fail(err, SR_ERR_INTERNAL, "animation.path", "unknown animation.path");
 }

@@ -108,9 +108,10 @@ TEST(the_zoom_loops_without_a_jump)
 }
 
 /* A lossless film's frames, decoded, against each frame's still render. */
-TEST(every_frame_of_a_lossless_film_is_its_still_render)
+static void check_lossless_film(sr_film_path path)
 {
-    sr_scene film = film_of(SR_FILM_TURN, 5);
+    sr_scene film = film_of(path, 5);
+    film.observer.r = 6;
     film.animation.lossless = 1;
     film.sky.kind = SR_SKY_FOUR_COLOR;
     sr_sky *sky = NULL;
@@ -153,6 +154,80 @@ TEST(every_frame_of_a_lossless_film_is_its_still_render)
     sr_sky_free(sky);
 }
 
+TEST(every_frame_of_a_lossless_film_is_its_still_render)
+{
+    check_lossless_film(SR_FILM_TURN);
+    check_lossless_film(SR_FILM_ORBIT);
+    check_lossless_film(SR_FILM_INFALL);
+}
+
+static double dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+static void eye_position(const sr_scene *s, double p[3])
+{
+    const double th = s->observer.theta * M_PI / 180, ph = s->observer.phi * M_PI / 180;
+    p[0] = s->observer.r * sin(th) * cos(ph), p[1] = s->observer.r * sin(th) * sin(ph), p[2] = s->observer.r * cos(th);
+}
+
+TEST(an_orbit_goes_once_round_its_great_circle_at_the_orbits_speed_keeping_the_camera_in_the_eyes_frame)
+{
+    for (double theta = 90; theta >= 30; theta -= 60) {
+        const int n = 8;
+        sr_scene film = film_of(SR_FILM_ORBIT, n), f0, fk;
+        film.observer.r = 6;
+        film.observer.theta = theta;
+        film.camera.forward_set = 1; /* a camera looking ahead of the hole and tilted */
+        film.camera.forward[0] = -1, film.camera.forward[1] = 0.4, film.camera.forward[2] = 0.2;
+        film.camera.up[0] = 0.1, film.camera.up[1] = 0, film.camera.up[2] = 1;
+        CHECK(sr_film_frame(&film, 0, &f0, NULL) == SR_OK);
+        double p0[3], v0[3];
+        eye_position(&f0, p0);
+        sr_observer_velocity(&f0, v0);
+        const double speed = sqrt(0.5 / (6 - 1.0));
+        CHECK_NEAR(sqrt(dot(v0, v0)), speed, 1e-15);
+        sr_camera c0, ck;
+        CHECK(sr_camera_from_scene(&f0, &c0, NULL) == SR_OK);
+        for (int k = 1; k < n; k++) {
+            CHECK(sr_film_frame(&film, k, &fk, NULL) == SR_OK);
+            double pk[3], vk[3];
+            eye_position(&fk, pk);
+            sr_observer_velocity(&fk, vk);
+            CHECK_NEAR(fk.observer.r, 6, 0);
+            CHECK_NEAR(angle_between(p0, pk), fabs(remainder(2 * M_PI * k / n, 2 * M_PI)), 1e-12);
+            CHECK_NEAR(sqrt(dot(vk, vk)), speed, 1e-15);
+            CHECK(fabs(dot(vk, pk)) < 1e-12);                         /* along the circle */
+            double n0[3] = {p0[1] * v0[2] - p0[2] * v0[1], p0[2] * v0[0] - p0[0] * v0[2], p0[0] * v0[1] - p0[1] * v0[0]};
+            CHECK(fabs(dot(vk, n0)) < 1e-12 && fabs(dot(pk, n0)) < 1e-9); /* in one plane */
+            CHECK(sr_camera_from_scene(&fk, &ck, NULL) == SR_OK);
+            /* the camera's angles to the eye's radial and motion stay put */
+            CHECK_NEAR(dot(ck.forward, pk) / 6, dot(c0.forward, p0) / 6, 1e-12);
+            CHECK_NEAR(dot(ck.forward, vk) / speed, dot(c0.forward, v0) / speed, 1e-12);
+            CHECK_NEAR(dot(ck.up, pk) / 6, dot(c0.up, p0) / 6, 1e-12);
+        }
+    }
+}
+
+TEST(a_fall_is_spaced_evenly_in_the_eyes_proper_time_and_ends_at_to_r)
+{
+    const int n = 10;
+    sr_scene film = film_of(SR_FILM_INFALL, n), f;
+    film.observer.r = 20;
+    film.animation.to_r = 1.5;
+    film.animation.to_r_given = 1;
+    double tau[10];
+    for (int k = 0; k < n; k++) {
+        CHECK(sr_film_frame(&film, k, &f, NULL) == SR_OK);
+        CHECK(f.observer.motion == SR_MOTION_INFALL && f.observer.theta == film.observer.theta);
+        tau[k] = 2.0 / 3.0 * (pow(20, 1.5) - pow(f.observer.r, 1.5)); /* from rest at infinity, rg = 1 */
+        if (k == 0)
+            CHECK(f.observer.r == 20);
+        if (k == n - 1)
+            CHECK(f.observer.r == 1.5);
+    }
+    for (int k = 1; k < n; k++)
+        CHECK_NEAR(tau[k] - tau[k - 1], tau[n - 1] / (n - 1), 1e-9 * tau[n - 1]);
+}
+
 TEST(a_film_that_breaks_a_rule_names_its_field)
 {
     sr_scene film = film_of(SR_FILM_ZOOM, 10);
@@ -167,6 +242,26 @@ TEST(a_film_that_breaks_a_rule_names_its_field)
     CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "animation.to_r") == 0);
     film.animation.to_r = film.rg;
     CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "animation.to_r") == 0);
+    film.animation.to_r = 2;
+    film.observer.motion = SR_MOTION_ORBIT;
+    CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "observer.motion") == 0);
+    film = film_of(SR_FILM_INFALL, 10);
+    film.disk.kind = SR_DISK_THIN;
+    film.observer.r = 40; /* falling in the plane through the annulus 3 - 15 rg */
+    CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "animation.to_r") == 0);
+    film.observer.theta = 80; /* beside it: never in the plane */
+    CHECK(sr_film_validate(&film, &err) == SR_OK);
+    film = film_of(SR_FILM_ORBIT, 10);
+    film.disk.kind = SR_DISK_THIN;
+    film.observer.r = 10;
+    film.observer.theta = 60; /* the orbit crosses z = 0 at 10 rg, inside the annulus */
+    CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "animation.path") == 0);
+    film.observer.r = 1.4; /* inside the photon sphere: no orbit */
+    film.disk.kind = SR_DISK_NONE;
+    CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "observer.motion") == 0);
+    film = film_of(SR_FILM_ZOOM, 10);
+    film.observer.motion = SR_MOTION_INFALL;
+    CHECK(sr_film_validate(&film, &err) != SR_OK && strcmp(err.field, "observer.motion") == 0);
 }
 
 int main(void)
@@ -175,6 +270,8 @@ int main(void)
     RUN(a_turn_goes_once_round_the_cameras_up);
     RUN(the_zoom_loops_without_a_jump);
     RUN(every_frame_of_a_lossless_film_is_its_still_render);
+    RUN(an_orbit_goes_once_round_its_great_circle_at_the_orbits_speed_keeping_the_camera_in_the_eyes_frame);
+    RUN(a_fall_is_spaced_evenly_in_the_eyes_proper_time_and_ends_at_to_r);
     RUN(a_film_that_breaks_a_rule_names_its_field);
     return CHECK_EXIT();
 }
