@@ -8,9 +8,14 @@ function(symray_unit name)
   set_tests_properties(${name} PROPERTIES LABELS unit TIMEOUT 300)
 endfunction()
 
-foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky test_png test_scene test_cli_request test_table test_hardcases test_diagnostics test_crop test_disk test_disk_rays)
+foreach(t test_exact test_steppers test_methods test_tracer test_camera test_sky test_png test_scene test_cli_request test_table test_hardcases test_diagnostics test_crop test_disk test_disk_rays test_motion test_stars)
   symray_unit(${t})
 endforeach()
+
+# Films: the test decodes the WebP it made (libwebpdemux).
+pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
+symray_unit(test_film)
+target_link_libraries(test_film PRIVATE PkgConfig::WEBPDEMUX)
 
 # The daemon's own pieces without a socket: problems, routes and settings
 # (test_server); the gate's request-head reader, trusted proxies and log

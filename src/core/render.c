@@ -18,6 +18,7 @@
 #endif
 
 #include "disk.h"
+#include "stars.h"
 #include "table.h"
 
 static const double PI = 3.14159265358979323846;
@@ -180,24 +181,58 @@ typedef struct {
     const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
     int disk;                   /* the scene has a disk */
     disk_shading shading;
+    /* A moving eye (cam.moving): mode table maps each sample's direction to
+     * the static frame by sr_aberrate, traced samples start from the eye's
+     * own frame (observer.c), so the two modes check each other. */
+    sr_observer_frame frame;
+    /* sky.kind uniform: light, shifted per sample by s = D sqrt(1 - rg/R) / sqrt(1 - rg/r_o) */
+    int uniform_sky;
+    const sr_colour_table *colours;
+    double sky_scale; /* 2^exposure / Y(sky.temperature) */
+    /* A star sky in output image: its stars are points (stars.c), drawn
+     * over each row; the per-sample pass reads only its diffuse part. */
+    int point_stars;
+    star_field stars;
 } render_ctx;
+
+/* The static-frame direction d of the sample the eye sees along d_cam, as
+ * a traced ray starts it (from the eye's tetrad); returns D. */
+static double traced_direction(const render_ctx *c, const double d_cam[3], double d[3])
+{
+    if (!c->cam.moving) {
+        memcpy(d, d_cam, 3 * sizeof *d);
+        return 1.0;
+    }
+    return sr_observer_frame_direction(&c->frame, d_cam, d);
+}
 
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
  * can take tens of ms, a row of them tens of seconds past a deadline. */
 static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
 
-/* What a sample shows for its fate: the sky (or its order's colour), black
+/* What a sample shows for its fate: the sky (or its order's colour; the
+ * uniform sky's light at its shift, doppler being the sample's D), black
  * for the hole (captured, and undecided rays hugging the photon sphere),
  * magenta where the method broke down, so an error is never passed off as sky. */
-static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, float rgb[3])
+static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, double doppler,
+                  float rgb[3])
 {
     switch (st) {
     case SR_RAY_ESCAPED:
-        if (c->scene->output == SR_OUTPUT_ORDER) {
+        if (c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
+            const sr_scene *s = c->scene;
+            double light[3];
+            sr_colour_blackbody(c->colours, sr_sky_shift(s->rg, s->observer.r, s->sky.radius, doppler) *
+                                s->sky.temperature, c->sky_scale, light);
+            for (int k = 0; k < 3; k++)
+                rgb[k] = sr_tone(c->colours, light[k]);
+        } else if (c->scene->output == SR_OUTPUT_ORDER) {
             int order = order_of(swept);
             const uint8_t *p = ORDER_PALETTE[order < SR_ORDER_COLOURS ? order : SR_ORDER_COLOURS - 1];
             for (int k = 0; k < 3; k++)
                 rgb[k] = p[k] / 255.0f;
+        } else if (c->point_stars) {
+            sr_sky_sample_diffuse(c->sky, sky, rgb);
         } else {
             sr_sky_sample(c->sky, sky, rgb);
         }
@@ -260,16 +295,17 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 
 /* A sample with a disk: the disk's crossings over what lies behind them
  * (the sky, or the shadow), which is not looked at where the disk hides it. */
-static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, float rgb[3])
+static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
+                            float rgb[3])
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
-    sr_disk_report_ray(s, c->e1, d, res, &rep);
+    sr_disk_report_ray(s, c->e1, d, res, doppler, &rep);
     const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};
     if (!hidden) {
-        shade(c, res->status, res->sky, res->swept, under);
+        shade(c, res->status, res->sky, res->swept, doppler, under);
         if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
             for (int ch = 0; ch < 3; ch++)
                 under[ch] = REDSHIFT_SKY[ch];
@@ -300,6 +336,8 @@ static uint8_t to_byte(double v)
 static int frame_leaves_shadow(const render_ctx *c)
 {
     const sr_camera *cam = &c->cam;
+    if (cam->moving) /* aberration moves the shadow's edge in the eye's frame */
+        return 1;
     double hole_cos = -(cam->forward[0] * c->e1[0] + cam->forward[1] * c->e1[1] + cam->forward[2] * c->e1[2]);
     double to_hole = acos(hole_cos > 1 ? 1 : hole_cos < -1 ? -1 : hole_cos);
     double aspect = (double)cam->height / cam->width;
@@ -586,15 +624,17 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
         double acc[3] = {0, 0, 0};
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                const double D = traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 note_estimate(t, res.error_estimate);
                 float rgb[3];
                 if (c->disk)
-                    shade_with_disk(c, su.direction, &res, rgb);
+                    shade_with_disk(c, su.direction, &res, D, rgb);
                 else
-                    shade(c, res.status, res.sky, res.swept, rgb);
+                    shade(c, res.status, res.sky, res.swept, D, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
                 count(c, t, res.status, res.swept);
@@ -620,7 +660,9 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
         sr_ray_reason worst_reason = SR_REASON_NONE;
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 note_estimate(t, res.error_estimate);
@@ -690,8 +732,9 @@ static void next_sample(int n, int *i, int *a, int *b)
 /* A table sample with a disk: its crossings from the table (n of them, in
  * x), or, where the table cannot answer them (n < 0), the ray traced
  * (counted in the tally). */
-static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_status fate, const double sky[3],
-                             double swept, int n, const sr_crossing *x, double b, tally *t, float rgb[3])
+static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
+                             const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
+                             float rgb[3])
 {
     sr_ray_result res;
     if (n < 0) {
@@ -709,7 +752,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_stat
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, rgb);
+    shade_with_disk(c, d, &res, doppler, rgb);
 }
 
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
@@ -722,7 +765,7 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     double acc[3] = {0, 0, 0};
     for (long q0 = 0; q0 < total; q0 += SR_TABLE_BATCH) {
         int m = total - q0 < SR_TABLE_BATCH ? (int)(total - q0) : SR_TABLE_BATCH;
-        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH];
+        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH], D[SR_TABLE_BATCH];
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
         const double *rows[SR_TABLE_BATCH];
@@ -733,6 +776,13 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             next_sample(n, &gi, &ga, &gb);
         }
         sample_directions(&c->cam, m, rows, xs, d);
+        for (int k = 0; k < m; k++) {
+            D[k] = 1.0;
+            if (c->cam.moving) { /* the table's way: aberration per sample */
+                double d_cam[3] = {d[k][0], d[k][1], d[k][2]};
+                D[k] = sr_aberrate(c->cam.velocity, d_cam, d[k]);
+            }
+        }
         if (c->table && c->disk) {
             sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst,
                                        &disk);
@@ -745,9 +795,10 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         for (int k = 0; k < m; k++) {
             float rgb[3];
             if (c->disk)
-                shade_table_disk(c, d[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t, rgb);
+                shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t,
+                                 rgb);
             else
-                shade(c, fate[k], sky[k], swept[k], rgb);
+                shade(c, fate[k], sky[k], swept[k], D[k], rgb);
             for (int ch = 0; ch < 3; ch++)
                 acc[ch] += rgb[ch];
             count(c, t, fate[k], swept[k]);
@@ -757,6 +808,30 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             }
             next_sample(n, &si, &sa, &sb);
         }
+    }
+}
+
+void sr_render_stats_add(sr_render_stats *sum, const sr_render_stats *s)
+{
+    sum->rays += s->rays;
+    sum->steps += s->steps;
+    sum->escaped += s->escaped;
+    sum->captured += s->captured;
+    sum->failed += s->failed;
+    sum->undecided += s->undecided;
+    sum->max_steps += s->max_steps;
+    sum->samples += s->samples;
+    sum->orders |= s->orders;
+    sum->reasons |= s->reasons;
+    if (s->error_estimate > sum->error_estimate || (isnan(sum->error_estimate) && !isnan(s->error_estimate)))
+        sum->error_estimate = s->error_estimate; /* the worst piece's */
+    sum->mode = s->mode;
+    sum->mode_reason = s->mode_reason;
+    if (s->table_nodes) { /* the first piece built or found the table */
+        sum->table_error = s->table_error;
+        sum->disk_error = s->disk_error;
+        sum->table_nodes = s->table_nodes;
+        sum->table_cached |= s->table_cached;
     }
 }
 
@@ -790,6 +865,13 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     for (int k = 0; k < 3; k++)
         c.e1[k] = c.cam.position[k] / scene->observer.r;
     c.disk = scene->disk.kind != SR_DISK_NONE;
+    if (c.cam.moving)
+        sr_observer_frame_from_scene(scene, &c.frame);
+    c.uniform_sky = scene->sky.kind == SR_SKY_UNIFORM;
+    if (c.uniform_sky) { /* exposure 0: the sky seen unshifted has Y = 1 */
+        c.colours = sr_colour_table_get();
+        c.sky_scale = exp2(scene->camera.exposure) / sr_colour_luminance(c.colours, scene->sky.temperature);
+    }
     if (c.disk)
         sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;
@@ -808,6 +890,28 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
             return st;
         sr_table_get_info(c.table, &info);
     }
+
+    /* Point stars: found in the observer's table (mode direct: a table of
+     * `exact`'s rays, as a point has no pixel of its own to trace). */
+    const sr_table *star_table = c.table;
+    sr_table_spec star_spec;
+    c.point_stars = scene->output == SR_OUTPUT_IMAGE && sr_sky_star_count(sky) > 0;
+    if (c.point_stars && c.mode == SR_MODE_DIRECT) {
+        sr_table_spec_from_scene(scene, &star_spec);
+        star_spec.integrator.method = sr_method_find("exact");
+        star_spec.integrator.frame = SR_FRAME_PLANAR;
+        if ((st = sr_table_acquire(cache, &star_spec, threads, &star_table, NULL, err)) != SR_OK) {
+            sr_table_release(cache, c.table);
+            return st;
+        }
+    }
+    if (c.point_stars && (st = stars_prepare(scene, sky, &c.cam, star_table, threads, &c.stars, err)) != SR_OK) {
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
+        sr_table_release(cache, c.table);
+        return st;
+    }
+    const sr_colour_table *star_colours = sr_colour_table_get();
 
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
@@ -834,6 +938,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
             row_table(&c, (const double (*)[3])base, row, &t);
         else
             row_direct(&c, (const double (*)[3])base, row, &t);
+        if (c.point_stars)
+            stars_paint_row(&c.stars, star_colours, j, row);
         rays += t.rays;
         steps += t.steps;
         esc += t.escaped;
@@ -877,6 +983,11 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->orders = orders;
         stats->reasons = reasons;
         stats->error_estimate = worst >= 0 ? worst : NAN;
+    }
+    if (c.point_stars) {
+        stars_free(&c.stars);
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))

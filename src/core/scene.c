@@ -30,6 +30,9 @@ void sr_scene_defaults(sr_scene *s)
     s->sky.kind = SR_SKY_STARS;
     s->sky.radius = INFINITY;
     s->sky.image[0] = '\0';
+    s->sky.temperature = SR_SKY_T_DEFAULT;
+    s->observer.motion = SR_MOTION_STATIC;
+    s->observer.velocity_set = 0;
     s->disk.kind = SR_DISK_NONE;
     s->disk.emission = SR_EMISSION_PAGE_THORNE;
     s->disk.temperature = 9000.0;
@@ -41,7 +44,17 @@ void sr_scene_defaults(sr_scene *s)
     s->output = SR_OUTPUT_IMAGE;
     /* a tenth of the accuracy bar (1e-8 rad), leaving the rest to the integrator */
     s->table_tolerance = 1e-9;
+    s->animation.path = SR_FILM_ORBIT;
+    s->animation.frames = 120;
+    s->animation.fps = 30;
+    s->animation.to_r = sr_default_film_to_r(s->rg);
+    s->animation.from_rung = SR_FILM_MIN_RUNG;
+    s->animation.rungs = 2;
+    s->animation.quality = 80;
+    s->animation.lossless = 0;
 }
+
+double sr_default_film_to_r(double rg) { return SR_FILM_TO_R_RG * (rg > 0 ? rg : 1.0); }
 
 /* In units of rg (of 1 without a hole, as the default step: a disk needs a
  * hole, but the field keeps a valid value). */
@@ -56,6 +69,8 @@ void sr_scene_sync_follows(sr_scene *s)
         s->disk.inner = sr_default_disk_inner(s->rg);
     if (!s->disk.outer_given)
         s->disk.outer = sr_default_disk_outer(s->rg);
+    if (!s->animation.to_r_given)
+        s->animation.to_r = sr_default_film_to_r(s->rg);
 }
 
 int sr_output_is_diagnostic(sr_output o) { return o >= SR_OUTPUT_STEPS && o <= SR_OUTPUT_STATUS; }
@@ -90,6 +105,43 @@ static sr_status validate_disk(const sr_scene *s, sr_error *err)
                             "an eye in the disk's plane must be outside the annulus [disk.inner, disk.outer]",
                             " (got observer.r = %.15g in [%.15g, %.15g])", s->observer.r, s->disk.inner,
                             s->disk.outer);
+    return SR_OK;
+}
+
+/* The moving eye's rules: an orbit needs a circular light-slower orbit
+ * (outside the photon sphere) and a direction to move in (not on the
+ * axis); a velocity is given exactly when motion is velocity, and is
+ * slower than light. */
+static sr_status validate_motion(const sr_scene *s, sr_error *err)
+{
+    const sr_motion m = s->observer.motion;
+    if (!(m >= SR_MOTION_STATIC && m <= SR_MOTION_VELOCITY))
+        return sr_fail(err, SR_ERR_TYPE, "observer.motion", "observer.motion must be static, orbit, infall or velocity");
+    if (m == SR_MOTION_ORBIT) {
+        char rule[160];
+        snprintf(rule, sizeof rule, "observer.motion orbit needs observer.r greater than 1.5 rg = %.15g (no "
+                                    "circular orbit at or inside the photon sphere)", SR_PHOTON_SPHERE * s->rg);
+        if (!(s->observer.r > SR_PHOTON_SPHERE * s->rg))
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion", rule, " (got observer.r = %.15g)", s->observer.r);
+        if (s->observer.theta == 0.0 || s->observer.theta == 180.0)
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
+                                "observer.motion orbit moves along z x r-hat, which vanishes at a pole: "
+                                "observer.theta must not be 0 or 180", " (got %.15g)", s->observer.theta);
+    }
+    if (m == SR_MOTION_VELOCITY && !s->observer.velocity_set)
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                            "observer.motion velocity needs observer.velocity [vx, vy, vz]", "%s", "");
+    if (m != SR_MOTION_VELOCITY && s->observer.velocity_set)
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                            "observer.velocity is only for observer.motion velocity", " (got motion %s)",
+                            sr_motion_name(m));
+    if (m == SR_MOTION_VELOCITY) {
+        const double *v = s->observer.velocity;
+        const double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (!(speed < 1.0))
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
+                                "observer.velocity must be slower than light: |v| < 1", " (got |v| = %.15g)", speed);
+    }
     return SR_OK;
 }
 
@@ -229,6 +281,12 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
     sr_status dst = validate_disk(s, err);
     if (dst != SR_OK)
         return dst;
+    if ((dst = validate_motion(s, err)) != SR_OK)
+        return dst;
+    if (s->sky.kind == SR_SKY_UNIFORM && !(s->sky.temperature >= SR_SKY_T_MIN && s->sky.temperature <= SR_SKY_T_MAX))
+        return sr_fail_range(err, "sky.temperature", SR_SKY_T_MIN, SR_SKY_T_MAX, 0,
+                             "sky.temperature must be in [%g, %g] K (got %.15g)", SR_SKY_T_MIN, SR_SKY_T_MAX,
+                             s->sky.temperature);
     if (!(s->table_tolerance > 0 && isfinite(s->table_tolerance)))
         return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1,
                              "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
@@ -306,40 +364,55 @@ static void cross3(const double a[3], const double b[3], double out[3])
 
 sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_rung *rung, sr_error *err)
 {
+    if (k < 0 || k > SR_LADDER_MAX_RUNG)
+        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
+                             "a ladder rung must be in [0, %d] (got %d): deeper "
+                             "images are thinner than double precision resolves",
+                             SR_LADDER_MAX_RUNG, k);
+    return sr_ladder_scene_at(base, k, out, rung, err);
+}
+
+/* epsilon where the exact swept angle is target (swept falls as eps grows:
+ * bisect on ln eps); NaN if no ray from this eye winds that far. */
+static double eps_for_swept(const ladder_eye *e, double target)
+{
+    double lo = log(1e-13), hi = log(LADDER_PI - e->beta_c); /* beta runs from beta_c to pi */
+    while (isnan(ladder_swept(e, exp(lo))) && lo < hi) /* from the first ray `exact` decides */
+        lo += 0.5;
+    if (!(ladder_swept(e, exp(lo)) > target))
+        return NAN;
+    for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
+        double mid = 0.5 * (lo + hi), sw = ladder_swept(e, exp(mid));
+        if (sw > target)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return exp(0.5 * (lo + hi));
+}
+
+static ladder_eye eye_of(const sr_scene *base)
+{
+    return (ladder_eye){base->rg, base->observer.r, base->sky.radius, sr_critical_angle(base->rg, base->observer.r)};
+}
+
+static sr_status ladder_checks(const sr_scene *base, sr_error *err)
+{
     sr_status st = sr_scene_validate(base, err);
     if (st != SR_OK)
         return st;
     if (!(base->rg > 0))
         return sr_fail_rule(err, SR_ERR_RULE, "rg", "the ladder zooms toward the shadow's edge: rg must be > 0", "%s",
                             "");
-    if (k < 0 || k > SR_LADDER_MAX_RUNG)
-        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
-                             "a ladder rung must be in [0, %d] (got %d): deeper "
-                             "images are thinner than double precision resolves",
-                             SR_LADDER_MAX_RUNG, k);
+    return SR_OK;
+}
+
+/* base framed on the aim point eps outside the shadow's edge. */
+static sr_status aim_at(const sr_scene *base, const ladder_eye *e, double eps, sr_scene *out, sr_error *err)
+{
     const double DEG = LADDER_PI / 180.0;
-    ladder_eye e = {base->rg, base->observer.r, base->sky.radius, sr_critical_angle(base->rg, base->observer.r)};
-    const double room = LADDER_PI - e.beta_c; /* beta runs from beta_c to pi */
-
-    /* epsilon where the exact swept angle is (anchor + 1/2) pi: swept falls
-     * as eps grows, so bisect on ln eps */
-    double target = (LADDER_ANCHOR + 0.5) * LADDER_PI, lo = log(1e-13), hi = log(room);
-    while (isnan(ladder_swept(&e, exp(lo))) && lo < hi) /* from the first ray `exact` decides */
-        lo += 0.5;
-    if (!(ladder_swept(&e, exp(lo)) > target))
-        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %d half-turns", e.r0,
-                       LADDER_ANCHOR);
-    for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
-        double mid = 0.5 * (lo + hi), sw = ladder_swept(&e, exp(mid));
-        if (sw > target)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    double eps = exp(0.5 * (lo + hi) + LADDER_PI * (LADDER_ANCHOR - k));
-    if (eps > 0.5 * room)
-        eps = 0.5 * room; /* shallow rungs of an observer with a narrow escape cone */
-
+    if (eps > 0.5 * (LADDER_PI - e->beta_c))
+        eps = 0.5 * (LADDER_PI - e->beta_c); /* shallow rungs of an observer with a narrow escape cone */
     double P[3], th = base->observer.theta * DEG, ph = base->observer.phi * DEG;
     P[0] = sin(th) * cos(ph);
     P[1] = sin(th) * sin(ph);
@@ -352,19 +425,54 @@ sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_
         cross3(hole, fabs(hole[0]) < 0.9 ? x : y, side);
         n = sqrt(side[0] * side[0] + side[1] * side[1] + side[2] * side[2]);
     }
-    double beta = e.beta_c + eps;
+    double beta = e->beta_c + eps;
     *out = *base;
     for (int i = 0; i < 3; i++)
         out->camera.forward[i] = cos(beta) * hole[i] + sin(beta) * side[i] / n;
     out->camera.forward_set = 1;
     out->camera.fov = fmin(LADDER_SPAN * eps / DEG, 150.0);
-    if (rung) {
-        rung->rung = k;
-        rung->epsilon = eps;
-        rung->fov = out->camera.fov;
-        rung->centre_order = ladder_swept(&e, eps) / LADDER_PI;
-    }
     return sr_scene_validate(out, err);
+}
+
+sr_status sr_ladder_scene_at(const sr_scene *base, double k, sr_scene *out, sr_ladder_rung *rung, sr_error *err)
+{
+    sr_status st = ladder_checks(base, err);
+    if (st != SR_OK)
+        return st;
+    if (!(k >= 0 && k <= SR_LADDER_MAX_RUNG))
+        return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
+                             "a ladder rung must be in [0, %d] (got %g): deeper "
+                             "images are thinner than double precision resolves",
+                             SR_LADDER_MAX_RUNG, k);
+    ladder_eye e = eye_of(base);
+    /* epsilon_0 from where the exact swept angle is (anchor + 1/2) pi */
+    double anchor = eps_for_swept(&e, (LADDER_ANCHOR + 0.5) * LADDER_PI);
+    if (isnan(anchor))
+        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %d half-turns", e.r0,
+                       LADDER_ANCHOR);
+    double eps = anchor * exp(LADDER_PI * (LADDER_ANCHOR - k));
+    if ((st = aim_at(base, &e, eps, out, err)) != SR_OK)
+        return st;
+    if (rung) {
+        rung->rung = (int)floor(k);
+        rung->epsilon = fmin(eps, 0.5 * (LADDER_PI - e.beta_c));
+        rung->fov = out->camera.fov;
+        rung->centre_order = ladder_swept(&e, rung->epsilon) / LADDER_PI;
+    }
+    return SR_OK;
+}
+
+sr_status sr_zoom_scene(const sr_scene *base, double from, double to, double f, sr_scene *out, sr_error *err)
+{
+    sr_status st = ladder_checks(base, err);
+    if (st != SR_OK)
+        return st;
+    ladder_eye e = eye_of(base);
+    double a = eps_for_swept(&e, (from + 0.5) * LADDER_PI), b = eps_for_swept(&e, (to + 0.5) * LADDER_PI);
+    if (isnan(a) || isnan(b))
+        return sr_fail(err, SR_ERR_RULE, "observer.r", "no ray from observer.r = %g winds %g half-turns", e.r0,
+                       to + 0.5);
+    return aim_at(base, &e, a * pow(b / a, f), out, err);
 }
 
 const char *sr_sky_kind_name(sr_sky_kind k)
@@ -375,6 +483,7 @@ const char *sr_sky_kind_name(sr_sky_kind k)
     case SR_SKY_FOUR_COLOR: return "four-color";
     case SR_SKY_GRID: return "grid";
     case SR_SKY_IMAGE: return "image";
+    case SR_SKY_UNIFORM: return "uniform";
     }
     return "unknown";
 }

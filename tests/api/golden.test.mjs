@@ -34,7 +34,8 @@ before(async () => {
   d = await startDaemon(['--max-pixels', '300000', '--max-samples', '3', '--max-steps', '1000000', '--max-cost', '5e7',
     '--max-trace-states', '100']);
   const doc = await (await fetch(d.url + '/openapi.json')).json();
-  paramsByPath = new Map(doc.paths['/v1/render.png'].get.parameters.map(p => [p.name, p.schema]));
+  // every scene field a request can carry: a film's (GET /v1/animation.webp) include a still's
+  paramsByPath = new Map(doc.paths['/v1/animation.webp'].get.parameters.map(p => [p.name, p.schema]));
 });
 after(async () => { assert.equal((await d.stop()).code, 0); });
 
@@ -101,6 +102,11 @@ const RULES = [
   ['disk-beyond-sky', 'disk.kind=thin&sky.radius=12&observer.r=11&observer.theta=30'],
   ['eye-in-disk', 'disk.kind=thin&observer.r=10'],
   ['redshift-without-disk', 'output=redshift'],
+  ['orbit-at-photon-sphere', 'observer.motion=orbit&observer.r=1.5'],
+  ['orbit-at-pole', 'observer.motion=orbit&observer.theta=0'],
+  ['velocity-missing', 'observer.motion=velocity'],
+  ['velocity-with-another-motion', 'observer.motion=infall&observer.velocity=0.1,0,0'],
+  ['velocity-not-slower-than-light', 'observer.motion=velocity&observer.velocity=0.6,0.8,0'],
   ['unknown-field', 'camera.zoom=2'],
   ['unknown-group', 'lens.kind=fish'],
   ['repeated-parameter', 'camera.fov=30&camera.fov=40'],
@@ -230,6 +236,11 @@ const SCENES = [
   ['disk-uniform', 'disk.kind=thin&disk.emission=uniform&disk.temperature=6000&camera.exposure=-1&observer.theta=88'],
   ['disk-redshift', 'disk.kind=thin&output=redshift&observer.r=30&observer.theta=80&camera.fov=70'],
   ['disk-order', 'disk.kind=thin&output=order&observer.r=6&observer.theta=45&camera.fov=120'],
+  ['orbit-grid', 'observer.motion=orbit&observer.r=6&camera.fov=100&sky.kind=grid'],
+  ['infall-direct', 'observer.motion=infall&observer.r=3&camera.fov=120&sky.kind=four-color&mode=direct&camera.width=48&camera.height=27'],
+  ['uniform', 'sky.kind=uniform&observer.r=4&camera.fov=120&camera.exposure=-2'],
+  ['uniform-velocity', 'sky.kind=uniform&observer.motion=velocity&observer.velocity=0,0.6,0.3&camera.fov=120&camera.exposure=-2'],
+  ['disk-orbit', 'disk.kind=thin&observer.motion=orbit&observer.r=30&observer.theta=80&camera.fov=70'],
 ];
 const SIZE = 'camera.width=96&camera.height=54';
 
