@@ -764,7 +764,9 @@ void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3])
     if (!sky->glow || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2]) ||
         (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0))
         return;
-    cube_sample(sky->glow, GLOW_N, dir, rgb);
+    double a, b;
+    int face = cube_of(dir, &a, &b);
+    cube_sample(sky->glow, GLOW_N, face, a, b, rgb);
     for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
 }
 
