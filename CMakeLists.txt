@@ -135,6 +135,9 @@ target_link_libraries(bench_render PRIVATE symray_io)
 # A thin-disk frame in mode table against the same camera's sky (issue 13); not a test.
 add_executable(bench_disk bench/bench_disk.c)
 target_link_libraries(bench_disk PRIVATE symray_io symray_bench)
+# The disk camera's per-pixel answers and frame cost, for bench/gyoto_disk.sh (issue 13); not a test.
+add_executable(disk_maps bench/disk_maps.c)
+target_link_libraries(disk_maps PRIVATE symray_io symray_bench)
 
 # The reports (issue 5): one function per report in symray_bench, run as
 # `symray bench precision|paper`, and by bench_precision and bench_paper, the
