@@ -5,6 +5,9 @@ per-pixel disk answers on the same camera (run by bench/gyoto_disk.sh; needs
   gyoto_disk.py compare W H MAPS GYOTO.fits GYOTO_TIGHT.fits PNG_DIR
   gyoto_disk.py run COMMAND...   (prints its CPU and wall seconds)
 
+With --impact-coords in GYOTO's FITS (its second HDU), also where GYOTO put
+each hit: how far off the plane and how far from exact's radius.
+
 MAPS: what `disk_maps maps` wrote ([table, direct, exact] x [hit, r, g,
 order, bolometric] x H x W doubles, rows top first). GYOTO's FITS cube holds
 its quantities (named by the QUANT_n keys) over its square W x W screen, row
@@ -33,37 +36,57 @@ def load_maps(path, w, h):
 
 
 def read_fits(path):
-    """The primary HDU of a FITS file: its header cards (key -> text) and
-    its data (big-endian, BITPIX -64 or -32), axes in numpy order."""
+    """Every HDU of a FITS file as (header cards key -> text, data): big-endian
+    BITPIX -64 or -32, axes in numpy order."""
     with open(path, "rb") as f:
         raw = f.read()
-    head, pos = {}, 0
-    while True:
-        block = raw[pos:pos + 2880].decode("ascii")
-        pos += 2880
-        cards = [block[k:k + 80] for k in range(0, 2880, 80)]
-        for c in cards:
-            if c[8:10] == "= ":
-                head[c[:8].strip()] = c[10:].split("/")[0].strip().strip("'").strip()
-        if any(c[:8].strip() == "END" for c in cards):
-            break
-    kind = {"-64": ">f8", "-32": ">f4"}[head["BITPIX"]]
-    shape = [int(head["NAXIS%d" % (k + 1)]) for k in range(int(head["NAXIS"]))][::-1]
-    n = int(np.prod(shape))
-    return head, np.frombuffer(raw, dtype=kind, count=n, offset=pos).reshape(shape).astype(np.float64)
+    hdus, pos = [], 0
+    while pos < len(raw):
+        head = {}
+        while True:
+            block = raw[pos:pos + 2880].decode("ascii")
+            pos += 2880
+            cards = [block[k:k + 80] for k in range(0, 2880, 80)]
+            for c in cards:
+                if c[8:10] == "= ":
+                    head[c[:8].strip()] = c[10:].split("/")[0].strip().strip("'").strip()
+            if any(c[:8].strip() == "END" for c in cards):
+                break
+        kind = {"-64": ">f8", "-32": ">f4"}[head["BITPIX"]]
+        shape = [int(head["NAXIS%d" % (k + 1)]) for k in range(int(head["NAXIS"]))][::-1]
+        n = int(np.prod(shape))
+        data = np.frombuffer(raw, dtype=kind, count=n, offset=pos).reshape(shape).astype(np.float64)
+        hdus.append((head, data))
+        pos += -(-n * np.dtype(kind).itemsize // 2880) * 2880
+    return hdus
+
+
+def rows_of(a, h):
+    """symray's H rows, top first, of a GYOTO array over its square screen
+    (rows first, row 1 at the bottom)."""
+    n = a.shape[0]
+    if a.shape[0] not in (h, a.shape[1]):
+        sys.exit("gyoto_disk.py: GYOTO array %s, expected %d or %d rows" % (a.shape, h, a.shape[1]))
+    if n != h:  # the whole square screen, zeros outside jmin..jmax
+        a = a[(n - h) // 2:(n + h) // 2]
+    return np.flipud(a)
 
 
 def load_gyoto(path, w, h):
-    head, cube = read_fits(path)
+    hdus = read_fits(path)
+    head, cube = hdus[0]
     names = [head["QUANT_%d" % (k + 1)] for k in range(cube.shape[0])]
-    n = cube.shape[2]
-    if n != w or cube.shape[1] not in (h, n):
+    if cube.shape[2] != w:
         sys.exit("gyoto_disk.py: %s holds %s, expected rows of %d" % (path, cube.shape, w))
-    if cube.shape[1] == n:  # the whole square screen, zeros outside jmin..jmax
-        cube = cube[:, (n - h) // 2:(n + h) // 2]
-    q = {n: np.flipud(cube[k]) for k, n in enumerate(names)}
+    q = {n: rows_of(cube[k], h) for k, n in enumerate(names)}
     g = q["Redshift"]
-    return {"hit": (g > 0).astype(float), "g": np.where(g > 0, g, np.nan), "bolometric": q["User4"]}
+    out = {"hit": (g > 0).astype(float), "g": np.where(g > 0, g, np.nan), "bolometric": q["User4"]}
+    for head, data in hdus[1:]:  # --impact-coords: the disk's point (t r theta phi ...) then the photon's
+        if head.get("EXTNAME") == "Gyoto Impact Coordinates":
+            imp = rows_of(data, h)
+            out["r"] = np.where(g > 0, imp[..., 1] / 2, np.nan)  # M = rg / 2
+            out["theta"] = np.where(g > 0, imp[..., 2], np.nan)
+    return out
 
 
 def interior(mask):
@@ -159,17 +182,28 @@ def compare(w, h, maps_path, gyoto_path, tight_path, png_dir):
               "both call disk (edges included): max %.2e; over the %d of them of order >= 1 (the photon ring, "
               "all on edges): max %.2e, median %.2e" % (name, x, y, ex["r"][y, x], ex["order"][y, x],
                                                           stats(every)[0], ring[2], ring[0], ring[1]))
+    print("\nWhere GYOTO puts the hit (its --impact-coords), over the interior disk pixels:\n")
+    print("| | max abs(theta - 90 deg) | median | max abs(r - exact r) / r | median |")
+    print("|---|---:|---:|---:|---:|")
+    for name, q in (("GYOTO (1e-6)", gy), ("GYOTO (tight)", gt)):
+        if "r" in q:
+            off = stats(np.where(disk_in, q["theta"] - np.pi / 2, np.nan))
+            dr = stats(np.where(disk_in, (q["r"] - ex["r"]) / ex["r"], np.nan))
+            print("| %s | %.2e rad | %.2e rad | %.2e | %.2e |" % (name, off[0], off[1], dr[0], dr[1]))
     print("\ng on the disk: %.4f (receding edge) to %.4f (approaching side)\n" %
           (np.nanmin(np.where(disk_in, gex, np.nan)), np.nanmax(np.where(disk_in, gex, np.nan))))
     # intensity: GYOTO's User4 is its bolometric I = F_GYOTO(r) g^4 in its own
     # dimensionless unit; symray's is g^4 F(r) with F's maximum 1
-    ratio = np.where(disk_in & (s["table"]["bolometric"] > 0), gy["bolometric"] / s["table"]["bolometric"], np.nan)
+    lit = disk_in & (s["table"]["bolometric"] > 0)
+    ratio = np.where(lit, gy["bolometric"] / np.where(lit, s["table"]["bolometric"], 1.0), np.nan)
     rr = ex["r"]
     med = np.nanmedian(ratio)
     dev = np.abs(ratio / med - 1)
     print("## Bolometric intensity (units differ: GYOTO's I = F(r) g^4 / (4 pi^2 ...), symray's g^4 F(r) / F_max)\n")
+    y, x = np.unravel_index(np.nanargmax(dev), dev.shape)
     print("GYOTO / symray over the interior disk pixels: median %.6e, largest relative deviation from it %.2e "
-          "(median %.2e)" % (med, np.nanmax(dev), np.nanmedian(dev)))
+          "(at exact r %.4f rg, where F(r) is %.3g of its largest), median %.2e" %
+          (med, dev[y, x], rr[y, x], s["table"]["bolometric"][y, x] / s["table"]["g"][y, x] ** 4, np.nanmedian(dev)))
     bands = [(3, 4), (4, 6), (6, 9), (9, 12), (12, 15)]
     print("\n| r (rg) | pixels | GYOTO / symray, relative to the median |\n|---|---:|---:|")
     for lo, hi in bands:

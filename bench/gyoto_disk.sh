@@ -85,8 +85,9 @@ scenery "$TIGHT"
 echo "gyoto_disk.sh: GYOTO at $TOL (1 and 2 threads), at $TIGHT (2 threads), ${W}x${H}" >&2
 LOAD_BEFORE=$(cut -d' ' -f1-3 /proc/loadavg)
 read -r G1_CPU G1_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-$TOL-T1.fits" --jmin=$JMIN --jmax=$JMAX)
-read -r G2_CPU G2_WALL < <(gyoto_run "$TOL" 2 "$OUT/gyoto-$TOL.fits" --jmin=$JMIN --jmax=$JMAX)
-read -r GT_CPU GT_WALL < <(gyoto_run "$TIGHT" 2 "$OUT/gyoto-$TIGHT.fits" --jmin=$JMIN --jmax=$JMAX)
+# with the hit's coordinates stored (where GYOTO puts each crossing)
+read -r G2_CPU G2_WALL < <(gyoto_run "$TOL" 2 "$OUT/gyoto-$TOL.fits" --jmin=$JMIN --jmax=$JMAX --impact-coords)
+read -r GT_CPU GT_WALL < <(gyoto_run "$TIGHT" 2 "$OUT/gyoto-$TIGHT.fits" --jmin=$JMIN --jmax=$JMAX --impact-coords)
 # GYOTO's fixed cost: one pixel of the same scene
 C=$(( (W + 1) / 2 ))
 read -r G0_CPU G0_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-one.fits" --imin=$C --imax=$C --jmin=$C --jmax=$C)
