@@ -3,6 +3,7 @@ per-pixel disk answers on the same camera (run by bench/gyoto_disk.sh; needs
 /usr/bin/python3 with numpy and PIL). Not a test.
 
   gyoto_disk.py compare W H MAPS GYOTO.fits GYOTO_TIGHT.fits PNG_DIR
+  gyoto_disk.py variant W H MAPS GYOTO.fits CPU LABEL   (one row: a GYOTO setting's pixels, g error, cost)
   gyoto_disk.py run COMMAND...   (prints its CPU and wall seconds)
 
 With --impact-coords in GYOTO's FITS (its second HDU), also where GYOTO put
@@ -183,13 +184,16 @@ def compare(w, h, maps_path, gyoto_path, tight_path, png_dir):
               "all on edges): max %.2e, median %.2e" % (name, x, y, ex["r"][y, x], ex["order"][y, x],
                                                           stats(every)[0], ring[2], ring[0], ring[1]))
     print("\nWhere GYOTO puts the hit (its --impact-coords), over the interior disk pixels:\n")
-    print("| | max abs(theta - 90 deg) | median | max abs(r - exact r) / r | median |")
-    print("|---|---:|---:|---:|---:|")
+    print("| | max abs(theta - 90 deg) | median | hits above the plane (theta < 90 deg) | "
+          "max abs(r - exact r) / r | median |")
+    print("|---|---:|---:|---:|---:|---:|")
     for name, q in (("GYOTO (1e-6)", gy), ("GYOTO (tight)", gt)):
         if "r" in q:
-            off = stats(np.where(disk_in, q["theta"] - np.pi / 2, np.nan))
+            dth = np.where(disk_in, q["theta"] - np.pi / 2, np.nan)
+            off = stats(dth)
             dr = stats(np.where(disk_in, (q["r"] - ex["r"]) / ex["r"], np.nan))
-            print("| %s | %.2e rad | %.2e rad | %.2e | %.2e |" % (name, off[0], off[1], dr[0], dr[1]))
+            print("| %s | %.2e rad | %.2e rad | %d of %d | %.2e | %.2e |" %
+                  (name, off[0], off[1], np.sum(dth < 0), off[2], dr[0], dr[1]))
     print("\ng on the disk: %.4f (receding edge) to %.4f (approaching side)\n" %
           (np.nanmin(np.where(disk_in, gex, np.nan)), np.nanmax(np.where(disk_in, gex, np.nan))))
     # intensity: GYOTO's User4 is its bolometric I = F_GYOTO(r) g^4 in its own
@@ -222,7 +226,24 @@ def compare(w, h, maps_path, gyoto_path, tight_path, png_dir):
     rgb[(gy["hit"] == 1) & ~both] = (1, 1, 1)
     rgb[(s["table"]["hit"] == 1) & ~both] = (1, 0.55, 0.1)
     dg = np.where(disk_in, gy["g"] - gex, np.nan)
-    side_by_side(rgb, colour_signed(dg / np.nanmax(np.abs(dg))), "%s/disk-gyoto-diff.png" % png_dir)
+    scale = np.nanpercentile(np.abs(dg), 99)  # one pixel's outlier would wash the rest out
+    print("disk-gyoto-diff.png: right, GYOTO (1e-6) g - exact g over the interior disk pixels, blue +%.2e, red "
+          "-%.2e (the 99th percentile of abs dg; larger ones clipped)\n" % (scale, scale))
+    side_by_side(rgb, colour_signed(dg / scale), "%s/disk-gyoto-diff.png" % png_dir)
+
+
+def variant(w, h, maps_path, path, cpu, label):
+    """One markdown row for a GYOTO variant: its disk pixels against exact's,
+    the masks' disagreements, its g error over exact's interior disk pixels,
+    its CPU per pixel."""
+    ex = load_maps(maps_path, w, h)["exact"]
+    gy = load_gyoto(path, w, h)
+    known = np.isfinite(ex["hit"])
+    disk_in = interior(np.where(known, ex["hit"], 0)) & known & (ex["hit"] == 1)
+    bad = known & (gy["hit"] != ex["hit"])
+    mx, med, _ = stats(np.where(disk_in, gy["g"] - ex["g"], np.nan))
+    print("| %s | %d of %d | %d | %.2e | %.2e | %.3g us |" % (label, np.nansum(gy["hit"]), np.nansum(ex["hit"]),
+                                                              bad.sum(), mx, med, 1e6 * float(cpu) / (w * h)))
 
 
 def run(argv):
@@ -242,6 +263,8 @@ def run(argv):
 if __name__ == "__main__":
     if len(sys.argv) > 2 and sys.argv[1] == "run":
         run(sys.argv[2:])
+    elif len(sys.argv) == 8 and sys.argv[1] == "variant":
+        variant(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6], sys.argv[7])
     elif len(sys.argv) == 8 and sys.argv[1] == "compare":
         compare(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6], sys.argv[7])
     else:

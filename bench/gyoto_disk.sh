@@ -10,14 +10,17 @@
 # symray's H rows (its pixel centres at the same tan-plane points). The disk:
 # Page-Thorne from 3 to 15 rg (6 to 30 M), opaque, Schwarzschild (KerrBL spin 0).
 # GYOTO integrates with runge_kutta_fehlberg78 at AbsTol = RelTol = TOL, and
-# again at TIGHT to show which differences are its own.
+# again at TIGHT to show which differences are its own. Its RMax is 32 M, just
+# past the rim: a photon flying out beyond RMax is done (without it GYOTO
+# follows every escaping photon back to MinimumTime with steps of at most
+# 1 M, about 20 times the cost; its own examples warn to set RMax).
 #
 # Installs what it runs if missing (gyoto-bin, numpy and PIL for
 # /usr/bin/python3: Debian packages), builds disk_maps, runs everything into
 # OUT (default build/gyoto-disk), writes the PNGs into docs/ (PNG_DIR) and
 # prints the report (markdown) on stdout.
 #
-# Run: bench/gyoto_disk.sh            (about 5 minutes of CPU on 2 cores)
+# Run: bench/gyoto_disk.sh            (about two minutes of CPU)
 # Env: BUILD, OUT, PNG_DIR, W, H, R, THETA, FOV, TOL, TIGHT, REPEAT
 set -euo pipefail
 
@@ -43,11 +46,12 @@ cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$BUILD" --target disk_maps -j2 > /dev/null
 mkdir -p "$OUT" "$PNG_DIR"
 
-# GYOTO's scene at tolerance $1 into $OUT/gyoto-$1.xml
+# GYOTO's scene at tolerance $1 into $OUT/gyoto-$1$3.xml; $2: what follows
+# OuterRadius in the Astrobj (RMax, and for the variants whatever they change)
 scenery() {
-    "$PY" - "$1" "$OUT/gyoto-$1.xml" "$R" "$THETA" "$FOV" "$W" << 'EOF'
+    "$PY" - "$1" "$OUT/gyoto-$1${3:-}.xml" "$R" "$THETA" "$FOV" "$W" "$2" << 'EOF'
 import math, sys
-tol, path, r, theta, fov, w = sys.argv[1:]
+tol, path, r, theta, fov, w, extra = sys.argv[1:]
 m = 0.5  # symray's rg = 1, GYOTO's lengths in M = rg / 2
 open(path, "w").write(f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
 <Scenery>
@@ -61,7 +65,7 @@ open(path, "w").write(f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
   </Screen>
   <Astrobj kind="PageThorneDisk">
     <InnerRadius>{3 / m!r}</InnerRadius>
-    <OuterRadius>{15 / m!r}</OuterRadius>
+    <OuterRadius>{15 / m!r}</OuterRadius>{extra}
   </Astrobj>
   <Integrator>runge_kutta_fehlberg78</Integrator>
   <AbsTol>{tol}</AbsTol>
@@ -74,15 +78,19 @@ EOF
 }
 
 JMIN=$(( (W - H) / 2 + 1 )) JMAX=$(( (W + H) / 2 ))
-gyoto_run() { # tolerance threads fits [extra gyoto options] -> "cpu wall"
-    local tol=$1 threads=$2 fits=$3
+gyoto_run() { # scene (tolerance and variant) threads fits [extra gyoto options] -> "cpu wall"
+    local scene=$1 threads=$2 fits=$3
     shift 3
-    "$PY" "$ROOT/bench/gyoto_disk.py" run gyoto -q -T"$threads" "$@" "$OUT/gyoto-$tol.xml" "!$fits"
+    "$PY" "$ROOT/bench/gyoto_disk.py" run gyoto -q -T"$threads" "$@" "$OUT/gyoto-$scene.xml" "!$fits"
 }
 
-scenery "$TOL"
-scenery "$TIGHT"
-echo "gyoto_disk.sh: GYOTO at $TOL (1 and 2 threads), at $TIGHT (2 threads), ${W}x${H}" >&2
+RMAX="<RMax>$(( 15 * 2 + 2 )).</RMax>" # M, just past the rim
+scenery "$TOL" "$RMAX"
+scenery "$TIGHT" "$RMAX"
+# the variants: GYOTO's defaults (no RMax), and RMax with larger steps allowed inside it
+scenery "$TOL" "" -no-rmax
+scenery "$TOL" "$RMAX<DeltaMaxInsideRMax>1000.</DeltaMaxInsideRMax>" -big-steps
+echo "gyoto_disk.sh: GYOTO at $TOL (1 and 2 threads), at $TIGHT (2 threads), two variants (1 thread), ${W}x${H}" >&2
 LOAD_BEFORE=$(cut -d' ' -f1-3 /proc/loadavg)
 read -r G1_CPU G1_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-$TOL-T1.fits" --jmin=$JMIN --jmax=$JMAX)
 # with the hit's coordinates stored (where GYOTO puts each crossing)
@@ -91,6 +99,8 @@ read -r GT_CPU GT_WALL < <(gyoto_run "$TIGHT" 2 "$OUT/gyoto-$TIGHT.fits" --jmin=
 # GYOTO's fixed cost: one pixel of the same scene
 C=$(( (W + 1) / 2 ))
 read -r G0_CPU G0_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-one.fits" --imin=$C --imax=$C --jmin=$C --jmax=$C)
+read -r GN_CPU GN_WALL < <(gyoto_run "$TOL-no-rmax" 1 "$OUT/gyoto-$TOL-no-rmax.fits" --jmin=$JMIN --jmax=$JMAX)
+read -r GB_CPU GB_WALL < <(gyoto_run "$TOL-big-steps" 1 "$OUT/gyoto-$TOL-big-steps.fits" --jmin=$JMIN --jmax=$JMAX)
 
 echo "gyoto_disk.sh: symray's maps and frames" >&2
 SCENE=(disk.kind=thin observer.r="$R" observer.theta="$THETA" camera.fov="$FOV")
@@ -122,7 +132,7 @@ s = {l.split()[0]: float(l.split()[1]) / spix for l in open(path)}
 g = gcpu / gpix
 modes = ("table-cold", "table-cached", "direct")
 us = lambda m: "%.3g us" % (1e6 * s[m]) if m in s else "-"
-ratio = lambda m: "%.0f" % (g / s[m]) if m in s else "-"
+ratio = lambda m: "%.3g" % (g / s[m]) if m in s else "-"
 print("| %s | %s | %.3g us | %s | %s |" % (label, t, 1e6 * g, " | ".join(us(m) for m in modes), " | ".join(ratio(m) for m in modes)))
 EOF
 }
@@ -136,3 +146,12 @@ for T in 1 2; do
 done
 echo
 echo "GYOTO wall: ${G1_WALL} s (1 thread), ${G2_WALL} s (2 threads); at $TIGHT: ${GT_CPU} s CPU, ${GT_WALL} s wall (2 threads). GYOTO's fixed cost (one pixel of the same scene): ${G0_CPU} s CPU."
+echo
+echo "## GYOTO's settings (1 thread, rkf78 at $TOL)"
+echo
+echo "| GYOTO | disk pixels (GYOTO of exact's) | mask disagreements | max abs dg (interior) | median | CPU per pixel |"
+echo "|---|---:|---:|---:|---:|---:|"
+V="$PY $ROOT/bench/gyoto_disk.py variant $W $H $OUT/symray-maps.f64"
+$V "$OUT/gyoto-$TOL-T1.fits" "$G1_CPU" "RMax 32 M (the comparison above)"
+$V "$OUT/gyoto-$TOL-no-rmax.fits" "$GN_CPU" "no RMax (GYOTO's default)"
+$V "$OUT/gyoto-$TOL-big-steps.fits" "$GB_CPU" "RMax 32 M, DeltaMaxInsideRMax 1000 M"
