@@ -13,14 +13,14 @@ MAPS: what `disk_maps maps` wrote ([table, direct, exact] x [hit, r, g,
 order, bolometric] x H x W doubles, rows top first). GYOTO's FITS cube holds
 its quantities (named by the QUANT_n keys) over its square W x W screen, row
 1 at the bottom, computed on the middle H rows (jmin..jmax) only: those rows
-are cut out and flipped to symray's top-first order. Prints the comparison as markdown and writes the side-by-side
-PNGs into PNG_DIR. Every difference is measured against symray's `exact`
-(the closed form), never against another integrator.
+are cut out and flipped to symray's top-first order. `compare` prints the
+comparison as markdown and writes the side-by-side PNGs into PNG_DIR. Every
+difference is measured against symray's `exact` (the closed form), never
+against another integrator.
 """
-import sys
-
 import resource
 import subprocess
+import sys
 import time
 
 import numpy as np
@@ -119,7 +119,8 @@ def colour_signed(t):
 
 
 def colour_log_g(g):
-    """g on a log scale, blue for blueshift (g = 2^0.6 and above), white at 1, red below."""
+    """g on a log scale: white at 1, blue for blueshift (full at g >= 2^0.6), red for redshift
+    (full at g <= 2^-0.6)."""
     return colour_signed(np.log2(g) / 0.6)
 
 

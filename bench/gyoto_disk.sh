@@ -21,7 +21,10 @@
 # prints the report (markdown) on stdout.
 #
 # Run: bench/gyoto_disk.sh            (about two minutes of CPU)
-# Env: BUILD, OUT, PNG_DIR, W, H, R, THETA, FOV, TOL, TIGHT, REPEAT
+# Env: BUILD, OUT, PNG_DIR, W, H, R, THETA, FOV, TOL, TIGHT, REPEAT;
+#      TIMING=0: the comparison alone (GYOTO at TOL and TIGHT, symray's maps),
+#      no costs and no GYOTO variants, e.g. for a larger image:
+#      TIMING=0 W=480 H=270 PNG_DIR=/tmp bench/gyoto_disk.sh
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -29,7 +32,7 @@ BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-$BUILD/gyoto-disk}
 PNG_DIR=${PNG_DIR:-$ROOT/docs}
 W=${W:-160} H=${H:-90} R=${R:-30} THETA=${THETA:-80} FOV=${FOV:-60}
-TOL=${TOL:-1e-6} TIGHT=${TIGHT:-1e-10} REPEAT=${REPEAT:-5}
+TOL=${TOL:-1e-6} TIGHT=${TIGHT:-1e-10} REPEAT=${REPEAT:-5} TIMING=${TIMING:-1}
 PY=/usr/bin/python3
 if (( (W - H) % 2 != 0 || H > W )); then
     echo "gyoto_disk.sh: H <= W and W - H even (GYOTO's rows are the middle H of a W x W screen)" >&2
@@ -90,22 +93,26 @@ scenery "$TIGHT" "$RMAX"
 # the variants: GYOTO's defaults (no RMax), and RMax with larger steps allowed inside it
 scenery "$TOL" "" -no-rmax
 scenery "$TOL" "$RMAX<DeltaMaxInsideRMax>1000.</DeltaMaxInsideRMax>" -big-steps
-echo "gyoto_disk.sh: GYOTO at $TOL (1 and 2 threads), at $TIGHT (2 threads), two variants (1 thread), ${W}x${H}" >&2
+echo "gyoto_disk.sh: GYOTO at $TOL and $TIGHT (2 threads), ${W}x${H}" >&2
 LOAD_BEFORE=$(cut -d' ' -f1-3 /proc/loadavg)
-read -r G1_CPU G1_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-$TOL-T1.fits" --jmin=$JMIN --jmax=$JMAX)
 # with the hit's coordinates stored (where GYOTO puts each crossing)
 read -r G2_CPU G2_WALL < <(gyoto_run "$TOL" 2 "$OUT/gyoto-$TOL.fits" --jmin=$JMIN --jmax=$JMAX --impact-coords)
 read -r GT_CPU GT_WALL < <(gyoto_run "$TIGHT" 2 "$OUT/gyoto-$TIGHT.fits" --jmin=$JMIN --jmax=$JMAX --impact-coords)
-# GYOTO's fixed cost: one pixel of the same scene
-C=$(( (W + 1) / 2 ))
-read -r G0_CPU G0_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-one.fits" --imin=$C --imax=$C --jmin=$C --jmax=$C)
-read -r GN_CPU GN_WALL < <(gyoto_run "$TOL-no-rmax" 1 "$OUT/gyoto-$TOL-no-rmax.fits" --jmin=$JMIN --jmax=$JMAX)
-read -r GB_CPU GB_WALL < <(gyoto_run "$TOL-big-steps" 1 "$OUT/gyoto-$TOL-big-steps.fits" --jmin=$JMIN --jmax=$JMAX)
+if [ "$TIMING" = 1 ]; then
+    echo "gyoto_disk.sh: GYOTO at $TOL on 1 thread, one pixel, two variants" >&2
+    read -r G1_CPU G1_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-$TOL-T1.fits" --jmin=$JMIN --jmax=$JMAX)
+    # GYOTO's fixed cost: one pixel of the same scene
+    C=$(( (W + 1) / 2 ))
+    read -r G0_CPU G0_WALL < <(gyoto_run "$TOL" 1 "$OUT/gyoto-one.fits" --imin=$C --imax=$C --jmin=$C --jmax=$C)
+    read -r GN_CPU GN_WALL < <(gyoto_run "$TOL-no-rmax" 1 "$OUT/gyoto-$TOL-no-rmax.fits" --jmin=$JMIN --jmax=$JMAX)
+    read -r GB_CPU GB_WALL < <(gyoto_run "$TOL-big-steps" 1 "$OUT/gyoto-$TOL-big-steps.fits" --jmin=$JMIN --jmax=$JMAX)
+fi
 
 echo "gyoto_disk.sh: symray's maps and frames" >&2
 SCENE=(disk.kind=thin observer.r="$R" observer.theta="$THETA" camera.fov="$FOV")
 "$BUILD/disk_maps" maps "$OUT/symray-maps.f64" "${SCENE[@]}" camera.width="$W" camera.height="$H" 2> "$OUT/disk_maps.log"
 for T in 1 2; do
+    [ "$TIMING" = 1 ] || break
     "$BUILD/disk_maps" time $T "$REPEAT" all "${SCENE[@]}" camera.width="$W" camera.height="$H" > "$OUT/time-T$T.txt"
     # the same camera at 1920x1080 (same fov), table mode: the build spread over more pixels
     "$BUILD/disk_maps" time $T 3 table "${SCENE[@]}" camera.width=1920 camera.height=1080 > "$OUT/time-1080-T$T.txt"
@@ -118,6 +125,7 @@ echo "GYOTO: runge_kutta_fehlberg78, AbsTol = RelTol = $TOL (and $TIGHT); symray
 echo
 "$PY" "$ROOT/bench/gyoto_disk.py" compare "$W" "$H" "$OUT/symray-maps.f64" "$OUT/gyoto-$TOL.fits" \
     "$OUT/gyoto-$TIGHT.fits" "$PNG_DIR"
+[ "$TIMING" = 1 ] || exit 0
 
 PIXELS=$(( W * H ))
 echo "## Cost per pixel (CPU seconds of the whole process, all threads; load average $LOAD_BEFORE before, $LOAD_AFTER after)"
