@@ -11,10 +11,10 @@
  *     writes OUT: doubles, native byte order, [mode][field][row][col] with
  *     rows top first; modes table, direct, exact (the crossings of the
  *     closed form, sr_exact_crossings); fields hit (1: the pixel shows the
- *     disk, 0: not, NaN: exact undecided at the knife edge), r (rg) and g of
- *     the crossing that colours it (NaN without one), its order, and its
- *     bolometric brightness g^4 F(r) (F: sr_page_thorne_flux, largest 1; 0
- *     without a hit).
+ *     disk, 0: not, NaN: exact undecided at the knife edge), r (the scene's
+ *     length unit) and g of the crossing that colours it (NaN without one),
+ *     its order, and its bolometric brightness g^4 F(r) (F:
+ *     sr_page_thorne_flux, largest 1; 0 without a hit).
  *   disk_maps time THREADS REPEAT all|table [FIELD=VALUE]...
  *     renders the frame (sr_render, output image) and prints CPU seconds of
  *     the whole process, each the median of REPEAT runs: mode table cold (a
