@@ -146,6 +146,9 @@ add_executable(bench_png bench/bench_png.c)
 target_link_libraries(bench_png PRIVATE symray_io symray_bench)
 add_executable(bench_motion bench/bench_motion.c)
 target_link_libraries(bench_motion PRIVATE symray_io symray_bench)
+# The disk camera's per-pixel answers and frame cost, for bench/gyoto_disk.sh (issue 13); not a test.
+add_executable(disk_maps bench/disk_maps.c)
+target_link_libraries(disk_maps PRIVATE symray_io symray_bench)
 
 # The reports (issue 5): one function per report in symray_bench, run as
 # `symray bench precision|paper`, and by bench_precision and bench_paper, the
