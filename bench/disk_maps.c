@@ -129,7 +129,7 @@ static int write_maps(const sr_scene *s, const char *out)
                 double *f = map + (size_t)mode * FIELDS * n + (size_t)y * w + x;
                 sr_disk_report rep = {.hit = -1};
                 if (known)
-                    sr_disk_report_ray(s, e1, d, &res, &rep);
+                    sr_disk_report_ray(s, e1, d, &res, 1.0, &rep); /* a static eye: D = 1 */
                 const sr_disk_crossing *c = rep.hit >= 0 ? &rep.crossing[rep.hit] : NULL;
                 f[FIELD_HIT * n] = known ? c != NULL : NAN;
                 f[FIELD_R * n] = c ? c->r : NAN;
