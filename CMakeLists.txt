@@ -147,6 +147,8 @@ target_link_libraries(bench_png PRIVATE symray_io symray_bench)
 add_executable(bench_motion bench/bench_motion.c)
 target_link_libraries(bench_motion PRIVATE symray_io symray_bench)
 # The disk camera's per-pixel answers and frame cost, for bench/gyoto_disk.sh (issue 13); not a test.
+add_executable(bench_film bench/bench_film.c)
+target_link_libraries(bench_film PRIVATE symray_io symray_bench)
 add_executable(disk_maps bench/disk_maps.c)
 target_link_libraries(disk_maps PRIVATE symray_io symray_bench)
 
