@@ -17,6 +17,7 @@ import { loadHash } from './hash.mjs';
 import { buildTraceMethods, refreshTraceMethods, setupTrace } from './trace.mjs';
 import { refreshLook, setupLook } from './look.mjs';
 import { PAGE_DEFAULTS, applyPreset, comparison } from './presets.mjs';
+import { loadFilmParams, setupFilm } from './film.mjs';
 
 async function getJson(url) {
   const res = await fetch(url);
@@ -33,7 +34,9 @@ function skyStored(name) {
 
 async function start() {
   try {
-    loadParams(await getJson('openapi.json'), VIEW_PARAMS);
+    const doc = await getJson('openapi.json');
+    loadParams(doc, VIEW_PARAMS);
+    loadFilmParams(doc);
   } catch (e) {
     const text = `The parameter table (/openapi.json) could not be read (${e.message}). ` +
       'Every field, range and default of this page comes from it, so there is nothing to show. Is symray serve running? Reload to try again.';
@@ -61,6 +64,7 @@ async function start() {
   window.addEventListener('resize', applyPreview);
   setupLook();
   setupTrace();
+  setupFilm();
   document.body.classList.add('ready');
   scheduleRender(0);
 }
