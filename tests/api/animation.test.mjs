@@ -6,7 +6,7 @@
 import assert from 'node:assert/strict';
 import { after, before, describe, test } from 'node:test';
 
-import { expectProblem, postJson, startDaemon, waitFor } from './helpers.mjs';
+import { expectProblem, metric, postJson, startDaemon, waitFor } from './helpers.mjs';
 
 let d;
 before(async () => { d = await startDaemon(['--film-frame-pixels', '2000000']); });
@@ -113,6 +113,23 @@ describe('films', () => {
       assert.deepEqual(Buffer.from(await still.arrayBuffer()), png);
     }
     await expectProblem(await fetch(`${d.url}${job.frame_url.replace('{k}', 4)}`), 404, { type: 'not-found' });
+  });
+
+  test('a cancelled film job frees its slot', async () => {
+    const res = await postJson(`${d.url}/v1/jobs`, {
+      camera: { width: 96, height: 54 }, animation: { path: 'infall', frames: 200 },
+    });
+    assert.equal(res.status, 202, await res.clone().text());
+    const job = await res.json();
+    await waitFor('the film job to run', async () => (await (await fetch(`${d.url}${job.url}`)).json()).state === 'running');
+    assert.equal((await fetch(`${d.url}${job.url}`, { method: 'DELETE' })).status, 204);
+    const t0 = Date.now();
+    const still = await fetch(`${d.url}/v1/render.png?camera.width=32&camera.height=18`);
+    assert.equal(still.status, 200, await still.clone().text());
+    assert.ok(Date.now() - t0 < 20000, `the render waited ${Date.now() - t0} ms`);
+    await expectProblem(await fetch(`${d.url}${job.url}`), 404, { type: 'not-found' });
+    /* its worker stops within a frame: nothing is left running */
+    await waitFor('the cancelled film to stop', async () => (await metric(d.url, 'symray_jobs{state="running"}')) === 0);
   });
 
   test('a still refuses animation fields, naming the one given', async () => {
