@@ -1,6 +1,6 @@
 /* presets.mjs — the page's content: the scenes its preset buttons set (the
  * paper's figures, the nested-images zoom, the thin disk and its photon
- * ring, the defaults), the values the
+ * ring, the moving eyes, the defaults), the values the
  * page starts from, and the methods it first offers to compare.
  * Presets name scene values on purpose; everything else is the table's
  * defaults (params.mjs).
@@ -69,6 +69,17 @@ function presetValues(name) {
        * subrings of disk light whose rays went half a turn and more round
        * the hole ("Next nested image" goes a ring deeper). */
       return zoomedOnEdge(Object.assign(d, DISK, { 'camera.samples': '2' }));
+    case 'orbit6':
+      /* A circular orbit at 6 rg (v = 0.32 c eastward): the sky ahead crowds
+       * toward the direction of motion and blueshifts, behind it reddens. */
+      return Object.assign(d, { 'observer.r': '6', 'observer.motion': 'orbit', 'camera.fov': '90' });
+    case 'infall':
+    case 'infall-back':
+      /* Falling from rest at infinity, now at 3 rg (v = 0.58 c inward):
+       * looking at the hole its shadow shrinks; looking back up the way it
+       * came, the sky is redshifted and spread out. */
+      return Object.assign(d, { 'observer.r': '3', 'observer.motion': 'infall', 'camera.fov': '90' },
+        name === 'infall-back' ? { 'view.yaw': '180' } : {});
     default:
       return d;
   }
@@ -89,6 +100,11 @@ const NOTES = {
     'bluer, and the far side shows above the shadow, its light bent over the hole.',
   ring: 'The same disk, zoomed e^π toward the shadow\'s edge: the thin rings of disk light whose rays went half a turn and more ' +
     'round the hole (the photon ring). “Next nested image” shows the next, thinner one.',
+  orbit6: 'An eye in a circular orbit at 6 rg, moving at 0.32 c: the sky ahead crowds toward the direction of motion and ' +
+    'turns bluer, the sky behind spreads out and reddens.',
+  infall: 'An eye falling in from rest far away, now at 3 rg and 0.58 c inward, looking at the hole: its motion makes the ' +
+    'shadow look smaller than a resting eye there would see it.',
+  'infall-back': 'The same falling eye looking back up the way it came: the sky it leaves is redshifted and spread out.',
   default: 'The table\'s defaults: the star field seen from 20 rg, looking at the hole, at the sky\'s own brightness ' +
     '(the page opens 3 stops brighter, from φ = −60°, where the Milky Way shows).',
 };

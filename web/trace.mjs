@@ -118,12 +118,14 @@ const TRACE_ROWS = [
   ['order', 'Image order (half-turns)'], ['b', 'Impact parameter b'], ['delta', 'δ = b/b_c − 1'], ['steps', 'Steps'],
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
+  ['error_estimate', 'Error estimate (rad)'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
   ['crossings', 'Crossings of the disk plane'], ['disk_hit', 'Disk hit r, g, order'], ['disk_error', 'Disk error estimate'],
+  ['direction', 'Direction, camera frame'], ['static_direction', 'Direction, static frame'], ['doppler', 'Doppler D'],
 ];
 
 /* Rows that only some scenes have (the table's, the disk's): shown when a method reports them. */
-const OPTIONAL_ROWS = new Set(['mode', 'table_error', 'crossings', 'disk_hit', 'disk_error']);
+const OPTIONAL_ROWS = new Set(['mode', 'table_error', 'crossings', 'disk_hit', 'disk_error', 'direction', 'static_direction', 'doppler']);
 
 /* A crossing list or a disk hit for the table. */
 const crossingsText = (cs, rg) => (cs.length ? `${cs.length}: ${cs.map(c => `r ${fmtLength(c.r, rg)}${c.inside ? ' (disk)' : ''}`).join(', ')}` : 'none');
@@ -161,6 +163,7 @@ function showTrace(results, i, j, v) {
       if (key === 'reason') return r.reason_text || fmtNum(r.reason);
       if (key === 'crossings') return Array.isArray(r.crossings) ? crossingsText(r.crossings, v.rg) : '—';
       if (key === 'disk_hit') return hitText(r.disk_hit, v.rg);
+      if (Array.isArray(r[key])) return r[key].map(fmtNum).join(', ');
       return fmtNum(r[key]);
     });
     if (key === 'error' && !ref) continue;

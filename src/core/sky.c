@@ -42,12 +42,13 @@
 
 /* ----------------------------------------------------------- the sky object */
 
-typedef enum { SKY_FOUR_COLOR, SKY_GRID, SKY_STARS, SKY_CATALOGUE, SKY_IMAGE } sky_type;
+typedef enum { SKY_FOUR_COLOR, SKY_GRID, SKY_STARS, SKY_CATALOGUE, SKY_IMAGE, SKY_UNIFORM } sky_type;
 
 typedef struct {
     double x, y, z;  /* unit direction */
     float peak;      /* profile peak, display units; > 1 saturates */
     float rgb[3];    /* tint, max component 1 */
+    float temperature; /* K: the blackbody a point star is (render.c, stars.c) */
 } sky_star;
 
 /* Star index: a cube map of INDEX_N x INDEX_N cells per face (0.9 degree at
@@ -242,10 +243,8 @@ static int cube_cell(double a, int n) {
 /* Bilinear read of an RGB cube map of n x n texels per face plus a border
  * texel on each side ((n + 2)^2 per face); texel (i, j) is centred at
  * a = 2 (i - 1/2) / n - 1, so the border lies just beyond the face edge and
- * two faces agree along their shared edge. */
-static void cube_sample(const float *rgb, int n, const double d[3], float out[3]) {
-    double a, b;
-    int face = cube_of(d, &a, &b);
+ * two faces agree along their shared edge. face, a, b: cube_of's. */
+static void cube_sample(const float *rgb, int n, int face, double a, double b, float out[3]) {
     int m = n + 2;
     double x = (a + 1.0) * 0.5 * n + 0.5, y = (b + 1.0) * 0.5 * n + 0.5; /* in [0.5, n + 0.5] */
     x = x < 0.0 ? 0.0 : (x > n ? n : x);
@@ -277,9 +276,7 @@ static float star_peak(double m) {
     return (float)(1.2 * exp2_basic(-0.4 * 0.45 * (m - 1.0) * LOG2_10));
 }
 
-static uint32_t index_cell_of(const double d[3]) {
-    double a, b;
-    int face = cube_of(d, &a, &b);
+static uint32_t index_cell_of(int face, double a, double b) {
     return ((uint32_t)face * INDEX_N + (uint32_t)cube_cell(b, INDEX_N)) * INDEX_N +
            (uint32_t)cube_cell(a, INDEX_N);
 }
@@ -384,9 +381,10 @@ static void index_free(star_index *ix) {
     free(ix->cell_star);
 }
 
-/* Adds the light of every star whose disc holds d. */
-static void index_sample(const star_index *ix, const double d[3], double acc[3]) {
-    uint32_t cell = index_cell_of(d);
+/* Adds the light of every star whose disc holds d (on cube face face at
+ * (a, b): cube_of's, which the glow reads too). */
+static void index_sample(const star_index *ix, const double d[3], int face, double a, double b, double acc[3]) {
+    uint32_t cell = index_cell_of(face, a, b);
     for (uint32_t k = ix->cell_start[cell]; k < ix->cell_start[cell + 1]; k++) {
         const sky_star *s = &ix->stars[ix->cell_star[k]];
         double one_minus_cos = 1.0 - (s->x * d[0] + s->y * d[1] + s->z * d[2]);
@@ -451,6 +449,9 @@ static const float TINT[6][3] = {
     {1.00f, 0.94f, 0.82f}, {1.00f, 0.84f, 0.66f}, {1.00f, 0.74f, 0.56f},
 };
 static const unsigned TINT_CUM[6] = {12, 32, 50, 68, 92, 100}; /* percent */
+/* The classes' blackbody temperatures (K), typical of their main-sequence
+ * stars: what a point star's light is. */
+static const float CLASS_T[6] = {15000.0f, 9500.0f, 6900.0f, 5700.0f, 4400.0f, 3300.0f};
 
 /* Star populations of the embedded field: a field population to 7.0 mag with
  * counts N(<m) ~ 10^(0.5 m), as in the real sky (~14 stars brighter than
@@ -499,6 +500,7 @@ static int stars_generate(star_index *ix) {
             int t = 0;
             while (cls >= TINT_CUM[t]) t++;
             memcpy(s->rgb, TINT[t], sizeof s->rgb);
+            s->temperature = CLASS_T[t];
             i++;
         }
     }
@@ -676,6 +678,9 @@ sr_sky *sr_sky_new_four_color(void) { return sky_alloc(SKY_FOUR_COLOR); }
 
 sr_sky *sr_sky_new_grid(void) { return sky_alloc(SKY_GRID); }
 
+/* Paints nothing: the light of sky.kind uniform is the scene's (render.c). */
+sr_sky *sr_sky_new_uniform(void) { return sky_alloc(SKY_UNIFORM); }
+
 sr_sky *sr_sky_new_stars(void) {
     sr_sky *s = sky_alloc(SKY_STARS);
     if (!s) return NULL;
@@ -688,7 +693,8 @@ sr_sky *sr_sky_new_stars(void) {
 }
 
 /* Stars with a non-finite direction or magnitude are left out; the rest are
- * white (a catalogue row carries no colour). */
+ * white (a catalogue row carries no colour): as light, blackbodies at
+ * SR_CATALOGUE_STAR_T. */
 sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n) {
     if (!stars && n > 0) return NULL;
     if (n > UINT32_MAX / 16) return NULL; /* the index counts <= 12 cells a star in uint32 */
@@ -712,6 +718,7 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n) {
         o->z = ct;
         o->peak = star_peak(m);
         o->rgb[0] = o->rgb[1] = o->rgb[2] = 1.0f;
+        o->temperature = (float)SR_CATALOGUE_STAR_T;
     }
     s->index.n = k;
     if (index_build(&s->index) != 0) {
@@ -748,20 +755,50 @@ void sr_sky_free(sr_sky *sky) {
 
 /* ----------------------------------------------------------------- sampler */
 
+void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]) {
+    rgb[0] = rgb[1] = rgb[2] = 0.0f;
+    if (!sky || (sky->type != SKY_STARS && sky->type != SKY_CATALOGUE)) {
+        sr_sky_sample(sky, dir, rgb);
+        return;
+    }
+    if (!sky->glow || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2]) ||
+        (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0))
+        return;
+    double a, b;
+    int face = cube_of(dir, &a, &b);
+    cube_sample(sky->glow, GLOW_N, face, a, b, rgb);
+    for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
+}
+
+size_t sr_sky_star_count(const sr_sky *sky) {
+    return sky && (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) ? sky->index.n : 0;
+}
+
+void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness) {
+    const sky_star *s = &sky->index.stars[i];
+    dir[0] = s->x;
+    dir[1] = s->y;
+    dir[2] = s->z;
+    *temperature = s->temperature;
+    *brightness = s->peak;
+}
+
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]) {
     rgb[0] = rgb[1] = rgb[2] = 0.0f;
     if (!sky || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2])) return;
     if (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) {
         double acc[3] = {0.0, 0.0, 0.0};
         if (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0) return;
+        double a, b;
+        int face = cube_of(dir, &a, &b); /* once, for the glow and the star index */
         if (sky->glow) {
             float g[3];
-            cube_sample(sky->glow, GLOW_N, dir, g);
+            cube_sample(sky->glow, GLOW_N, face, a, b, g);
             acc[0] = g[0];
             acc[1] = g[1];
             acc[2] = g[2];
         }
-        index_sample(&sky->index, dir, acc);
+        index_sample(&sky->index, dir, face, a, b, acc);
         for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(acc[k]);
         return;
     }

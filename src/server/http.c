@@ -12,6 +12,7 @@
 
 #define EXPOSED_HEADERS                                                                      \
     "ETag, Content-Location, Location, Retry-After, Server-Timing, X-Cache, X-Table-Error, X-Disk-Error, " \
+    SRV_ERROR_ESTIMATE_HEADER ", " \
     "X-Symray-Mode, X-Symray-Mode-Reason, X-Symray-Rays, X-Symray-Steps"
 
 const char *request_header(const srv_request *r, const char *name)
@@ -189,7 +190,7 @@ enum MHD_Result reply_png(srv_request *r, unsigned status, srv_png *png, const s
         png_release(png);
         return MHD_NO;
     }
-    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "image/png");
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, png_content_type(png));
     return send_response(r, status, resp, len, headers);
 }
 

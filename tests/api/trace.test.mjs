@@ -11,7 +11,7 @@ after(async () => { assert.equal((await d.stop()).code, 0); });
 
 const trace = body => postJson(d.url + '/v1/trace', body);
 const FIELDS = ['status', 'reason', 'sky', 'swept', 'order', 'method', 'frame', 'tau', 'b', 'delta', 'steps',
-  'evaluations', 'h_max', 'h_final', 'states'];
+  'evaluations', 'h_max', 'h_final', 'error_estimate', 'states'];
 
 describe('POST /v1/trace', () => {
   test('a pixel with several methods: one result each, with the fields of symray trace', async () => {
@@ -25,6 +25,10 @@ describe('POST /v1/trace', () => {
       assert.equal(r.status, 'escaped');
       assert.equal(r.sky.direction.length, 3);
     }
+    // each answer's error estimate (here the table's: its traced rays against exact plus the
+    // interpolation's miss): interpolation alone for exact's table, well under 1e-4 for all
+    assert.ok(results[0].error_estimate >= 0 && results[0].error_estimate < 1e-9);
+    for (const r of results) assert.ok(r.error_estimate >= 0 && r.error_estimate < 1e-4, r.method);
     // every method sees the same sky point to well under a degree
     const [a, b] = [results[0].sky, results[1].sky];
     assert.ok(Math.abs(a.theta - b.theta) < 0.1 && Math.abs(a.phi - b.phi) < 0.1);
@@ -43,6 +47,26 @@ describe('POST /v1/trace', () => {
     assert.equal(results.length, 1);
     assert.equal(results[0].status, 'captured');
     assert.equal(results[0].sky, null);
+  });
+
+  test('a moving eye reports the camera-frame direction and the static-frame one it maps to, in both modes', async () => {
+    const scene = { camera: { width: 64, height: 36 }, observer: { r: 6, motion: 'orbit' }, pixel: [50, 10] };
+    const one = async mode => (await (await trace({ ...scene, mode })).json()).results[0];
+    const [table, direct] = [await one('table'), await one('direct')];
+    for (const r of [table, direct]) {
+      assert.equal(r.direction.length, 3);
+      assert.equal(r.static_direction.length, 3);
+      // an orbit at 6 rg moves along +y at v = sqrt(0.5/5): d_y = (d'_y - v) / (1 - v d'_y)
+      const v = Math.sqrt(0.1);
+      assert.ok(Math.abs(r.static_direction[1] - (r.direction[1] - v) / (1 - v * r.direction[1])) < 1e-12);
+      assert.ok(Math.abs(r.doppler - Math.sqrt(1 - v * v) / (1 - v * r.direction[1])) < 1e-12);
+    }
+    assert.deepEqual(table.direction, direct.direction);
+    for (let k = 0; k < 3; k++) assert.ok(Math.abs(table.static_direction[k] - direct.static_direction[k]) < 1e-13);
+    // a static eye: the two are one
+    const still = (await (await trace({ camera: { width: 64, height: 36 }, pixel: [50, 10] })).json()).results[0];
+    assert.deepEqual(still.direction, still.static_direction);
+    assert.equal(still.doppler, 1);
   });
 
   test('states are recorded for a pixel, at most as many as asked', async () => {
