@@ -155,7 +155,8 @@ function buildField(path, label, opts = {}) {
   const err = el('span', { class: 'error', id: id + '-error', role: 'alert' });
   const wrap = el('div', { class: 'field', 'data-path': path });
   /* The help shows while the field has focus, under the pointer, and on a tap of its "?". */
-  const more = el('button', { type: 'button', class: 'help-toggle', 'aria-label': `About ${label}`, 'aria-expanded': 'false',
+  /* Not a tab stop: the keyboard shows the help by focusing the field. */
+  const more = el('button', { type: 'button', class: 'help-toggle', tabindex: '-1', 'aria-label': `About ${label}`, 'aria-expanded': 'false',
     'aria-controls': id + '-help', text: '?' });
   more.addEventListener('click', () => {
     const open = !wrap.classList.contains('help-open');

@@ -317,14 +317,17 @@ test('the scene\'s controls come right after the view in the tab order, before t
     await page.keyboard.press('Tab');
     const where = await page.evaluate(() => {
       const a = document.activeElement;
-      return { id: a.id || a.tagName, inControls: !!a.closest('#controls'), inPanels: !!a.closest('.panels') };
+      return { id: a.id || a.tagName, inControls: !!a.closest('#controls'), inPanels: !!a.closest('.panels'),
+        before: !!a.closest('.top, .stage') || a.classList.contains('skip') };
     });
     stops.push(where);
     if (where.inControls) break;
   }
   const first = stops.findIndex(s => s.inControls);
   assert.ok(first >= 0, stops.map(s => s.id).join());
-  assert.ok(first + 1 <= 14, `the first scene control is tab stop ${first + 1}: ${stops.map(s => s.id).join(' ')}`);
+  /* Before it: only the skip link, the presets, the image and its toolbar. */
+  assert.ok(stops.slice(0, first).every(s => s.before), `the first scene control is tab stop ${first + 1}: ${stops.map(s => s.id).join(' ')}`);
+  assert.ok(await page.evaluate(() => document.activeElement.matches('input, select')), 'the first stop in the controls is a field');
   assert.ok(!stops.some(s => s.inPanels), stops.map(s => s.id).join());
 });
 
