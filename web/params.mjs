@@ -24,6 +24,10 @@ export let skyNamePattern = null;
 /* The server's limits as it runs (x-symray-limits): name -> value. */
 export const limits = new Map();
 
+/* Why a ray ends (x-symray-ray-reasons): [{code, name, text, colour}], the
+ * status map's legend (its numbers are the codes). */
+export const rayReasons = [];
+
 /* A field from its query parameter. The service writes one shape: `type` a
  * string or [type, "null"], numbers with minimum or a numeric
  * exclusiveMinimum and maximum, the default in its text form, and the unit
@@ -73,6 +77,7 @@ export function loadParams(doc, pageFields = []) {
   skyNamePattern = name && name.schema && name.schema.pattern ? new RegExp(name.schema.pattern) : null;
   limits.clear();
   for (const l of doc['x-symray-limits'] || []) if ('value' in l) limits.set(l.name, l.value);
+  rayReasons.splice(0, rayReasons.length, ...(doc['x-symray-ray-reasons'] || []));
 }
 
 /* Fills `integrators` from GET /v1/integrators: {"integrators": [...], "default": {...}}. */

@@ -7,8 +7,8 @@
  * it has measured.
  * Must not: estimate a cost or know a limit (the service answers both).
  */
-import { $ } from './dom.mjs';
-import { params, integrators } from './params.mjs';
+import { $, el } from './dom.mjs';
+import { params, integrators, rayReasons } from './params.mjs';
 import { setValue, values } from './controls.mjs';
 import { DERIVED, cameraOf, dot, queryOf, sceneJson } from './view.mjs';
 import { clearErrors, problemOf, problemText, showMessage, showProblem } from './problems.mjs';
@@ -244,6 +244,7 @@ async function showImage(result, v, seconds) {
   const canon = h.get('Content-Location') || result.canonical || '/v1/render.png?' + queryOf(v);
   const caption = captionOf(v);
   showCaption(caption);
+  showKey(v);
   showEmbed(canon, { W: displayed.W, H: displayed.H, alt: caption, bytesUrl: url, tooCostly: !!result.tooCostlyForGet });
   centreOrder(v);
   for (const fn of shownHooks) fn(v);
@@ -274,6 +275,20 @@ const isCacheHit = h => /hit/i.test(h.get('X-Cache') || '');
 const fmtCount = n => (n >= 1e6 ? `${(n / 1e6).toFixed(n >= 1e7 ? 0 : 1)} M` : n >= 1e4 ? `${Math.round(n / 1e3)} k` : String(n));
 const fmtSeconds = s => (s < 1 ? `${Math.round(s * 1000)} ms` : s < 90 ? `${s.toFixed(s < 10 ? 2 : 1)} s`
   : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
+
+/* A status map's key: each number on its legend, its colour and why such
+ * rays ended, in words (the service's list). Other images have none. */
+function showKey(v) {
+  const key = $('#status-key');
+  key.replaceChildren();
+  key.hidden = v.output !== 'status' || !rayReasons.length;
+  if (key.hidden) return;
+  key.append(el('p', { class: 'hint', text: 'The numbers on the map\'s legend: why the rays of each colour ended.' }));
+  const list = el('ul', {});
+  for (const r of rayReasons)
+    list.append(el('li', {}, el('span', { class: 'swatch', style: `background:${r.colour}` }), el('b', { text: ` ${r.code} ` }), r.text));
+  key.append(list);
+}
 
 /* The caption under the image, its alt text and the embed snippet's alt: one text. */
 function showCaption(text) {

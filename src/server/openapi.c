@@ -283,6 +283,22 @@ static void lower(const char *in, char *out, size_t cap)
     out[i] = '\0';
 }
 
+/* Why a ray ends, for the status map's legend (its numbers are these codes):
+ * [{"code": 1, "name": "sky", "text": "it reached the sky sphere", "colour": "#4477aa"}, ...]. */
+static json_t *ray_reasons(void)
+{
+    json_t *list = json_array();
+    for (int k = SR_REASON_NONE + 1; k <= SR_REASON_INACCURATE; k++) {
+        uint8_t c[3];
+        char hex[8];
+        sr_status_colour((sr_ray_reason)k, c);
+        snprintf(hex, sizeof hex, "#%02x%02x%02x", c[0], c[1], c[2]);
+        json_array_append_new(list, json_pack("{s:i, s:s, s:s, s:s}", "code", k, "name", sr_ray_reason_name((sr_ray_reason)k),
+                                              "text", sr_ray_reason_phrase((sr_ray_reason)k), "colour", hex));
+    }
+    return list;
+}
+
 char *openapi_build(const srv_app *app)
 {
     sr_scene defaults;
@@ -316,6 +332,8 @@ char *openapi_build(const srv_app *app)
         "a token of the server's --admin-token-file (Authorization: Bearer TOKEN): storing and deleting skies, "
         "and /metrics unless --metrics-public",
         "x-symray-limits", limits(app));
+    if (doc)
+        json_object_set_new(doc, "x-symray-ray-reasons", ray_reasons());
     char *text = doc ? json_dumps(doc, JSON_COMPACT | JSON_ENSURE_ASCII | JSON_REAL_PRECISION(15)) : NULL;
     json_decref(doc);
     return text;

@@ -499,3 +499,21 @@ test('every method ticked traces one ray, one colour each; the embed panel offer
   await page.locator('#trace-panel').screenshot({ path: path.join(SHOTS, 'trace-every-method.png') });
   await page.locator('#embed').screenshot({ path: path.join(SHOTS, 'embed-panel.png') });
 });
+
+test('a status map has a key naming each of its legend\'s numbers: its colour and why those rays ended', { skip }, async () => {
+  await open('#output=status&camera.width=160&camera.height=90');
+  const doc = await (await fetch(base + 'openapi.json')).json();
+  const reasons = doc['x-symray-ray-reasons'];
+  const tail = reasons.find(r => r.name === 'tail');
+  assert.ok(tail && /^#[0-9a-f]{6}$/.test(tail.colour) && !/_/.test(tail.text), JSON.stringify(tail));
+  assert.equal(await shown('#status-key'), true);
+  const items = await page.$$eval('#status-key li', lis => lis.map(li => [li.querySelector('b').textContent.trim(),
+    getComputedStyle(li.querySelector('.swatch')).backgroundColor, li.textContent]));
+  assert.equal(items.length, reasons.length);
+  const row = items.find(i => i[0] === String(tail.code));
+  const hex = tail.colour.slice(1).match(/../g).map(h => parseInt(h, 16)).join(', ');
+  assert.equal(row[1], `rgb(${hex})`);
+  assert.ok(row[2].includes(tail.text));
+  await open();
+  assert.equal(await shown('#status-key'), false);
+});
