@@ -647,7 +647,9 @@ static const cli_command commands[] = {
      .summary = "trace one pixel's ray and print its diagnostics as JSON",
      .details = "Answers the ray through the centre of pixel (I, J) and prints one JSON object:\n"
                 "status, reason, sky {theta, phi, direction} (null unless escaped), swept (deg),\n"
-                "order, method, frame, step, tau, b, delta, steps, evaluations, iterations,\n"
+                "order, method, frame, step, tau, direction (the camera's frame), static_direction\n"
+                "(the static observer's: equal unless observer.motion moves the eye), doppler (D),\n"
+                "b, delta, steps, evaluations, iterations,\n"
                 "rejected, h_max, h_final, r_min, states [{step, s, r, angle, x, y, z, H}], mode,\n"
                 "mode_reason, table_error, table_nodes, crossings [{psi, r, inside, g, order}]\n"
                 "(every crossing of the disk's plane; null without a disk) and disk_hit (the\n"

@@ -1,8 +1,11 @@
 /* render.c — the render loop: every sample's sky point found (looked up in the
- * observer's deflection table, or traced per pixel in mode direct) and
- * coloured (the sky, or the order map and its legend; or, traced per pixel,
- * a diagnostic: steps, max |H|, error against `exact` or status, on a fixed
- * scale with its legend bar). OpenMP over rows; a
+ * observer's deflection table, or traced per pixel in mode direct; a moving
+ * eye's direction first mapped to the static frame, observer.c) and
+ * coloured (the sky, light at its shift s for the uniform sky and the disk,
+ * or the order map and its legend; or, traced per pixel, a diagnostic:
+ * steps, max |H|, error against `exact` or status, on a fixed scale with its
+ * legend bar); a star sky's stars are points drawn over each finished row
+ * (stars.c). OpenMP over rows; a
  * pixel depends only on the scene and the pixel, and the counters are integer
  * sums, so the bytes are the same for any thread count. Progress is reported
  * from one thread; a cancel flag is polled per row (per pixel where pixels

@@ -1,7 +1,10 @@
 /* sky.c — the celestial spheres a ray can land on.
  *
  * Owns: the opaque sr_sky (four-color, grid, the embedded star field, a star
- * catalogue, an equirectangular image) and its one read-only sampler. Must
+ * catalogue, an equirectangular image, the uniform sky's placeholder) and its
+ * read-only samplers: the sky as a map (sr_sky_sample), a star sky's diffuse
+ * part alone, and its stars as a list (direction, blackbody temperature,
+ * brightness) that the render draws as points (stars.c). Must
  * not: read files, print, keep mutable globals, or allocate in sr_sky_sample
  * (every render thread samples one shared sky).
  *

@@ -124,16 +124,6 @@ static int behind_the_disk(const sr_scene *s, const sr_camera *cam, const sr_tab
     return 0;
 }
 
-static int by_row(const void *a, const void *b)
-{
-    const star_splat *p = a, *q = b;
-    if (p->row != q->row)
-        return (p->row > q->row) - (p->row < q->row);
-    if (p->x != q->x)
-        return (p->x > q->x) - (p->x < q->x);
-    return (p->y > q->y) - (p->y < q->y);
-}
-
 sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *cam, const sr_table *t, int threads,
                         star_field *field, sr_error *err)
 {
@@ -144,11 +134,19 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     int x0, y0, cw, ch;
     sr_scene_window(s, &x0, &y0, &cw, &ch);
     field->x0 = x0, field->y0 = y0, field->cw = cw, field->ch = ch;
-    field->splat = malloc(n_stars * SR_STAR_MAX_IMAGES * sizeof *field->splat);
+    /* each star's images in its own slots, so the order (star by star) never
+     * depends on the threads; then a stable counting sort by row */
+    star_splat *staged = malloc(n_stars * SR_STAR_MAX_IMAGES * sizeof *staged);
+    unsigned char *used = calloc(n_stars, 1);
+    const int off = STAR_REACH + 2, buckets = ch + 2 * off + 1; /* rows -off .. ch + off */
+    long *count = calloc((size_t)buckets + 1, sizeof *count);
     field->row_start = malloc(((size_t)ch + 1) * sizeof *field->row_start);
     field->scratch = calloc((size_t)threads * (size_t)cw * 3, sizeof *field->scratch);
     field->threads = threads;
-    if (!field->splat || !field->row_start || !field->scratch) {
+    if (!staged || !used || !count || !field->row_start || !field->scratch) {
+        free(staged);
+        free(used);
+        free(count);
         stars_free(field);
         return sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory for the point stars");
     }
@@ -157,7 +155,6 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     double e1[3];
     for (int k = 0; k < 3; k++)
         e1[k] = cam->position[k] / s->observer.r;
-    long n = 0;
 #pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
     for (size_t i = 0; i < n_stars; i++) {
         double dir[3], T, brightness;
@@ -171,30 +168,50 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
                 continue;
             if (behind_the_disk(s, cam, t, e1, p))
                 continue;
-            star_splat sp = {.x = p->x, .y = p->y, .row = (int)floor(p->y) - y0};
+            star_splat *sp = &staged[i * SR_STAR_MAX_IMAGES + used[i]++];
+            sp->col0 = (int)floor(p->x) - STAR_REACH;
+            sp->top = (int)floor(p->y) - STAR_REACH;
+            sp->row = (int)floor(p->y) - y0;
             double wx[2 * STAR_REACH + 1], wy[2 * STAR_REACH + 1], rgb[3];
-            const double norm = axis_weights(p->x, wx) * axis_weights(p->y, wy);
+            const double sx = axis_weights(p->x, wx), sy = axis_weights(p->y, wy);
+            for (int k = 0; k <= 2 * STAR_REACH; k++) {
+                sp->wx[k] = (float)(wx[k] / sx);
+                sp->wy[k] = (float)(wy[k] / sy);
+            }
             /* a blackbody at s T, its luminance at rest brightness x gain, times |mu| */
             sr_colour_blackbody(colours, p->shift * T,
-                                gain * brightness * p->magnification / (norm * sr_colour_luminance(colours, T)), rgb);
+                                gain * brightness * p->magnification / sr_colour_luminance(colours, T), rgb);
             for (int k = 0; k < 3; k++)
-                sp.rgb[k] = (float)rgb[k];
-            long slot;
-#pragma omp atomic capture
-            slot = n++;
-            field->splat[slot] = sp;
+                sp->rgb[k] = (float)rgb[k];
         }
     }
-    /* in row order (the sort is total on (row, x, y) so the bytes never
-     * depend on the threads' order) */
-    qsort(field->splat, (size_t)n, sizeof *field->splat, by_row);
-    field->n = n;
-    long k = 0;
-    for (int r = 0; r <= ch; r++) {
-        while (k < n && field->splat[k].row < r)
-            k++;
-        field->row_start[r] = k;
+    long n = 0;
+    for (size_t i = 0; i < n_stars; i++)
+        for (int q = 0; q < used[i]; q++) {
+            count[staged[i * SR_STAR_MAX_IMAGES + q].row + off + 1]++;
+            n++;
+        }
+    for (int b = 0; b < buckets; b++)
+        count[b + 1] += count[b];
+    for (int r = 0; r <= ch; r++)
+        field->row_start[r] = count[r + off];
+    field->splat = malloc((n ? (size_t)n : 1) * sizeof *field->splat);
+    if (!field->splat) {
+        free(staged);
+        free(used);
+        free(count);
+        stars_free(field);
+        return sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory for the point stars");
     }
+    for (size_t i = 0; i < n_stars; i++)
+        for (int q = 0; q < used[i]; q++) {
+            const star_splat *sp = &staged[i * SR_STAR_MAX_IMAGES + q];
+            field->splat[count[sp->row + off]++] = *sp;
+        }
+    field->n = n;
+    free(staged);
+    free(used);
+    free(count);
     return SR_OK;
 }
 
@@ -210,18 +227,15 @@ void stars_row_light(const star_field *field, int j, float *light, int *lo, int 
             const star_splat *sp = &field->splat[q];
             if (sp->row != r)
                 continue;
-            double wx[2 * STAR_REACH + 1], wy[2 * STAR_REACH + 1];
-            axis_weights(sp->x, wx);
-            axis_weights(sp->y, wy);
-            const int dy = field->y0 + j - ((int)floor(sp->y) - STAR_REACH);
+            const int dy = field->y0 + j - sp->top;
             if (dy < 0 || dy > 2 * STAR_REACH)
                 continue;
-            const int px0 = (int)floor(sp->x) - STAR_REACH - field->x0;
+            const int px0 = sp->col0 - field->x0;
             for (int k = 0; k <= 2 * STAR_REACH; k++) {
                 const int i = px0 + k;
                 if (i < 0 || i >= cw)
                     continue;
-                const float wgt = (float)(wx[k] * wy[dy]);
+                const float wgt = sp->wx[k] * sp->wy[dy];
                 for (int ch = 0; ch < 3; ch++)
                     light[3 * i + ch] += wgt * sp->rgb[ch];
                 *lo = i < *lo ? i : *lo;

@@ -8,16 +8,17 @@
 
 #include "colour.h"
 
-/* One image's light: at (x, y) in full-image pixels, linear sRGB already
- * divided by its footprint's weight sum (so the deposited light is its flux). */
+/* One image's light: its flux in linear sRGB, spread over the 5 x 5 pixels
+ * round (x, y) by weights that sum to 1. */
 typedef struct {
-    double x, y;
-    int row; /* floor(y) - the window's y0 */
+    int col0, top; /* the footprint's first column and row, full-image pixels */
+    int row;       /* the centre's row, floor(y) - the window's y0 */
     float rgb[3];
+    float wx[5], wy[5]; /* the footprint's weights per column and row (STAR_REACH = 2), normalised */
 } star_splat;
 
 typedef struct {
-    star_splat *splat; /* n of them, by row */
+    star_splat *splat; /* n of them, by row (then by star: never the threads' order) */
     long n;
     long *row_start; /* ch + 1: the first splat of each window row */
     int x0, y0, cw, ch;

@@ -396,31 +396,51 @@ int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
         *beta = 0.5 * (lo + hi);
         return target > 0 && target < PI_TABLE ? 0 : -1;
     }
-    const double beta_c = atan2(t->sin_bc, t->cos_bc);
-    /* swept falls with u: from the first decided node to beta = pi */
-    double lo = log(fmax(t->t_decided, t->t_first)), hi = log(tan(0.5 * (PI_TABLE - beta_c)));
-    double s_lo, s_hi, d;
-    if (swept_at_u(t, lo, &s_lo, &d) != 0 || swept_at_u(t, hi, &s_hi, &d) != 0 || !(target < s_lo) ||
-        !(target >= s_hi))
-        return -1;
-    double u = 0.5 * (lo + hi);
-    for (int it = 0; it < 200; it++) { /* Newton's steps, kept inside the bracket by bisection */
-        double s;
-        if (swept_at_u(t, u, &s, &d) != 0)
-            return -1;
-        if (s > target)
-            lo = u;
+    /* swept falls with u, interval by interval: the interval whose start is
+     * at or above target and whose end below it, by bisection on the
+     * intervals' first coefficients (swept at their starts), then Newton's
+     * steps on its polynomial over x in [0, 1], kept inside a bracket */
+    long k0 = 0, n = t->n_iv;
+    const double u_decided = log(t->t_decided);
+    while (k0 < n && (t->iv[k0].status != SR_RAY_ESCAPED || !(t->iv[k0].u0 >= u_decided)))
+        k0++;
+    if (k0 >= n || !(target < t->iv[k0].c[0]) || !(target >= 0))
+        return -1; /* nearer the edge than the table resolves, or not a swept angle */
+    long lo_k = k0, hi_k = n - 1;
+    while (lo_k < hi_k) { /* the last escaped interval starting at or above target */
+        long mid = (lo_k + hi_k + 1) / 2;
+        if (t->iv[mid].status == SR_RAY_ESCAPED && t->iv[mid].c[0] >= target)
+            lo_k = mid;
         else
-            hi = u;
-        double next = d < 0 ? u - (s - target) / d : 0.5 * (lo + hi);
-        if (!(next > lo && next < hi))
-            next = 0.5 * (lo + hi);
-        if (fabs(next - u) <= 1e-15 * (1.0 + fabs(u)) || hi - lo <= 1e-15 * (1.0 + fabs(u))) {
-            u = next;
-            break;
-        }
-        u = next;
+            hi_k = mid - 1;
     }
+    const interval *iv = &t->iv[lo_k];
+    const double start = iv->c[0], end = poly_eval(iv, 1.0);
+    /* from the chord's root: swept is nearly linear in u across one interval */
+    double a = 0, b = 1, x = start > end ? (start - target) / (start - end) : 0.5;
+    if (!(x > 0 && x < 1))
+        x = 0.5;
+    if (end > target) /* past the last interval's end (beta = pi sweeps 0): the end itself */
+        x = 1, a = b = 1;
+    for (int it = 0; it < 60 && b - a > 1e-15; it++) {
+        double sw = poly_eval(iv, x), d = 0;
+        for (int k = STENCIL - 1; k >= 1; k--)
+            d = d * x + k * iv->c[k];
+        if (sw == target)
+            break;
+        if (sw > target)
+            a = x;
+        else
+            b = x;
+        double next = d < 0 ? x - (sw - target) / d : 0.5 * (a + b);
+        if (!(next > a && next < b))
+            next = 0.5 * (a + b);
+        const double step = fabs(next - x);
+        x = next;
+        if (step <= 1e-15) /* converged: Newton's last step is below x's rounding */
+            break;
+    }
+    const double beta_c = atan2(t->sin_bc, t->cos_bc), u = iv->u0 + x / iv->inv_w;
     *beta = beta_c + 2.0 * atan(exp(u));
     return 0;
 }

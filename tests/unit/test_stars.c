@@ -15,6 +15,7 @@
 #include "rays.h"
 #include "stars.h"
 #include "symray.h"
+#include "table.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -164,6 +165,38 @@ TEST(the_summed_flux_of_a_star_s_images_matches_exact_s_magnification)
     }
 }
 
+/* The inversion: the beta found for any swept angle from 0.01 rad to as
+ * deep as the table resolves sweeps it, as the table itself answers that
+ * beta (to beta's rounding near the edge, where swept grows like
+ * -ln(beta - beta_c)). */
+TEST(the_table_inverted_sweeps_every_angle_asked)
+{
+    sr_scene s = eye(SR_MOTION_STATIC, 10, 90, INFINITY);
+    sr_table *t = table_of(&s);
+    double worst = 0, worst_at = 0;
+    long n = 0;
+    for (double target = 0.01; target < 12 * PI; target += 7.3e-4) {
+        double beta, swept, slope;
+        if (sr_table_beta_for_swept(t, target, &beta) != 0)
+            continue;
+        CHECK(sr_table_swept_slope(t, beta, &swept, &slope) == 0);
+        CHECK(slope < 0);
+        /* in units of what beta's own rounding allows: 1e-9 max(1, swept) plus
+         * a few ulps of beta times the slope (which grows like 1/(beta - beta_c)) */
+        const double unit = 1e-9 * fmax(1.0, target) + 4 * 2.220446049250313e-16 * beta * fabs(slope);
+        if (fabs(swept - target) / unit > worst) {
+            worst = fabs(swept - target) / unit;
+            worst_at = target;
+        }
+        n++;
+    }
+    printf("  %ld angles: worst |swept(beta) - asked| %.3g of 1e-9 max(1, swept) + 4 ulp(beta) |dswept/dbeta|, at "
+           "%.6g rad\n", n, worst, worst_at);
+    CHECK(n > 40000); /* to about 9.8 turns: the table's first decided node */
+    CHECK(worst <= 1.0);
+    sr_table_free(t);
+}
+
 /* In flat space a star's one image has |mu| = 1 and no shift. */
 TEST(without_a_hole_a_star_is_seen_once_unmagnified)
 {
@@ -236,6 +269,7 @@ TEST(a_drawn_point_s_light_summed_over_its_pixels_is_its_flux)
 int main(void)
 {
     RUN(the_summed_flux_of_a_star_s_images_matches_exact_s_magnification);
+    RUN(the_table_inverted_sweeps_every_angle_asked);
     RUN(without_a_hole_a_star_is_seen_once_unmagnified);
     RUN(a_drawn_point_s_light_summed_over_its_pixels_is_its_flux);
     return CHECK_EXIT();

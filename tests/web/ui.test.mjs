@@ -388,13 +388,39 @@ test('the step τ follows rg until the user types one, as the service does', { s
   assert.match(await value('#embed-url'), /integrator\.tau=0\.015/);
 });
 
+/* A fresh load with a hash: from a page already at base, goto(base + '#...')
+ * is a same-document navigation (no reload, no render). */
+async function freshLoad(hash) {
+  await page.goto('about:blank');
+  await page.goto(base + hash);
+}
+
 test('a diagnostic output is traced per pixel and the page says why', { skip }, async () => {
-  await page.goto(base + '#camera.width=160&camera.height=90');
+  await freshLoad('#camera.width=160&camera.height=90');
   const first = await nextImage('');
   await page.selectOption('#f-output', 'steps');
   await nextImage(first.src);
   await page.waitForFunction(() => /every pixel traced \(.*per traced ray/.test(document.querySelector('#render-info').textContent),
     null, { timeout: 20000 });
+});
+
+test('the moving-eye presets set their motions and render them, looking back as a view', { skip }, async () => {
+  await freshLoad('#camera.width=160&camera.height=90');
+  let before = await nextImage('');
+  await page.click('button[data-preset="orbit6"]');
+  before = await nextImage(before.src);
+  assert.equal(await value('#f-observer-motion'), 'orbit');
+  assert.equal(Number(await value('#f-observer-r')), 6);
+  await page.click('button[data-preset="infall"]');
+  before = await nextImage(before.src);
+  assert.equal(await value('#f-observer-motion'), 'infall');
+  assert.equal(Number(await value('#f-observer-r')), 3);
+  await page.click('button[data-preset="infall-back"]');
+  await nextImage(before.src);
+  assert.equal(Number(await value('#f-view-yaw')), 180);
+  assert.match(await value('#embed-url'), /observer\.motion=infall/);
+  assert.match(await value('#embed-url'), /camera\.forward=/);
+  await page.screenshot({ path: path.join(SHOTS, 'infall-back.png') });
 });
 
 test('the page logged no console errors', { skip }, () => {
