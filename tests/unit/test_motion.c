@@ -4,7 +4,8 @@
  * (mode table's), each motion's 4-velocity against its stated speed, the
  * rules that name observer.motion and observer.velocity, and whole frames:
  * mode table against mode direct, and each against `exact`, for orbiting,
- * falling and given-velocity eyes. */
+ * falling and given-velocity eyes; the uniform sky against its closed form,
+ * and a moving eye's disk g against p.u. */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -185,6 +186,13 @@ TEST(bad_motions_are_refused_naming_the_field)
 
 /* ------------------------------------------------------ whole frames */
 
+/* The scene's camera and its eye's local frame. */
+static void camera_and_frame(const sr_scene *s, sr_camera *cam, sr_observer_frame *fr)
+{
+    CHECK(sr_camera_from_scene(s, cam, NULL) == SR_OK);
+    sr_observer_frame_from_scene(s, fr);
+}
+
 static double bar_unit(double delta)
 {
     double w = 1e-5 / fabs(delta);
@@ -199,9 +207,8 @@ static double bar_unit(double delta)
 static double table_against_direct(const sr_scene *s, double *vs_exact)
 {
     sr_camera cam;
-    CHECK(sr_camera_from_scene(s, &cam, NULL) == SR_OK);
     sr_observer_frame fr;
-    sr_observer_frame_from_scene(s, &fr);
+    camera_and_frame(s, &cam, &fr);
     sr_table_spec spec;
     sr_table_spec_from_scene(s, &spec);
     sr_table *t = NULL;
@@ -393,6 +400,76 @@ TEST(the_uniform_sky_matches_its_closed_form_to_8_bit_rounding)
     }
 }
 
+/* ------------------------------------------------------ the disk */
+
+/* A moving eye's disk: g = E_eye / E_gas from the test's own photon (unit
+ * energy in the eye's frame, carried to the static frame by its Lorentz
+ * matrix; E = sqrt(f) p^0 and L_z = (r_o e1 x p)_z conserved; the gas's
+ * -p.u = u^t (E - Omega L_z)) against the render's report (the static g
+ * times D) at every disk pixel of the frame, traced directly. */
+static double disk_g_against_p_dot_u(const sr_scene *s, long *hits)
+{
+    sr_camera cam;
+    sr_observer_frame fr;
+    camera_and_frame(s, &cam, &fr);
+    sr_ray_setup su;
+    sr_ray_setup_from_scene(s, &cam, &su);
+    double v[3], e1[3], worst = 0;
+    sr_observer_velocity(s, v);
+    for (int k = 0; k < 3; k++)
+        e1[k] = cam.position[k] / s->observer.r;
+    const double M = 0.5 * s->rg, ro = s->observer.r;
+    *hits = 0;
+    for (int j = 0; j < s->camera.height; j++)
+        for (int i = 0; i < s->camera.width; i++) {
+            double d_cam[3], d_test[3];
+            sr_camera_direction(&cam, i + 0.5, j + 0.5, d_cam);
+            const double D = sr_observer_frame_direction(&fr, d_cam, su.direction);
+            sr_ray_result res;
+            CHECK(sr_trace_ray(&s->integrator, &su, &res, NULL, NULL, NULL) == SR_OK);
+            sr_disk_report rep;
+            sr_disk_report_ray(s, e1, su.direction, &res, D, &rep);
+            if (rep.hit < 0)
+                continue;
+            /* the test's photon in the static frame: its energy p^0 there from
+             * shift_of (a sky at infinity: shift = 1 / (sqrt f p^0)) */
+            const double shift = shift_of(s, v, d_cam, d_test);
+            const double p0 = 1.0 / (shift * sqrt(1.0 - s->rg / ro));
+            double p[3];
+            for (int k = 0; k < 3; k++)
+                p[k] = -d_test[k] * p0; /* the photon travels along -d: |p| = p^0 */
+            const double E = sqrt(1.0 - s->rg / ro) * p0;
+            const double Lz = ro * (e1[0] * p[1] - e1[1] * p[0]);
+            const double r = rep.crossing[rep.hit].r, omega = sqrt(M / (r * r * r));
+            const double g_want = 1.0 / ((E - omega * Lz) / sqrt(1.0 - 3.0 * M / r));
+            worst = fmax(worst, fabs(rep.crossing[rep.hit].g / g_want - 1.0));
+            (*hits)++;
+        }
+    return worst;
+}
+
+TEST(a_moving_eye_sees_the_disk_s_g_times_its_doppler_factor)
+{
+    sr_scene eyes[2] = {eye(SR_MOTION_ORBIT, 30, 80), eye(SR_MOTION_VELOCITY, 25, 70)};
+    eyes[1].observer.velocity_set = 1;
+    eyes[1].observer.velocity[1] = 0.5;
+    eyes[1].observer.velocity[2] = -0.3;
+    for (int q = 0; q < 2; q++) {
+        sr_scene *s = &eyes[q];
+        s->disk.kind = SR_DISK_THIN;
+        sr_scene_sync_follows(s);
+        s->camera.width = 48;
+        s->camera.height = 27;
+        s->camera.fov = 70;
+        CHECK(sr_scene_validate(s, NULL) == SR_OK);
+        long hits;
+        const double worst = disk_g_against_p_dot_u(s, &hits);
+        printf("  %s: %ld disk pixels, worst |g / g(p.u) - 1| %.3g\n", sr_motion_name(s->observer.motion), hits, worst);
+        CHECK(hits > 50);
+        CHECK(worst < 1e-9);
+    }
+}
+
 int main(void)
 {
     RUN(zero_velocity_is_the_identity);
@@ -403,5 +480,6 @@ int main(void)
     RUN(bad_motions_are_refused_naming_the_field);
     RUN(a_moving_eye_in_table_mode_matches_direct_mode_within_the_tracer_s_bar);
     RUN(the_uniform_sky_matches_its_closed_form_to_8_bit_rounding);
+    RUN(a_moving_eye_sees_the_disk_s_g_times_its_doppler_factor);
     return CHECK_EXIT();
 }
