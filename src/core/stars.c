@@ -124,6 +124,34 @@ static int behind_the_disk(const sr_scene *s, const sr_camera *cam, const sr_tab
     return 0;
 }
 
+/* The sine of the widest angle from the camera's forward at which a point
+ * can still touch the image: its corner, pushed out by the footprint's
+ * reach and one pixel more (what the drawing's window test allows). */
+static double view_sine(const sr_camera *cam)
+{
+    const double t = cam->tan_half_fov, aspect = (double)cam->height / cam->width;
+    const double m = (STAR_REACH + 2) * 2.0 * t / cam->width; /* pixels to the tangent plane */
+    const double a = t + m, b = t * aspect + m;
+    return sin(atan(sqrt(a * a + b * b)));
+}
+
+/* A static eye sees every image of a star on one great circle: the plane
+ * of the eye's radial e1 and the star's direction (the ray's orbit plane).
+ * If the camera's forward lies farther from that circle than the view's
+ * widest angle, no image can land in the frame, and the table need not be
+ * inverted for it (a zoomed view keeps a sliver of the sky's stars). A
+ * star on the axis lies on every such circle: kept. (A moving eye's
+ * aberration bends the circle: it keeps every star.) */
+static int misses_the_view(const sr_camera *cam, const double e1[3], const double star[3], double sin_view)
+{
+    double n[3] = {e1[1] * star[2] - e1[2] * star[1], e1[2] * star[0] - e1[0] * star[2],
+                   e1[0] * star[1] - e1[1] * star[0]};
+    const double len = sqrt(dot3(n, n));
+    if (!(len > 1e-9))
+        return 0;
+    return fabs(dot3(cam->forward, n)) > sin_view * len * (1.0 + 1e-9);
+}
+
 sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *cam, const sr_table *t, int threads,
                         star_field *field, sr_error *err)
 {
@@ -155,10 +183,13 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     double e1[3];
     for (int k = 0; k < 3; k++)
         e1[k] = cam->position[k] / s->observer.r;
+    const double sin_view = view_sine(cam);
 #pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
     for (size_t i = 0; i < n_stars; i++) {
         double dir[3], T, brightness;
         sr_sky_star_at(sky, i, dir, &T, &brightness);
+        if (!cam->moving && misses_the_view(cam, e1, dir, sin_view))
+            continue;
         sr_star_image im[SR_STAR_MAX_IMAGES];
         const int m = sr_star_images(s, cam, t, dir, im);
         for (int q = 0; q < m; q++) {
