@@ -320,6 +320,14 @@ sr_mode sr_scene_effective_mode(const sr_scene *s, const char **reason)
             *reason = "output steps, hamiltonian, error and status are per traced ray: rendered direct";
         return SR_MODE_DIRECT;
     }
+    /* the disk's patches are drawn through the node rays' states, which a
+     * closed form does not have; its crossings it answers per ray */
+    if (s->mode == SR_MODE_TABLE && s->disk.kind != SR_DISK_NONE && s->integrator.method &&
+        (s->integrator.method->flags & SR_METHOD_CLOSED_FORM)) {
+        if (reason)
+            *reason = "the closed form's table carries no disk (no states to draw it from): rendered direct";
+        return SR_MODE_DIRECT;
+    }
     return s->mode;
 }
 

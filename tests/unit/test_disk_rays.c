@@ -5,6 +5,7 @@
  * (an eye at 30 rg, 80 degrees): the approaching side brighter and bluer,
  * the far side lifted above the shadow, an order-1 ring just outside it. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -366,9 +367,49 @@ TEST(table_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_e
         }
 }
 
+/* The closed form has no states for the table's disk patches: a disk scene
+ * with method exact renders direct (its table drew no disk at all), and its
+ * pixels are the default method's (table mode) on a painted sky. */
+TEST(a_closed_form_draws_its_disk_directly_and_the_same)
+{
+    sr_scene s;
+    sr_scene_defaults(&s);
+    s.disk.kind = SR_DISK_THIN;
+    s.observer.r = 30, s.observer.theta = 80, s.camera.fov = 70;
+    s.camera.width = 96, s.camera.height = 54;
+    s.sky.kind = SR_SKY_FOUR_COLOR;
+    sr_scene_sync_follows(&s);
+    sr_scene ex = s;
+    ex.integrator.method = sr_method_find("exact");
+    const char *why = NULL;
+    CHECK(sr_scene_effective_mode(&ex, &why) == SR_MODE_DIRECT && why != NULL);
+    CHECK(sr_scene_effective_mode(&s, NULL) == SR_MODE_TABLE);
+    sr_sky *sky = sr_sky_new_four_color();
+    uint8_t *a = malloc(96 * 54 * 3), *b = malloc(96 * 54 * 3);
+    sr_render_control ctl = {.threads = 1};
+    CHECK(sr_render(&ex, sky, a, &ctl, NULL, NULL) == SR_OK && sr_render(&s, sky, b, &ctl, NULL, NULL) == SR_OK);
+    sr_scene bare = ex;
+    bare.disk.kind = SR_DISK_NONE;
+    uint8_t *c = malloc(96 * 54 * 3);
+    CHECK(sr_render(&bare, sky, c, &ctl, NULL, NULL) == SR_OK);
+    int disk = 0, differ = 0;
+    for (int p = 0; p < 96 * 54 * 3; p++)
+        differ += a[p] != b[p];
+    for (int p = 0; p < 96 * 54; p++) /* pixels the disk changed */
+        disk += memcmp(a + 3 * p, c + 3 * p, 3) != 0;
+    free(c);
+    if (differ || disk <= 100)
+        fprintf(stderr, "  %d bytes differ, %d disk pixels\n", differ, disk);
+    CHECK(differ == 0 && disk > 100);
+    free(a);
+    free(b);
+    sr_sky_free(sky);
+}
+
 int main(void)
 {
     RUN(direct_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_every_inclination);
+    RUN(a_closed_form_draws_its_disk_directly_and_the_same);
     RUN(the_global_frame_finds_the_same_crossings_by_the_sign_of_z);
     RUN(table_crossings_meet_the_bar_against_exact_for_eyes_from_2_to_1000_rg_and_every_inclination);
     RUN(the_approaching_left_side_is_brighter_and_bluer_than_the_receding_right);
