@@ -147,8 +147,8 @@ async function makeFilm() {
 
 function applyFilmPreset(name) {
   const pr = PRESETS[name];
+  /* the path and the scene it needs; the frames, rate and quality stay as chosen */
   for (const [p, t] of Object.entries(pr.scene)) if (params.has(p)) setValue(p, t);
-  for (const [p, info] of filmParams) if ($(`#${idOf(p)}`)) $(`#${idOf(p)}`).value = info.def;
   for (const [p, t] of Object.entries(pr.film)) if ($(`#${idOf(p)}`)) $(`#${idOf(p)}`).value = t;
   scheduleRender(0);
   makeFilm();

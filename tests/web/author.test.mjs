@@ -517,3 +517,25 @@ test('a status map has a key naming each of its legend\'s numbers: its colour an
   await open();
   assert.equal(await shown('#status-key'), false);
 });
+
+/* ---------------------------------------------------------------- films */
+
+test('the Film panel\'s presets play as <img>s of the service\'s WebP, each with its own <img> snippet', { skip }, async () => {
+  await open('#camera.width=96&camera.height=54');
+  await page.fill('#f-animation-frames', '4');
+  for (const [name, path] of [['orbit', 'orbit'], ['fall', 'infall'], ['zoom', 'zoom']]) {
+    const before = await page.$eval('#film-view', img => img.src);
+    await page.click(`button[data-film-preset="${name}"]`);
+    await page.waitForFunction(old => { const img = document.querySelector('#film-view');
+      return !img.hidden && img.src !== old && img.complete && img.naturalWidth > 0; }, before, { timeout: 120000 });
+    assert.equal(await page.$eval('#film-view', img => img.naturalWidth), 96);
+    const snippet = await value('#film-embed');
+    const url = /src="([^"]+)"/.exec(snippet)[1];
+    assert.ok(url.startsWith(base + 'v1/animation.webp?'), url);
+    assert.ok(path === 'orbit' ? !url.includes('animation.path=') : url.includes(`animation.path=${path}`), url);
+    const res = await fetch(url);
+    assert.equal(res.status, 200);
+    assert.equal(res.headers.get('content-type'), 'image/webp');
+  }
+  assert.deepEqual(session.consoleErrors.filter(e => !/status of 4\d\d/.test(e)), []);
+});
