@@ -747,6 +747,8 @@ sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup, sr_r
         return SR_OK;
     record(&r);
     for (;;) {
+        if (setup->cancel && r.steps % SR_CANCEL_POLL_STEPS == 0 && *setup->cancel)
+            return sr_fail(err, SR_ERR_CANCELLED, "", "the ray was cancelled after %ld steps", r.steps);
         double r_start = r.ph[SR_R], h;
         int landed;
         if (fate_before_step(&r) || take_step(&r, &h, &landed))

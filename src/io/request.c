@@ -200,6 +200,12 @@ static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const 
 
 sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err)
 {
+    return sr_trace_direction_json_ctl(scene, dir, NULL, json, err);
+}
+
+sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3], sr_trace_control *ctl,
+                                      char **json, sr_error *err)
+{
     *json = NULL;
     sr_camera cam;
     sr_status st = sr_camera_from_scene(scene, &cam, err);
@@ -208,9 +214,12 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
     memcpy(setup.direction, dir, sizeof setup.direction);
+    setup.cancel = ctl ? ctl->cancel : NULL;
     sr_ray_result res;
     if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
         return st;
+    if (ctl)
+        ctl->steps = res.steps;
     sr_disk_report disk;
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (scene->disk.kind != SR_DISK_NONE) {
@@ -254,13 +263,19 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
 sr_status sr_trace_pixel_json(const sr_scene *scene, int i, int j, int max_states, char **json,
                               sr_error *err)
 {
-    return sr_trace_pixel_json_with_tables(scene, NULL, i, j, max_states, json, err);
+    sr_trace_control ctl = {.max_states = max_states};
+    return sr_trace_pixel_json_ctl(scene, i, j, &ctl, json, err);
 }
 
-sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache *tables, int i, int j,
-                                          int max_states, char **json, sr_error *err)
+sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_control *ctl, char **json,
+                                  sr_error *err)
 {
     *json = NULL;
+    sr_trace_control none = {0};
+    if (!ctl)
+        ctl = &none;
+    const int max_states = ctl->max_states;
+    ctl->steps = 0;
     if (max_states < 0 || max_states > TRACE_MAX_STATES)
         return sr_fail_range(err, "states", 0, TRACE_MAX_STATES, 0, "states must be in [0, %d] (got %d)",
                              TRACE_MAX_STATES, max_states);
@@ -278,11 +293,12 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
     sr_camera_direction(&cam, i + 0.5, j + 0.5, setup.direction);
+    setup.cancel = ctl->cancel;
 
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
         if (max_states == 0) {
-            st = table_pixel_json(scene, tables, &setup, json, err);
+            st = table_pixel_json(scene, ctl->tables, &setup, json, err);
             if (st != SR_OK || *json)
                 return st;
             mode.mode_reason = "the table does not cover this pixel's disk crossings: it was traced directly";
@@ -311,6 +327,8 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
             st = sr_trace_ray(&scene->integrator, &setup, &res, sample_state, &sampler, err);
         }
     }
+    if (st == SR_OK)
+        ctl->steps = res.steps;
     sr_disk_report disk;
     if (st == SR_OK && scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, &setup, &res, &disk);

@@ -211,3 +211,11 @@ char *sr_trace_to_json_mode(const sr_integration *in, const sr_ray_result *res,
     json_decref(root);
     return text;
 }
+
+/* A state is at most 48 bytes of keys and punctuation, a step of at most 20
+ * characters, seven numbers of at most 24 ("-2.2250738585072014e-308") and
+ * the comma before the next: 237 <= SR_TRACE_JSON_STATE_MAX. */
+size_t sr_trace_json_bound(long n_states)
+{
+    return SR_TRACE_JSON_FIXED_MAX + (size_t)(n_states > 0 ? n_states : 0) * SR_TRACE_JSON_STATE_MAX;
+}

@@ -146,7 +146,15 @@ static const srv_setting settings[] = {
      .help = "sky uploads received at once (each buffers up to sky-max-bytes); beyond: 503",
      .offset = AT(uploads)},
     {.name = "max-trace-states", .type = SET_INT, .metavar = "N", .min = 0, .max = 1000000, .def = 10000,
-     .help = "largest \"states\" of POST /v1/trace; beyond: 422", .offset = AT(max_trace_states)},
+     .help = "states one POST /v1/trace may record in all (\"states\" x methods); beyond: 422",
+     .offset = AT(max_trace_states)},
+    {.name = "max-trace-bytes", .type = SET_INT, .metavar = "BYTES", .min = 65536, .max = 1073741824,
+     .def = 4194304, .help = "largest reply a POST /v1/trace may need (its bound, from states and methods); "
+                             "beyond: 422", .offset = AT(max_trace_bytes)},
+    {.name = "reply-bytes", .type = SET_INT, .metavar = "BYTES", .min = 65536, .max = 68719476736.0,
+     .def = 67108864, .help = "trace replies being made or not yet taken by their clients, in all (each "
+                              "counted at its bound); a trace that would pass it: 503",
+     .offset = AT(reply_bytes)},
     {.name = "drain", .type = SET_SECONDS, .metavar = "S", .min = 0, .max = 3600, .def = 10,
      .help = "on SIGTERM/SIGINT: seconds in-flight requests may take to finish",
      .offset = AT(drain)},

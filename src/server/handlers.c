@@ -205,18 +205,34 @@ enum MHD_Result h_render_post(srv_request *r)
 
 enum MHD_Result h_trace(srv_request *r)
 {
+    srv_app *app = r->app;
     srv_trace_req *tr = malloc(sizeof *tr);
     srv_problem pb;
     srv_ticket t;
     if (!tr)
         return MHD_NO;
-    json_t *out = NULL;
-    if (trace_req_from_json(r->app, r->body ? r->body : "", r->body_len, tr, &pb) == 0 && admit(r, &t, &pb) == 0) {
-        out = trace_run(r->app, tr, &pb);
-        admit_leave(r->app->admit, &t);
+    char *out = NULL;
+    size_t held = 0;
+    if (trace_req_from_json(app, r->body ? r->body : "", r->body_len, tr, &pb) == 0) {
+        /* its reply's bound is held from before the trace until the reply is sent */
+        if (reply_reserve(app, tr->reply_bound) != 0) {
+            metrics_reject(app->metrics, REJECT_BUSY);
+            problem_set(&pb, PB_BUSY, "", "trace replies not yet taken by their clients fill this server's "
+                                          "%ld bytes (--reply-bytes)", app->cfg.reply_bytes);
+        } else {
+            held = tr->reply_bound;
+            if (admit(r, &t, &pb) == 0) {
+                out = trace_run(app, tr, &t, &pb);
+                admit_leave(app->admit, &t);
+            }
+        }
     }
     free(tr);
-    return out ? reply_json_exact(r, 200, out, NULL) : problem(r, &pb);
+    if (out)
+        return reply_json_held(r, 200, out, held, NULL);
+    if (held)
+        reply_unreserve(app, held);
+    return problem(r, &pb);
 }
 
 /* ------------------------------------------------------------ estimate */

@@ -105,6 +105,69 @@ enum MHD_Result reply_text(srv_request *r, unsigned status, const char *type, ch
     return resp ? send_response(r, status, resp, len, headers) : MHD_NO;
 }
 
+int reply_reserve(srv_app *app, size_t bytes)
+{
+    long want = (long)bytes, held = atomic_load(&app->reply_held);
+    do {
+        if (held + want > app->cfg.reply_bytes)
+            return -1;
+    } while (!atomic_compare_exchange_weak(&app->reply_held, &held, held + want));
+    return 0;
+}
+
+void reply_unreserve(srv_app *app, size_t bytes) { atomic_fetch_sub(&app->reply_held, (long)bytes); }
+
+typedef struct {
+    srv_app *app;
+    char *text;
+    size_t reserved;
+} held_text;
+
+static void release_held(void *cls)
+{
+    held_text *h = cls;
+    reply_unreserve(h->app, h->reserved);
+    free(h->text);
+    free(h);
+}
+
+/* The Cache-Control a JSON reply gets unless it brings its own: no-store. */
+static void json_headers(unsigned status, const srv_header *headers, srv_header merged[16])
+{
+    int has_cache_control = 0;
+    for (const srv_header *h = headers; h && h->name; h++)
+        has_cache_control |= strcmp(h->name, MHD_HTTP_HEADER_CACHE_CONTROL) == 0;
+    size_t n = 0;
+    for (const srv_header *h = headers; h && h->name && n + 2 < 16; h++)
+        merged[n++] = *h;
+    if (!has_cache_control && status < 400)
+        merged[n++] = (srv_header){MHD_HTTP_HEADER_CACHE_CONTROL, "no-store"};
+    merged[n] = (srv_header){NULL, NULL};
+}
+
+enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, size_t reserved,
+                                const srv_header *headers)
+{
+    held_text *h = text ? malloc(sizeof *h) : NULL;
+    struct MHD_Response *resp = NULL;
+    if (h) {
+        *h = (held_text){r->app, text, reserved};
+        resp = MHD_create_response_from_buffer_with_free_callback_cls(strlen(text), text, release_held, h);
+    }
+    if (!resp) { /* the reply is not made: give its bytes back now */
+        free(h);
+        free(text);
+        reply_unreserve(r->app, reserved);
+        srv_problem pb;
+        problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory writing JSON");
+        return reply_problem(r, &pb, NULL);
+    }
+    MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, "application/json");
+    srv_header merged[16];
+    json_headers(status, headers, merged);
+    return send_response(r, status, resp, strlen(text), merged);
+}
+
 enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, const srv_header *headers)
 {
     if (!text) {
@@ -112,16 +175,8 @@ enum MHD_Result reply_json_text(srv_request *r, unsigned status, char *text, con
         problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory writing JSON");
         return reply_problem(r, &pb, NULL);
     }
-    int has_cache_control = 0;
-    for (const srv_header *h = headers; h && h->name; h++)
-        has_cache_control |= strcmp(h->name, MHD_HTTP_HEADER_CACHE_CONTROL) == 0;
     srv_header merged[16];
-    size_t n = 0;
-    for (const srv_header *h = headers; h && h->name && n + 2 < sizeof merged / sizeof merged[0]; h++)
-        merged[n++] = *h;
-    if (!has_cache_control && status < 400)
-        merged[n++] = (srv_header){MHD_HTTP_HEADER_CACHE_CONTROL, "no-store"};
-    merged[n] = (srv_header){NULL, NULL};
+    json_headers(status, headers, merged);
     return reply_text(r, status, "application/json", text, merged);
 }
 

@@ -295,15 +295,14 @@ void render_req_free(srv_render_req *rq)
 
 /* ---------------------------------------------------------------- render */
 
-static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
+int srv_cancelled_problem(srv_app *app, const srv_ticket *t, const char *what, const char *hint, srv_problem *pb)
 {
     switch ((srv_cancel_reason)t->reason) {
     case CANCEL_DEADLINE:
         metrics_reject(app->metrics, REJECT_DEADLINE);
         problem_limit(pb, PB_DEADLINE, "", "deadline", t->run_seconds,
-                      "the render ran past this server's deadline of %g s and was cancelled "
-                      "(--deadline; use fewer pixels, or POST /v1/jobs)",
-                      t->run_seconds);
+                      "the %s ran past this server's deadline of %g s and was cancelled (--deadline; %s)",
+                      what, t->run_seconds, hint);
         return -1;
     case CANCEL_CLIENT_GONE:
         metrics_reject(app->metrics, REJECT_CLIENT_GONE);
@@ -312,8 +311,13 @@ static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
     case CANCEL_SHUTDOWN:
     case CANCEL_NONE: break;
     }
-    problem_set(pb, PB_DRAINING, "", "the server is shutting down; the render was cancelled");
+    problem_set(pb, PB_DRAINING, "", "the server is shutting down; the %s was cancelled", what);
     return -1;
+}
+
+static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
+{
+    return srv_cancelled_problem(app, t, "render", "use fewer pixels, or POST /v1/jobs", pb);
 }
 
 /* The sky the render of rq uses, re-keying rq when the stored sky changed

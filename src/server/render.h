@@ -67,6 +67,11 @@ double srv_estimated_seconds(const srv_app *app, double cost, int threads);
  * sky does not exist (a render would refuse it too) or memory runs out. */
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);
 
+/* The problem of work cancelled under ticket t, by its reason: 504 naming
+ * --deadline (with a hint how to fit), client gone, job cancelled, shutting
+ * down; what is "render" or "trace". Returns -1. */
+int srv_cancelled_problem(srv_app *app, const srv_ticket *t, const char *what, const char *hint, srv_problem *pb);
+
 /* Renders rq with the slot t holds; progress may be NULL. On success *out
  * is a referenced PNG, also put in the cache. On cancellation the problem
  * says why (504 deadline, 503 shutdown, status 0 client gone, 409 user). */

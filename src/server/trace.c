@@ -1,8 +1,10 @@
 /* trace.c — trace requests (trace.h). The scene part of the body goes
  * through sr_scene_from_json like any other scene; the trace members are
- * taken out first. A pixel is traced by sr_trace_pixel_json (the CLI's
- * path); a direction by sr_camera_from_scene + sr_trace_ray +
- * sr_trace_to_json. Must not: read scene fields itself.
+ * taken out first. A pixel is traced by sr_trace_pixel_json_ctl (the CLI's
+ * path), a direction by sr_trace_direction_json_ctl, each under the
+ * ticket's cancel flag; the reply is their texts joined, bounded before
+ * tracing by sr_trace_json_bound (--max-trace-states, --max-trace-bytes).
+ * Must not: read scene fields itself.
  */
 #include "trace.h"
 
@@ -108,6 +110,14 @@ static int take_methods(const json_t *v, const sr_scene *base, srv_trace_req *tr
     return 0;
 }
 
+/* {"results":[ ... ]}: 14 bytes, the results and the commas between them. */
+#define RESULTS_FRAME 14
+
+static size_t trace_reply_bound(size_t methods, int states)
+{
+    return RESULTS_FRAME + methods * (sr_trace_json_bound(states) + 1);
+}
+
 int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_trace_req *tr, srv_problem *pb)
 {
     memset(tr, 0, sizeof *tr);
@@ -158,6 +168,20 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
     }
     if (rc == 0)
         rc = take_methods(methods, &base, tr, pb);
+    if (rc == 0 && (long)tr->states * (long)tr->n > app->cfg.max_trace_states)
+        rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "states", "max-trace-states", (double)app->cfg.max_trace_states,
+                           "states x methods = %d x %zu; a trace records at most %ld states in all "
+                           "(--max-trace-states)",
+                           tr->states, tr->n, app->cfg.max_trace_states);
+    if (rc == 0) {
+        tr->reply_bound = trace_reply_bound(tr->n, tr->states);
+        if (tr->reply_bound > (size_t)app->cfg.max_trace_bytes)
+            rc = problem_limit(pb, PB_LIMIT_EXCEEDED, tr->states ? "states" : "methods", "max-trace-bytes",
+                               (double)app->cfg.max_trace_bytes,
+                               "this trace's reply could take %zu bytes; this server answers at most %ld "
+                               "(--max-trace-bytes): fewer states or methods",
+                               tr->reply_bound, app->cfg.max_trace_bytes);
+    }
     for (size_t k = 0; rc == 0 && k < tr->n; k++)
         if (tr->scene[k].integrator.max_steps > app->cfg.max_steps)
             rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)app->cfg.max_steps,
@@ -180,35 +204,44 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
     return rc;
 }
 
-json_t *trace_run(srv_app *app, const srv_trace_req *tr, srv_problem *pb)
+char *trace_run(srv_app *app, const srv_trace_req *tr, srv_ticket *t, srv_problem *pb)
 {
-    json_t *results = json_array();
-    for (size_t k = 0; results && k < tr->n; k++) {
-        sr_error err = {0};
-        sr_status st;
-        char *text = NULL;
-        if (tr->has_pixel)
-            st = sr_trace_pixel_json(&tr->scene[k], tr->pixel[0], tr->pixel[1], tr->states, &text, &err);
-        else
-            st = sr_trace_direction_json(&tr->scene[k], tr->direction, &text, &err);
-        if (st != SR_OK) {
-            free(text);
-            json_decref(results);
-            problem_from_sr(pb, st, &err);
-            return NULL;
-        }
-        json_t *one = json_loads(text, 0, NULL);
-        free(text);
-        json_t *steps = one ? json_object_get(one, "steps") : NULL;
-        metrics_trace(app->metrics, 1, steps && json_is_integer(steps) ? (long)json_integer_value(steps) : 0);
-        if (!one || json_array_append_new(results, one) != 0) {
-            json_decref(results);
-            results = NULL;
-        }
-    }
-    json_t *out = results ? json_pack("{s:o}", "results", results) : NULL;
+    char *out = malloc(RESULTS_FRAME + 1);
+    size_t len = 0;
     if (!out) {
         problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
+        return NULL;
     }
+    len += (size_t)sprintf(out, "{\"results\":[");
+    for (size_t k = 0; k < tr->n; k++) {
+        sr_error err = {0};
+        sr_trace_control ctl = {.max_states = tr->states, .cancel = &t->cancel};
+        char *text = NULL;
+        sr_status st = tr->has_pixel ? sr_trace_pixel_json_ctl(&tr->scene[k], tr->pixel[0], tr->pixel[1], &ctl, &text, &err)
+                                     : sr_trace_direction_json_ctl(&tr->scene[k], tr->direction, &ctl, &text, &err);
+        size_t n = text ? strlen(text) : 0, need = len + (k > 0) + n + 2; /* then "]}" */
+        char *grown = st == SR_OK ? realloc(out, need + 1) : NULL;
+        if (st != SR_OK || !grown || need > tr->reply_bound) {
+            free(text);
+            free(grown ? grown : out);
+            if (st == SR_ECANCELLED)
+                srv_cancelled_problem(app, t, "trace", "a larger integrator.tau, fewer methods or states", pb);
+            else if (st != SR_OK)
+                problem_from_sr(pb, st, &err);
+            else if (!grown)
+                problem_set(pb, PB_OUT_OF_MEMORY, "", "out of memory");
+            else /* sr_trace_json_bound is wrong: never answer past it */
+                problem_set(pb, PB_INTERNAL, "", "a trace result passed its bound of %zu bytes", tr->reply_bound);
+            return NULL;
+        }
+        out = grown;
+        if (k > 0)
+            out[len++] = ',';
+        memcpy(out + len, text, n);
+        len += n;
+        free(text);
+        metrics_trace(app->metrics, 1, ctl.steps);
+    }
+    memcpy(out + len, "]}", 3);
     return out;
 }

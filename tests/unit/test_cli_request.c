@@ -5,6 +5,7 @@
  * the code under test.
  */
 #include <jansson.h>
+#include <limits.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -211,6 +212,42 @@ TEST(trace_json_states_carry_step_s_r_angle_in_degrees_xyz_and_H)
     json_decref(root);
 }
 
+/* The widest numbers JSON gets from a double at 17 digits. */
+static const double WIDE = -2.2250738585072014e-308;
+
+TEST(trace_json_stays_within_its_declared_bound_at_its_widest)
+{
+    sr_ray_result res = escaped_ray(WIDE, WIDE, WIDE, 1e300);
+    res.b = res.delta = res.h_max = res.h_final = res.r_min = WIDE;
+    res.steps = res.evaluations = res.iterations = res.rejected = LONG_MIN;
+    enum { N = 100 };
+    sr_ray_state states[N];
+    for (int k = 0; k < N; k++)
+        states[k] = (sr_ray_state){.step = LONG_MIN, .s = WIDE, .r = WIDE, .angle = -1e300, .x = WIDE, .y = WIDE,
+                                   .z = WIDE, .h = WIDE};
+    sr_disk_report disk = {.n = SR_MAX_CROSSINGS, .hit = 0};
+    for (int k = 0; k < SR_MAX_CROSSINGS; k++)
+        disk.crossing[k] = (sr_disk_crossing){.psi = -1e300, .r = WIDE, .g = WIDE, .inside = 1, .order = INT_MIN};
+    char reason[256];
+    memset(reason, 'x', sizeof reason - 1); /* longer than any mode_reason the library writes */
+    reason[sizeof reason - 1] = '\0';
+    sr_trace_mode mode = {.mode = SR_MODE_TABLE, .mode_reason = reason, .table_error = WIDE, .table_nodes = LONG_MIN,
+                          .disk = &disk, .disk_error = WIDE};
+    sr_integration in;
+    sr_integration_defaults(&in);
+    in.tau = WIDE;
+    char *fixed = sr_trace_to_json_mode(&in, &res, NULL, 0, &mode);
+    char *all = sr_trace_to_json_mode(&in, &res, states, N, &mode);
+    CHECK(fixed && all);
+    if (fixed && all) {
+        CHECK(strlen(fixed) <= sr_trace_json_bound(0));
+        CHECK(strlen(all) <= sr_trace_json_bound(N));
+        CHECK((strlen(all) - strlen(fixed)) / N <= SR_TRACE_JSON_STATE_MAX); /* each state within its part */
+    }
+    free(fixed);
+    free(all);
+}
+
 /* ------------------------------------------------------ the request path */
 
 static sr_scene tiny_scene(void)
@@ -389,6 +426,7 @@ int main(void)
     RUN(trace_json_keeps_longitude_below_360_and_colatitude_at_the_pole);
     RUN(trace_json_writes_non_finite_numbers_as_null);
     RUN(trace_json_states_carry_step_s_r_angle_in_degrees_xyz_and_H);
+    RUN(trace_json_stays_within_its_declared_bound_at_its_widest);
     RUN(trace_pixel_json_keeps_exactly_n_states_both_ends_included);
     RUN(trace_pixel_json_with_no_states_asked_gives_an_empty_list);
     RUN(trace_pixel_json_refuses_a_pixel_outside_the_image);

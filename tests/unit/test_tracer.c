@@ -312,6 +312,39 @@ TEST(bad_setups_are_errors_naming_the_field)
     CHECK(strcmp(err.field, "integrator.frame") == 0);
 }
 
+/* Raises the flag once the ray has taken `after` steps. */
+typedef struct {
+    volatile int *flag;
+    long after;
+} raise_at;
+
+static int raise_flag(void *ctx, const sr_ray_state *st)
+{
+    raise_at *r = ctx;
+    if (st->step >= r->after)
+        *r->flag = 1;
+    return 0;
+}
+
+TEST(a_raised_cancel_flag_stops_the_ray_within_its_polling_interval)
+{
+    sr_integration in = with_method("rk4");
+    in.tau = 1e-4; /* about 1e6 steps to the tail */
+    volatile int flag = 0;
+    sr_ray_setup s = ray_at(1, 10, 150 * DEG, 0.4, INFINITY);
+    s.cancel = &flag;
+    sr_ray_result whole, cut;
+    CHECK(sr_trace_ray(&in, &s, &whole, NULL, NULL, NULL) == SR_OK); /* never raised: the whole ray */
+    CHECK(whole.steps > 10 * SR_CANCEL_POLL_STEPS);
+    raise_at at = {&flag, 3000};
+    sr_error err = {0};
+    long seen = 0;
+    CHECK(sr_trace_ray(&in, &s, &cut, raise_flag, &at, &err) == SR_ECANCELLED);
+    CHECK(err.kind == SR_ERR_CANCELLED);
+    CHECK(sscanf(err.message, "the ray was cancelled after %ld steps", &seen) == 1);
+    CHECK(seen >= 3000 && seen <= 3000 + SR_CANCEL_POLL_STEPS);
+}
+
 int main(void)
 {
     RUN(no_hole_means_straight_lines_and_no_steps);
@@ -326,5 +359,6 @@ int main(void)
     RUN(a_step_that_breaks_a_method_never_gives_a_wrong_escape);
     RUN(the_state_callback_sees_the_start_and_every_step);
     RUN(bad_setups_are_errors_naming_the_field);
+    RUN(a_raised_cancel_flag_stops_the_ray_within_its_polling_interval);
     return CHECK_EXIT();
 }

@@ -191,7 +191,13 @@ typedef struct {
      * infinity takes over (so crossings out there are traced too). */
     int plane_crossings;
     double keep_until_r;
+    /* Optional (NULL: never): a flag polled every SR_CANCEL_POLL_STEPS steps;
+     * once raised the ray stops and sr_trace_ray answers SR_ECANCELLED. One
+     * ray of a tiny step can take minutes: its caller's deadline and hang-up
+     * must reach inside it. */
+    const volatile int *cancel;
 } sr_ray_setup;
+#define SR_CANCEL_POLL_STEPS 1024
 
 /* One crossing of the plane z = 0: at in-plane angle psi swept from the eye
  * (its order is floor(psi / pi)), at radius r. */
@@ -240,7 +246,8 @@ typedef struct {
 /* Called after the initial state and after every step; return nonzero to stop. */
 typedef int (*sr_state_fn)(void *ctx, const sr_ray_state *st);
 
-/* Traces one ray backwards from the eye. Never allocates. */
+/* Traces one ray backwards from the eye. Never allocates. SR_ECANCELLED
+ * (out is then not a result) when setup->cancel was raised on the way. */
 sr_status sr_trace_ray(const sr_integration *in, const sr_ray_setup *setup,
                        sr_ray_result *out, sr_state_fn on_state, void *ctx,
                        sr_error *err);

@@ -189,8 +189,27 @@ sr_status sr_trace_pixel_json(const sr_scene *scene, int i, int j, int max_state
 /* The ray from the scene's eye along direction dir (the hole's axes, any
  * length), traced directly, as trace JSON (POST /v1/trace's `direction`). */
 sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err);
-/* The same, taking the table from (and leaving it in) tables (NULL: none). */
-sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache *tables, int i, int j,
-                                          int max_states, char **json, sr_error *err);
+
+/* What a trace is given besides its scene, and what it reports back. */
+typedef struct {
+    sr_table_cache *tables;     /* mode table: the table from (and left in) here; NULL: one built for it */
+    int max_states;             /* pixel traces: states to record (0: none) */
+    const volatile int *cancel; /* polled inside the ray (sr_ray_setup.cancel); NULL: never */
+    long steps;                 /* out: the traced ray's steps (0 when looked up in the table) */
+} sr_trace_control;
+/* sr_trace_pixel_json and sr_trace_direction_json with a control (NULL: the
+ * plain calls'); SR_ECANCELLED when ctl->cancel was raised. */
+sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_control *ctl, char **json,
+                                  sr_error *err);
+sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3], sr_trace_control *ctl,
+                                      char **json, sr_error *err);
+
+/* The most bytes sr_trace_to_json_mode writes for one ray: a fixed part (its
+ * numbers at 17 digits, the names, up to SR_MAX_CROSSINGS crossings) plus
+ * each recorded state. The one owner of a trace's size: the service bounds a
+ * reply by it before tracing. */
+#define SR_TRACE_JSON_FIXED_MAX 4096
+#define SR_TRACE_JSON_STATE_MAX 240
+size_t sr_trace_json_bound(long n_states);
 
 #endif
