@@ -75,7 +75,7 @@ endforeach()
 find_program(NODE_EXECUTABLE node)
 if(NODE_EXECUTABLE)
   add_test(NAME api COMMAND ${NODE_EXECUTABLE} --test --test-reporter=spec ${CMAKE_CURRENT_SOURCE_DIR}/api/)
-  set_tests_properties(api PROPERTIES LABELS api TIMEOUT 180
+  set_tests_properties(api PROPERTIES LABELS api TIMEOUT 600
     ENVIRONMENT "SYMRAY=$<TARGET_FILE:symray>;SYMRAY_SERVE_CMD=$<TARGET_FILE:symray> serve")
 else()
   message(WARNING "node not found: the api test (tests/api) is not registered")

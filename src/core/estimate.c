@@ -33,8 +33,24 @@
 #define ADAPTIVE_TOLERANCE 1e-10
 #define ADAPTIVE_FLOOR 10.0
 #define ADAPTIVE_PER_LOG 0.125 /* distance factor 1 + ADAPTIVE_PER_LOG x (the logs) */
-/* Rays traced to build one deflection table (mode table): measured 275-600. */
-#define TABLE_RAYS_ESTIMATE 1000.0
+/* Rays traced to build one deflection table (mode table), in units of one
+ * pixel's ray (the table's rays differ in length: its steps / ray_steps).
+ * A clean table (the integrator's noise below table_tolerance) needs about
+ * TABLE_RAYS[k] at table_tolerance 10^-(5 + 2k), between them by log
+ * interpolation: the interpolation's h^8 error, then (below 1e-10) the
+ * double-precision floor near the shadow's edge. An integrator whose own
+ * noise in the swept angle passes the tolerance makes the refinement chase
+ * it (until its halvings stall), so the table grows by a factor of
+ * 3 + log10(noise / tolerance), 1 to 4. The noise of a fixed or hybrid step
+ * of order p is about 10^(1 - 2.5 p) (tau / rg)^3.6; an adaptive method's
+ * about its tolerance / 3000; the closed form has none. Fitted (2026-12)
+ * to the tables built over tolerance 1e-5..1e-13 x seven methods (orders
+ * 2-8, dopri5) x tau 0.01, 0.04, 0.1 rg at the default eye, and checked at
+ * eyes 5-1000 rg: 1.05-2.8x the traced cost (tests/api/cost.test.mjs keeps
+ * a grid of them within 1-3x). */
+static const double TABLE_RAYS[] = {111, 148, 238, 1120, 2010};
+#define TABLE_RAYS_N (sizeof TABLE_RAYS / sizeof TABLE_RAYS[0])
+#define TABLE_NOISE_MAX_GROWTH 4.0
 
 static double log_over(double r, double r0) { return r > r0 ? log(r / r0) : 0.0; }
 
@@ -61,6 +77,39 @@ double sr_estimate_ray_steps(const sr_scene *s)
     return per < (double)in->max_steps ? per : (double)in->max_steps;
 }
 
+/* The integrator's own noise in a table ray's swept angle (rad). */
+static double table_noise(const sr_scene *s)
+{
+    const sr_integration *in = &s->integrator;
+    if (!in->method || (in->method->flags & SR_METHOD_CLOSED_FORM))
+        return 0;
+    if (in->method->flags & SR_METHOD_ADAPTIVE)
+        return in->tolerance / 3000;
+    return pow(10, 1 - 2.5 * in->method->order) * pow(in->tau / s->rg, 3.6);
+}
+
+/* Rays (in pixel-ray units) the table of s traces: see TABLE_RAYS. */
+double sr_estimate_table_rays(const sr_scene *s)
+{
+    if (!(s->rg > 0))
+        return 0;
+    double x = (-log10(s->table_tolerance) - 5) / 2; /* 0 at 1e-5, 4 at 1e-13 */
+    if (x < 0)
+        x = 0;
+    if (x > TABLE_RAYS_N - 1)
+        x = TABLE_RAYS_N - 1;
+    size_t k = (size_t)x < TABLE_RAYS_N - 1 ? (size_t)x : TABLE_RAYS_N - 2;
+    double t = x - (double)k;
+    double clean = exp(log(TABLE_RAYS[k]) * (1 - t) + log(TABLE_RAYS[k + 1]) * t);
+    double noise = table_noise(s);
+    double growth = noise > 0 ? 3 + log10(noise / s->table_tolerance) : 1;
+    if (growth < 1)
+        growth = 1;
+    if (growth > TABLE_NOISE_MAX_GROWTH)
+        growth = TABLE_NOISE_MAX_GROWTH;
+    return clean * growth;
+}
+
 void sr_estimate_scene(const sr_scene *s, sr_estimate *out)
 {
     int w, h; /* the pixels drawn: the crop's, or the whole image's */
@@ -70,6 +119,6 @@ void sr_estimate_scene(const sr_scene *s, sr_estimate *out)
     out->ray_steps = sr_estimate_ray_steps(s);
     const int table = s->rg != 0 && out->mode == SR_MODE_TABLE;
     out->steps_per_ray = table ? 1 : out->ray_steps; /* a lookup; the table's own rays are table_steps */
-    out->table_steps = table ? TABLE_RAYS_ESTIMATE * out->ray_steps : 0;
+    out->table_steps = table ? sr_estimate_table_rays(s) * out->ray_steps : 0;
     out->cost = out->rays * out->steps_per_ray + out->table_steps;
 }

@@ -60,3 +60,30 @@ describe('the cost estimate brackets the measured steps per ray', () => {
     assert.equal(await estimated('&integrator.tau=0.0001&integrator.max_steps=5000'), 5000);
   });
 });
+
+// The table's part of the estimate (GET /v1/estimate's table_steps) against
+// what building the table traced (X-Symray-Steps of an 8 x 8 render in mode
+// table: the table's rays, each pixel a lookup), over table_tolerance x
+// methods of orders 2 to 6 and adaptive x tau: at least that and at most 3x.
+describe('the table\'s cost follows its real size (tolerance, method, tau)', () => {
+  const tolerances = [1e-5, 1e-9, 1e-12];
+  const methods = ['yoshida6-grouped', 's2', 'rk4', 'dopri5'];
+  const taus = ['', '&integrator.tau=0.1'];
+  test(`${tolerances.length * methods.length * taus.length} tables: estimate / traced in [1, 3]`, async t => {
+    if (!direct) { t.skip('no mode table in this build'); return; }
+    const out = [];
+    for (const tol of tolerances)
+      for (const m of methods)
+        for (const tau of taus) {
+          const q = `camera.width=8&camera.height=8&mode=table&table_tolerance=${tol}&integrator.method=${m}${tau}`;
+          const est = await (await fetch(`${renderer.url}/v1/estimate?${q}`)).json();
+          const res = await fetch(`${renderer.url}/v1/render.png?${q}`);
+          assert.equal(res.status, 200, await res.clone().text());
+          await res.arrayBuffer();
+          const traced = Number(res.headers.get('x-symray-steps'));
+          out.push({ q, ratio: est.table_steps / traced, traced, est: est.table_steps });
+        }
+    const bad = out.filter(o => !(o.ratio >= 1 && o.ratio <= 3));
+    assert.deepEqual(bad, [], bad.map(o => `${o.q}: estimate ${o.est}, traced ${o.traced}`).join('\n'));
+  });
+});

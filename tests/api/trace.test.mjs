@@ -96,10 +96,11 @@ describe('POST /v1/trace', () => {
     assert.match(body.detail, /"foo"/);
   });
 
-  test('a pixel looked up in the deflection table costs the table: a tiny step is over --max-cost', async () => {
+  test('a pixel looked up in the deflection table costs the table: a tiny step and a fine table are over --max-cost', async () => {
     const table = await fetch(d.url + '/openapi.json').then(r => r.json());
     if (!table.components.schemas.Scene.properties.mode) return; /* no tables in this build */
-    const body = await expectProblem(await trace({ pixel: [1, 1], integrator: { tau: 0.00001 } }), 422,
+    // about 1500 table rays of max_steps (1e6) each, over the default --max-cost of 5e8
+    const body = await expectProblem(await trace({ pixel: [1, 1], table_tolerance: 1e-12, integrator: { tau: 0.00001 } }), 422,
       { type: 'limit-exceeded' });
     assert.equal(body.limit.name, 'max-cost');
   });

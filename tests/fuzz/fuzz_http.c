@@ -216,9 +216,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         FUZZ_REQUIRE(size < BUDGET, "%zu bytes and still incomplete under a budget of %d", size, BUDGET);
     }
 
-    /* prefixes: every one for short inputs, 32 spread over longer ones */
-    size_t step = size <= 256 ? 1 : size / 32;
+    /* Prefixes: every one for short inputs; for longer ones 32 spread over
+     * them and those at the end of a passed head, where the answer turns
+     * from "incomplete" to the head. (Every prefix of 256 bytes made a run
+     * ten times slower, re-parsing the same bytes, for little new.) */
+    size_t step = size <= 64 ? 1 : size / 32;
     for (size_t n = 0; n < size; n += step)
         check_prefix(buf, n, v, &h, &pb);
+    if (v == SRV_HEAD_OK && step > 1)
+        for (size_t n = h.length > 4 ? h.length - 4 : 0; n < size && n <= h.length + 1; n++)
+            check_prefix(buf, n, v, &h, &pb);
     return 0;
 }

@@ -423,6 +423,10 @@ typedef struct {
  * tolerance and distances; at most integrator.max_steps; 1 when nothing is
  * integrated). */
 double sr_estimate_ray_steps(const sr_scene *s);
+/* Rays, in units of one of its pixels' rays, that building the scene's
+ * deflection table traces: from table_tolerance and the integrator's own
+ * noise (its order and tau, or its tolerance); 0 without a hole. */
+double sr_estimate_table_rays(const sr_scene *s);
 void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
 
 /* ------------------------------------------------------------- colour
