@@ -373,6 +373,14 @@ void admit_release_slot(srv_admit *a, srv_ticket *t)
     pthread_mutex_unlock(&a->lock);
 }
 
+void admit_keep_place(srv_admit *a, srv_ticket *t)
+{
+    pthread_mutex_lock(&a->lock);
+    unwatch_locked(a, t);
+    pthread_mutex_unlock(&a->lock);
+    admit_release_slot(a, t);
+}
+
 void admit_leave(srv_admit *a, srv_ticket *t)
 {
     pthread_mutex_lock(&a->lock);

@@ -56,6 +56,11 @@ int admit_slot(srv_admit *a, srv_ticket *t, srv_admit_mode mode, srv_problem *pb
 /* Gives the slot back and keeps the rest (client place, watch, deadline):
  * between a job's pieces. */
 void admit_release_slot(srv_admit *a, srv_ticket *t);
+/* Gives back the slot and the watch and keeps the client's place: the work
+ * is done but its reply still takes memory until it is sent (a trace's;
+ * admit_leave then), so one client's unread replies count against
+ * --renders-per-client like its work in progress. */
+void admit_keep_place(srv_admit *a, srv_ticket *t);
 /* Gives back whatever the ticket holds (slot, client place, watch). */
 void admit_leave(srv_admit *a, srv_ticket *t);
 

@@ -207,10 +207,13 @@ enum MHD_Result h_trace(srv_request *r)
 {
     srv_app *app = r->app;
     srv_trace_req *tr = malloc(sizeof *tr);
+    srv_ticket *t = malloc(sizeof *t); /* outlives the handler while its reply is unsent */
     srv_problem pb;
-    srv_ticket t;
-    if (!tr)
+    if (!tr || !t) {
+        free(tr);
+        free(t);
         return MHD_NO;
+    }
     char *out = NULL;
     size_t held = 0;
     if (trace_req_from_json(app, r->body ? r->body : "", r->body_len, tr, &pb) == 0) {
@@ -221,15 +224,19 @@ enum MHD_Result h_trace(srv_request *r)
                                           "%ld bytes (--reply-bytes)", app->cfg.reply_bytes);
         } else {
             held = tr->reply_bound;
-            if (admit(r, &t, &pb) == 0) {
-                out = trace_run(app, tr, &t, &pb);
-                admit_leave(app->admit, &t);
+            if (admit(r, t, &pb) == 0) {
+                out = trace_run(app, tr, t, &pb);
+                if (out)
+                    admit_keep_place(app->admit, t); /* the client's place until the reply is sent */
+                else
+                    admit_leave(app->admit, t);
             }
         }
     }
     free(tr);
     if (out)
-        return reply_json_held(r, 200, out, held, NULL);
+        return reply_json_held(r, 200, out, held, t, NULL);
+    free(t);
     if (held)
         reply_unreserve(app, held);
     return problem(r, &pb);

@@ -98,6 +98,39 @@ describe('a trace\'s output is bounded before it runs', () => {
   });
 });
 
+// Sends a trace on a raw connection that is never read; resolves the socket once the trace has run.
+async function unreadTrace(d, body, localAddress) {
+  const { port } = new URL(d.url);
+  const before = await metric(d.url, 'symray_rays_total{kind="trace"}');
+  const sock = net.connect({ port: Number(port), host: '127.0.0.1', localAddress });
+  sock.pause();
+  await new Promise(r => sock.on('connect', r));
+  const text = JSON.stringify(body);
+  sock.write(`POST /v1/trace HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: ${text.length}\r\n\r\n${text}`);
+  await waitFor('the trace to run', async () => (await metric(d.url, 'symray_rays_total{kind="trace"}')) > before &&
+    (await metric(d.url, 'symray_renders_in_progress')) === 0, 20000, 50);
+  return sock;
+}
+
+describe('one client\'s unread replies', () => {
+  test('count against --renders-per-client: its next trace gets 429, another client\'s 200', async () => {
+    const args = ['--max-trace-states', '100000', '--max-trace-bytes', '33554432', '--reply-bytes', '200000000',
+      '--renders-per-client', '2'];
+    await withDaemon(args, async d => {
+      const big = { mode: 'direct', pixel: [10, 10], states: 100000, integrator: { method: 'rk4', tau: 0.0001 } };
+      const held = [await unreadTrace(d, big), await unreadTrace(d, big)];
+      const third = await postJson(d.url + '/v1/trace', { pixel: [1, 1] });
+      const body = await expectProblem(third, 429, { type: 'too-many-requests' });
+      assert.equal(body.limit.name, 'renders-per-client');
+      const other = await unreadTrace(d, { pixel: [1, 1] }, '127.0.0.2');
+      other.resume();
+      other.destroy();
+      for (const s of held) s.destroy(); // hung up: their replies are dropped and the places given back
+      await waitFor('the places given back', async () => (await postJson(d.url + '/v1/trace', { pixel: [1, 1] })).status === 200);
+    });
+  });
+});
+
 describe('a running trace is cancelled inside its ray', () => {
   test('past --deadline: 504 naming the limit soon after it, and the slot is free again', async () => {
     // admission would refuse this trace up front at the real cost per step: pin it tiny so it runs
