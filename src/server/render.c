@@ -220,13 +220,16 @@ int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_proble
     sr_scene_defaults(scene);
     sr_error err = {0};
     for (size_t i = 0; i < n; i++) {
+        /* the name as the client decoded it may hold any byte: quoted escaped, as in the log */
+        char key[4 * 60 + 1];
+        srv_log_escape(kv[i].key, strnlen(kv[i].key, 60), key, sizeof key);
         if (!kv[i].value)
-            return problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
-                               "query parameter \"%.60s\" needs a value (%.60s=VALUE)", kv[i].key, kv[i].key);
+            return problem_set(pb, PB_MALFORMED_QUERY, key, "query parameter \"%s\" needs a value (%s=VALUE)", key,
+                               key);
         for (size_t j = 0; j < i; j++) /* as a JSON body may not repeat a key */
             if (strcmp(kv[j].key, kv[i].key) == 0) {
-                problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
-                            "query parameter \"%.60s\" is given more than once; give it once", kv[i].key);
+                problem_set(pb, PB_MALFORMED_QUERY, key, "query parameter \"%s\" is given more than once; give it once",
+                            key);
                 snprintf(pb->allowed, sizeof pb->allowed, "each parameter at most once");
                 return -1;
             }

@@ -89,7 +89,8 @@ function parse(reply) {
     const i = line.indexOf(':');
     headers[line.slice(0, i).toLowerCase()] = line.slice(i + 1).trim();
   }
-  return { status: Number(m[1]), headers, body: reply.subarray(Buffer.byteLength(text.slice(0, end + 4), 'latin1')).toString('utf8') };
+  const raw = reply.subarray(Buffer.byteLength(text.slice(0, end + 4), 'latin1'));
+  return { status: Number(m[1]), headers, raw, body: raw.toString('utf8') };
 }
 
 // ------------------------------------------------------------- PNG bombs
@@ -145,6 +146,9 @@ const rows = [
   // numbers: huge, negative, non-finite, in the query, the JSON body and the trace
   { name: 'query: width 1e20', bytes: get(Q + 'camera.width=99999999999999999999'), status: 422, field: 'camera.width' },
   { name: 'query: width -64', bytes: get(Q + 'camera.width=-64'), status: 422, field: 'camera.width' },
+  // a name decoding to bytes that are not UTF-8 (and cut mid-character at 60 bytes): quoted escaped
+  { name: 'query: a name of invalid UTF-8 without a value', bytes: get('/v1/render.png?%E2%82'), status: 400, field: '\\xe2\\x82' },
+  { name: 'query: a long name of two-byte characters without a value, cut at 60 bytes', bytes: get(`/v1/render.png?${'%C3%A9'.repeat(40)}`), status: 400 },
   { name: 'query: height 0', bytes: get(Q + 'camera.height=0'), status: 422, field: 'camera.height' },
   { name: 'query: fov -45', bytes: get(Q + 'camera.fov=-45'), status: 422, field: 'camera.fov' },
   { name: 'query: fov 1e308', bytes: get(Q + 'camera.fov=1e308'), status: 422, field: 'camera.fov' },
@@ -289,7 +293,7 @@ describe('hostile requests', () => {
         if (Array.isArray(row.status)) assert.ok(row.status.includes(r.status), `${r.status} ${r.body.slice(0, 200)}`);
         else assert.equal(r.status, row.status, `${r.status} ${r.body.slice(0, 200)}`);
         if (r.status !== null && /problem\+json/.test(r.headers['content-type'] || '')) {
-          const body = JSON.parse(r.body); // a problem body is always valid JSON (and so valid UTF-8)
+          const body = JSON.parse(new TextDecoder('utf-8', { fatal: true }).decode(r.raw)); // valid UTF-8 and JSON
           assert.equal(body.status, r.status);
           assert.ok(body.type.startsWith(PROBLEM_PREFIX), body.type);
           if (row.field !== undefined) assert.equal(body.field, row.field, r.body);
