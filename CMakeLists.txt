@@ -98,6 +98,7 @@ add_library(symray_server STATIC
   src/server/cache.c
   src/server/skies.c
   src/server/admit.c
+  src/server/memory.c
   src/server/render.c
   src/server/trace.c
   src/server/jobs.c

@@ -6,10 +6,14 @@
 #   overload run (4x the connections: past --renders-per-client and the queue),
 #   where 429 and 503 + Retry-After are the intended answers. Last, the
 #   slowloris run (tests/load/slowloris.mjs, its own daemon with default
-#   flags): one IP holds trickling connections while another is served.
+#   flags): one IP holds trickling connections while another is served; and
+#   the attack run (tests/load/attack.mjs: slow connections, the largest
+#   jobs and a trace flood from one IP; a second IP's render and /healthz
+#   timed, the peak RSS against the daemon's memory bound).
 # Counts every status; fails (exit 1) on a 5xx other than the intended 503
 # (busy, with Retry-After), a 429 or 503 outside the overload run, another 4xx, any socket error (connect,
-# read, write, timeout), or RSS growth past the bounds. Prints a markdown table.
+# read, write, timeout), RSS growth past the bounds, or a peak RSS (VmHWM) not under the memory bound
+# the daemon prints at start. Prints a markdown table.
 #
 # usage: scripts/load.sh [SERVE_COMMAND...]      (default: build/symray serve)
 # env:   DURATION (per run, default 15s), CONNS (default 16 cached, 8 others),
@@ -123,11 +127,18 @@ echo "RSS: $rss_start MB after warm-up, $rss_round1 MB after the first round, $r
   "(+$grow MB in all, bound $RSS_BOUND_MB; +$repeat MB over the repeated runs, bound $RSS_REPEAT_MB); /healthz after: $health_ms ms"
 awk -v g="$grow" -v b="$RSS_BOUND_MB" 'BEGIN {exit !(g < b)}' || { echo "load: RSS grew $grow MB (bound $RSS_BOUND_MB)" >&2; fail=1; }
 awk -v g="$repeat" -v b="$RSS_REPEAT_MB" 'BEGIN {exit !(g < b)}' || { echo "load: RSS grew $repeat MB over the repeated runs (bound $RSS_REPEAT_MB)" >&2; fail=1; }
+# the peak against the bound the daemon prints (src/server/memory.c: its settings' sum)
+hwm=$(awk '/^VmHWM:/ {printf "%.1f", $2 / 1024}' "/proc/$pid/status")
+bound=$(sed -n 's/.*memory bound \([0-9]*\) MiB.*/\1/p' "$daemon_log" | head -n 1)
+echo "peak RSS (VmHWM) $hwm MiB; the daemon's memory bound ${bound:-?} MiB"
+awk -v h="$hwm" -v b="${bound:-0}" 'BEGIN {exit !(h < b)}' || { echo "load: peak RSS $hwm MiB is not under the bound ${bound:-?} MiB" >&2; fail=1; }
 kill -TERM $pid
 wait $pid || { echo "load: the daemon exited $? on SIGTERM" >&2; fail=1; }
 if command -v node >/dev/null; then
   echo
   SYMRAY_SERVE_CMD="${SERVE[*]}" node tests/load/slowloris.mjs || fail=1
+  echo
+  SYMRAY_SERVE_CMD="${SERVE[*]}" node tests/load/attack.mjs || fail=1
 else
   echo "load: node is missing: the slowloris run is skipped" >&2
 fi

@@ -1,6 +1,6 @@
 /* admit.c — the slot scheduler, per-client counts and the watchdog
  * (admit.h). One mutex guards the free-slot count, the two queues (renders
- * and traces first, in arrival order; then job pieces, round robin across
+ * and traces first, then job pieces, each round robin across
  * clients), the per-client counts and the watched tickets; a waiter sleeps
  * on a condition until the scheduler grants it a slot. Must not: block while
  * holding the mutex (except on its conditions), grant a job piece while a
@@ -26,7 +26,7 @@
 typedef struct {
     char client[64];
     int count;
-    unsigned long served; /* when a piece of this client's last ran (the scheduler's clock) */
+    unsigned long served; /* when this client's last request or piece got a slot (the scheduler's clock) */
 } client_count;
 
 /* One request or job piece waiting for a slot. */
@@ -43,7 +43,7 @@ struct srv_admit {
     pthread_cond_t wake; /* the watchdog sleeps on it */
     pthread_cond_t turn; /* waiters sleep on it; broadcast when a slot is granted or a ticket cancelled */
     int running, queued, queued_pieces, draining, stopping;
-    unsigned long clock; /* counts granted pieces, for round robin */
+    unsigned long clock; /* counts granted slots, for round robin */
     client_count *clients;
     size_t n_clients, cap_clients;
     srv_ticket *watched; /* tickets queued or holding a slot */
@@ -246,13 +246,16 @@ static void unlink_waiter(waiter **head, waiter **tail, waiter *w)
         }
 }
 
-/* The job piece to run next: the one whose client's last piece ran longest
- * ago (a client's several jobs share its turns), first come among equals. */
-static waiter *next_piece(srv_admit *a)
+/* The waiter of list to run next: the one whose client was served longest
+ * ago (a client's several requests or jobs share its turns), first come
+ * among equals; cancelled ones are skipped. Renders and traces go round
+ * robin across clients this way, and so do job pieces, so one client's
+ * queue cannot hold another's back. */
+static waiter *least_recently_served(srv_admit *a, waiter *list)
 {
     waiter *best = NULL;
     unsigned long best_served = 0;
-    for (waiter *w = a->bg; w; w = w->next) {
+    for (waiter *w = list; w; w = w->next) {
         if (w->t->cancel)
             continue;
         client_count *c = client_find(a, w->t->client);
@@ -265,24 +268,22 @@ static waiter *next_piece(srv_admit *a)
     return best;
 }
 
-/* Hands free slots out: renders and traces first, in arrival order; job
- * pieces only when none waits, round robin across clients. */
+/* Hands free slots out: renders and traces first, round robin across
+ * clients; job pieces only when none waits, round robin across clients. */
 static void grant_locked(srv_admit *a)
 {
     while (a->free_slots > 0) {
-        waiter *w = a->fg_head;
-        while (w && w->t->cancel)
-            w = w->next;
+        waiter *w = least_recently_served(a, a->fg_head);
         if (w) {
             unlink_waiter(&a->fg_head, &a->fg_tail, w);
-        } else if ((w = next_piece(a)) != NULL) {
+        } else if ((w = least_recently_served(a, a->bg)) != NULL) {
             unlink_waiter(&a->bg, NULL, w);
-            client_count *c = client_find(a, w->t->client);
-            if (c)
-                c->served = ++a->clock;
         } else {
             return;
         }
+        client_count *c = client_find(a, w->t->client);
+        if (c)
+            c->served = ++a->clock;
         w->granted = 1;
         a->free_slots--;
         wake_waiters(a);

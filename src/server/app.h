@@ -25,7 +25,8 @@ typedef struct srv_app {
     int threads; /* OpenMP threads per render */
     double seconds_per_step; /* one ray-step on one thread: --seconds-per-step, or calibrated at start */
     char cpus_why[96];
-    srv_admit *admit;
+    srv_admit *admit;       /* render slots: renders and job pieces */
+    srv_admit *trace_admit; /* trace slots (--trace-slots), one thread each */
     srv_cache *cache;
     srv_skies *skies;
     srv_jobs *jobs;

@@ -38,6 +38,9 @@ static const srv_setting settings[] = {
     {.name = "threads", .type = SET_INT, .metavar = "N", .min = 0, .max = 1024, .def = 0,
      .help = "OpenMP threads per render; 0: usable CPUs (affinity and cgroup quota) / slots",
      .offset = AT(threads)},
+    {.name = "trace-slots", .type = SET_INT, .metavar = "N", .min = 1, .max = 256, .def = 1,
+     .help = "traces run in slots of their own, one thread each, queued like renders: a flood of traces "
+             "never holds a render slot", .offset = AT(trace_slots)},
     {.name = "queue-depth", .type = SET_INT, .metavar = "N", .min = 0, .max = 4096, .def = 8,
      .help = "renders that may wait for a slot; beyond that: 503 + Retry-After",
      .offset = AT(queue_depth)},

@@ -24,6 +24,7 @@ typedef struct {
     char web_dir[PATH_MAX];
     long slots;              /* 0: auto */
     long threads;            /* per render; 0: usable CPUs / slots */
+    long trace_slots;        /* traces' own slots (one thread each) */
     long queue_depth;        /* renders that may wait for a slot */
     double queue_wait;       /* seconds a render may wait for a slot */
     long renders_per_client; /* concurrent renders + traces + jobs per client IP */

@@ -28,6 +28,7 @@
 #include "gate.h"
 #include "head.h"
 #include "jobs.h"
+#include "memory.h"
 #include "openapi.h"
 #include "render.h"
 #include "routes.h"
@@ -86,11 +87,13 @@ static int app_start(srv_app *app)
     }
     app->admit = admit_new(app->slots, (int)app->cfg.queue_depth, app->cfg.queue_wait,
                            (int)app->cfg.renders_per_client);
+    app->trace_admit = admit_new((int)app->cfg.trace_slots, (int)app->cfg.queue_depth, app->cfg.queue_wait,
+                                 (int)app->cfg.renders_per_client);
     app->jobs = jobs_new(app);
     app->openapi = openapi_build(app);
     int tables_ok = 1;
     tables_ok = (app->tables = sr_table_cache_new((size_t)app->cfg.table_cache_bytes)) != NULL;
-    if (sem_init(&app->uploads, 0, (unsigned)app->cfg.uploads) != 0 || !app->metrics || !app->cache || !app->admit ||
+    if (sem_init(&app->uploads, 0, (unsigned)app->cfg.uploads) != 0 || !app->metrics || !app->cache || !app->admit || !app->trace_admit ||
         !app->jobs || !app->openapi || !tables_ok) {
         fprintf(stderr, "symray: out of memory starting the server\n");
         return -1;
@@ -106,6 +109,7 @@ static void app_stop(srv_app *app)
         return;
     }
     admit_free(app->admit);
+    admit_free(app->trace_admit);
     skies_close(app->skies);
     cache_free(app->cache);
     metrics_free(app->metrics);
@@ -195,6 +199,7 @@ static void drain(srv_app *app, struct MHD_Daemon *d, int sig)
 {
     atomic_store(&app->draining, 1);
     admit_set_draining(app->admit);
+    admit_set_draining(app->trace_admit);
     jobs_cancel_all(app->jobs); /* jobs live in memory only: nobody could fetch them */
     fprintf(stderr, "symray: %s: shutting down, %ld requests in flight (up to %g s)\n", strsignal(sig),
             atomic_load(&app->in_flight), app->cfg.drain);
@@ -206,6 +211,7 @@ static void drain(srv_app *app, struct MHD_Daemon *d, int sig)
         fprintf(stderr, "symray: %ld requests still in flight after %g s: cancelling them\n",
                 atomic_load(&app->in_flight), app->cfg.drain);
         admit_cancel_all(app->admit, CANCEL_SHUTDOWN);
+        admit_cancel_all(app->trace_admit, CANCEL_SHUTDOWN);
         double grace = srv_now() + CANCEL_GRACE_SECONDS;
         while (atomic_load(&app->in_flight) > 0 && srv_now() < grace)
             sleep_ms(20);
@@ -290,6 +296,14 @@ int symray_serve_main(int argc, char **argv)
     fprintf(stderr, "symray: %d render slots x %d threads (usable CPUs %s); %.0f ns per ray-step (%s); data dir %s\n",
             app->slots, app->threads, app->cpus_why, app->seconds_per_step * 1e9,
             app->cfg.seconds_per_step > 0 ? "--seconds-per-step" : "measured", app->cfg.data_dir[0] ? app->cfg.data_dir : "(none: sky uploads off)");
+    srv_memory_part parts[SRV_MEMORY_PARTS];
+    double bound = srv_memory_bound(app, parts);
+    char line[512];
+    size_t used = (size_t)snprintf(line, sizeof line, "memory bound %.0f MiB:", bound / 1048576);
+    for (int k = 0; k < SRV_MEMORY_PARTS && used < sizeof line; k++)
+        used += (size_t)snprintf(line + used, sizeof line - used, "%s %s %.0f", k ? "," : "", parts[k].name,
+                                 parts[k].bytes / 1048576);
+    fprintf(stderr, "symray: %s (MiB; docs/reliability.md)\n", line);
     if (app->auth && skies_enabled(app->skies))
         fprintf(stderr, "symray: sky uploads on for %zu credential%s (--admin-token-file)\n", auth_count(app->auth),
                 auth_count(app->auth) == 1 ? "" : "s");

@@ -58,18 +58,19 @@ static enum MHD_Result problem(srv_request *r, srv_problem *pb)
     return reply_problem(r, pb, NULL);
 }
 
-/* Admission for one render or trace of this request: the client's cap,
- * then a slot (or the bounded queue). */
-static int admit(srv_request *r, srv_ticket *t, srv_problem *pb)
+/* Admission for one render or trace of this request in its lane (the
+ * render slots or the trace slots): the client's cap, then a slot (or the
+ * bounded queue). */
+static int admit(srv_request *r, srv_admit *lane, srv_ticket *t, srv_problem *pb)
 {
     srv_app *app = r->app;
     ticket_init(t, r->client, r->fd, app->cfg.deadline);
-    if (admit_client(app->admit, t, pb) != 0) {
+    if (admit_client(lane, t, pb) != 0) {
         metrics_reject(app->metrics, REJECT_CLIENT);
         return -1;
     }
-    if (admit_slot(app->admit, t, ADMIT_QUEUE, pb) != 0) {
-        admit_leave(app->admit, t);
+    if (admit_slot(lane, t, ADMIT_QUEUE, pb) != 0) {
+        admit_leave(lane, t);
         if (t->cancel && t->reason == CANCEL_CLIENT_GONE) { /* hung up while queued */
             metrics_reject(app->metrics, REJECT_CLIENT_GONE);
             problem_set(pb, PB_CLIENT_GONE, "", "the client disconnected while queued");
@@ -142,7 +143,7 @@ static enum MHD_Result serve_render(srv_request *r, srv_render_req *rq)
     if (png)
         return reply_image(r, rq->etag, rq->canonical_url, NULL, png, "hit");
     srv_ticket t;
-    if (admit(r, &t, &pb) != 0)
+    if (admit(r, app->admit, &t, &pb) != 0)
         return problem(r, &pb);
     int rc = render_run(app, rq, &t, NULL, NULL, &png, &pb);
     admit_leave(app->admit, &t);
@@ -224,18 +225,18 @@ enum MHD_Result h_trace(srv_request *r)
                                           "%ld bytes (--reply-bytes)", app->cfg.reply_bytes);
         } else {
             held = tr->reply_bound;
-            if (admit(r, t, &pb) == 0) {
+            if (admit(r, app->trace_admit, t, &pb) == 0) {
                 out = trace_run(app, tr, t, &pb);
                 if (out)
-                    admit_keep_place(app->admit, t); /* the client's place until the reply is sent */
+                    admit_keep_place(app->trace_admit, t); /* the client's place until the reply is sent */
                 else
-                    admit_leave(app->admit, t);
+                    admit_leave(app->trace_admit, t);
             }
         }
     }
     free(tr);
     if (out)
-        return reply_json_held(r, 200, out, held, t, NULL);
+        return reply_json_held(r, 200, out, held, app->trace_admit, t, NULL);
     free(t);
     if (held)
         reply_unreserve(app, held);
@@ -380,8 +381,11 @@ enum MHD_Result h_sky_delete(srv_request *r)
 
 enum MHD_Result h_healthz(srv_request *r)
 {
-    long running, queued;
+    long running, queued, tracing, trace_queued;
     admit_usage(r->app->admit, &running, &queued);
+    admit_usage(r->app->trace_admit, &tracing, &trace_queued);
+    running += tracing;
+    queued += trace_queued;
     json_t *o = json_pack("{s:s, s:s, s:b, s:i, s:i, s:i}", "status", "ok", "version", SYMRAY_VERSION, "draining",
                           atomic_load(&r->app->draining), "renders_in_progress", (int)running, "renders_queued",
                           (int)queued, "slots", r->app->slots);
@@ -403,7 +407,11 @@ enum MHD_Result h_metrics(srv_request *r)
     srv_app *app = r->app;
     srv_gauges g = {.slots = app->slots, .threads_per_render = app->threads,
                     .requests_in_flight = atomic_load(&app->in_flight), .draining = atomic_load(&app->draining)};
+    long tracing, trace_queued;
     admit_usage(app->admit, &g.renders_in_progress, &g.renders_queued);
+    admit_usage(app->trace_admit, &tracing, &trace_queued);
+    g.renders_in_progress += tracing;
+    g.renders_queued += trace_queued;
     cache_usage(app->cache, &g.cache_bytes, &g.cache_entries);
     jobs_counts(app->jobs, &g.jobs_queued, &g.jobs_running, &g.jobs_done, &g.jobs_failed);
     sr_table_cache_stats ts;

@@ -121,6 +121,7 @@ typedef struct {
     srv_app *app;
     char *text;
     size_t reserved;
+    srv_admit *lane;
     srv_ticket *ticket;
 } held_text;
 
@@ -129,7 +130,7 @@ static void release_held(void *cls)
     held_text *h = cls;
     reply_unreserve(h->app, h->reserved);
     if (h->ticket)
-        admit_leave(h->app->admit, h->ticket);
+        admit_leave(h->lane, h->ticket);
     free(h->ticket);
     free(h->text);
     free(h);
@@ -149,13 +150,13 @@ static void json_headers(unsigned status, const srv_header *headers, srv_header 
     merged[n] = (srv_header){NULL, NULL};
 }
 
-enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, size_t reserved, srv_ticket *ticket,
-                                const srv_header *headers)
+enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, size_t reserved, srv_admit *lane,
+                                srv_ticket *ticket, const srv_header *headers)
 {
     held_text *h = text ? malloc(sizeof *h) : NULL;
     struct MHD_Response *resp = NULL;
     if (h) {
-        *h = (held_text){r->app, text, reserved, ticket};
+        *h = (held_text){r->app, text, reserved, lane, ticket};
         resp = MHD_create_response_from_buffer_with_free_callback_cls(strlen(text), text, release_held, h);
     }
     if (!resp) { /* the reply is not made: give back what it holds now */
@@ -163,7 +164,7 @@ enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, siz
         free(text);
         reply_unreserve(r->app, reserved);
         if (ticket)
-            admit_leave(r->app->admit, ticket);
+            admit_leave(lane, ticket);
         free(ticket);
         srv_problem pb;
         problem_set(&pb, PB_OUT_OF_MEMORY, "", "out of memory writing JSON");

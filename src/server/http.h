@@ -87,13 +87,13 @@ enum MHD_Result reply_text(srv_request *r, unsigned status, const char *type, ch
 /* The budget of replies held (--reply-bytes): reply_reserve takes bytes
  * from it (0), or -1 when that would pass it; reply_unreserve gives them
  * back. reply_json_held is reply_json_text whose text keeps `reserved` of
- * them, and the client's place of ticket (malloc'd, admit_keep_place'd:
- * admit_leave and free follow), until libmicrohttpd has sent (or dropped)
+ * them, and the client's place of ticket in lane (malloc'd,
+ * admit_keep_place'd: admit_leave and free follow), until libmicrohttpd has sent (or dropped)
  * it, however slowly its client reads. */
 int reply_reserve(srv_app *app, size_t bytes);
 void reply_unreserve(srv_app *app, size_t bytes);
-enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, size_t reserved, srv_ticket *ticket,
-                                const srv_header *headers);
+enum MHD_Result reply_json_held(srv_request *r, unsigned status, char *text, size_t reserved, srv_admit *lane,
+                                srv_ticket *ticket, const srv_header *headers);
 enum MHD_Result reply_problem(srv_request *r, const srv_problem *pb, const srv_header *headers);
 /* A problem written on the socket at once and the connection closed: for
  * a request whose body is still arriving (libmicrohttpd sends a queued

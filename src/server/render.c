@@ -382,7 +382,7 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
 
 /* A job's piece aims at about this long, so a render that arrives waits at
  * most about this for the slot a job holds. */
-#define PIECE_SECONDS 0.2
+#define PIECE_SECONDS 0.05
 
 typedef struct {
     int (*progress)(void *, double);
@@ -427,9 +427,10 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     sr_scene_window(scene, &x0, &y0, &w, &h);
     sr_estimate e;
     sr_estimate_scene(scene, &e);
+    /* pixels a piece should take: first from the estimate, then from what
+     * the last piece took (the machine's load, the estimate's error) */
     double seconds = srv_estimated_seconds(app, e.cost, app->threads);
-    int rows = seconds > 0 ? (int)ceil(h * PIECE_SECONDS / seconds) : h;
-    rows = rows < 1 ? 1 : rows > h ? h : rows;
+    double per_piece = seconds > 0 ? (double)w * h * PIECE_SECONDS / seconds : (double)w * h;
 
     srv_sky_ref *sky = NULL;
     if (acquire_sky(app, rq, &sky, pb) != 0)
@@ -445,34 +446,50 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     sr_render_stats sum = {.table_error = NAN, .disk_error = NAN};
     double rendering = 0;
     int rc = 0;
-    for (int y = 0; rc == 0 && y < h; y += rows) {
+    /* a piece: whole rows from the start of a row, or a run of one row
+     * (a wide direct row alone can take longer than a piece should) */
+    for (int y = 0, x = 0; rc == 0 && y < h;) {
         if (admit_slot(app->admit, t, ADMIT_PIECE, pb) != 0) {
             rc = t->cancel ? cancelled(app, t, pb) : -1;
             break;
         }
         sr_scene band = *scene;
-        band.crop.x = x0;
+        band.crop.x = x0 + x;
         band.crop.y = y0 + y;
-        band.crop.width = w;
-        band.crop.height = y + rows <= h ? rows : h - y;
-        pp.done = (double)y / h;
-        pp.share = (double)band.crop.height / h;
+        if (x == 0 && per_piece >= w) {
+            band.crop.width = w;
+            band.crop.height = (int)fmin(per_piece / w, h - y);
+        } else {
+            band.crop.width = (int)fmax(1, fmin(per_piece, w - x));
+            band.crop.height = 1;
+        }
+        const size_t pixels = (size_t)band.crop.width * band.crop.height;
+        pp.done = ((double)y * w + x) / ((double)w * h);
+        pp.share = (double)pixels / ((double)w * h);
         sr_render_stats st = {0};
         sr_error err = {0};
         double started = srv_now();
-        sr_status s = sr_render(&band, sky_ref_sky(sky), rgb8 + (size_t)y * w * 3, &ctl, &st, &err);
-        rendering += srv_now() - started;
+        sr_status s = sr_render(&band, sky_ref_sky(sky), rgb8 + ((size_t)y * w + x) * 3, &ctl, &st, &err);
+        double took = srv_now() - started;
+        rendering += took;
         admit_release_slot(app->admit, t);
         if (s != SR_OK)
             rc = s == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, s, &err);
         else
             add_stats(&sum, &st);
+        if (took > 0) /* aim the next piece at PIECE_SECONDS, changing by at most 4x at a time */
+            per_piece = (double)pixels * fmin(4, fmax(0.25, PIECE_SECONDS / took));
+        x += band.crop.width;
+        if (x >= w) {
+            x = 0;
+            y += band.crop.height;
+        }
     }
     sky_ref_release(sky);
     sr_bytes png = {0};
-    if (rc == 0 && (rc = admit_slot(app->admit, t, ADMIT_PIECE, pb)) != 0) /* the encoding is a piece too */
-        rc = t->cancel ? cancelled(app, t, pb) : -1;
-    if (rc == 0) {
+    if (rc == 0 && t->cancel)
+        rc = cancelled(app, t, pb);
+    if (rc == 0) { /* the encoding takes no slot: one thread, and no render waits behind it */
         sr_render_legend(scene, sum.orders, sum.reasons, rgb8);
         char *json = sr_scene_to_json(scene);
         sr_error err = {0};
@@ -480,7 +497,6 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
         sr_status s = json ? sr_png_encode_rgb8(rgb8, w, h, json, &png, &err) : SR_ENOMEM;
         rendering += srv_now() - started;
         free(json);
-        admit_release_slot(app->admit, t);
         if (s != SR_OK)
             rc = s == SR_ENOMEM ? out_of_memory(pb) : problem_from_sr(pb, s, &err);
     }

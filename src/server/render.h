@@ -78,11 +78,13 @@ int srv_cancelled_problem(srv_app *app, const srv_ticket *t, const char *what, c
 int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                void *progress_ctx, srv_png **out, srv_problem *pb);
 
-/* The same for a job: in row bands of about 0.2 s each, each band taking a
- * slot as a job piece (behind every waiting render and trace, round robin
- * with other clients' jobs) and giving it back, then the legend over the
- * whole and the encoding as a last piece. The bytes are the one-piece
- * render's. The ticket holds its client place but no slot. */
+/* The same for a job: in pieces of about 0.05 s each (whole rows, or a run
+ * of one row; sized from the estimate, then from what the last piece
+ * took), each taking a slot as a job piece (behind every waiting render,
+ * round robin with other clients' jobs) and giving it back, then the
+ * legend over the whole and the encoding, which takes no slot. The bytes
+ * are the one-piece render's. The ticket holds its client place but no
+ * slot. */
 int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                       void *progress_ctx, srv_png **out, srv_problem *pb);
 

@@ -52,7 +52,7 @@ describe('jobs yield the slot', () => {
     assert.equal(during.status, 200);
     const s = await state(j);
     assert.ok(s.state === 'running' && s.progress < 1, `the job still runs (${s.state}, ${s.progress})`);
-    // a piece is about 0.2 s: the render waits at most about that, plus its own time
+    // a piece is about 0.05 s: the render waits at most about that, plus its own time
     assert.ok(during.ms < alone.ms + 2000, `${during.ms} ms during the job, ${alone.ms} ms alone`);
     assert.equal((await fetch(d.url + j.url, { method: 'DELETE' })).status, 204);
   });

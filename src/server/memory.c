@@ -1,0 +1,52 @@
+/* memory.c — the daemon's memory bound (memory.h). Each part is a setting
+ * times what one unit of it may hold; the per-unit sizes are said here
+ * once. Must not: allocate, or be used to refuse work (the settings do
+ * that; this only adds them up).
+ */
+#include "memory.h"
+
+/* A render of P pixels holds its 8-bit image (3 P) and its PNG while it is
+ * written (the buffer doubles as it grows: at most 2 x ~3 P). */
+#define RENDER_BYTES_PER_PIXEL 9.0
+/* The largest PNG of P pixels: the raw rows (3 P + a filter byte a row),
+ * zlib's stored blocks and the chunks around them. */
+#define PNG_BYTES_PER_PIXEL 3.01
+#define PNG_OVERHEAD 65536.0
+/* A decoded image sky: float RGB, 12 bytes a pixel. */
+#define SKY_BYTES_PER_PIXEL 12.0
+/* Decoded image skies kept for reuse (skies.c's SKY_KEEP_DECODED). */
+#define SKIES_KEPT 2
+/* A deflection table being built beside the cache's (nodes, stencils, cells). */
+#define TABLE_BUILD_BYTES (16.0 * 1048576)
+/* The program, its libraries, the star field and the catalogue, thread
+ * stacks as touched, allocator slack. */
+#define FIXED_MARGIN (64.0 * 1048576)
+
+double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PARTS])
+{
+    const srv_config *c = &app->cfg;
+    const double png_max = (double)c->max_pixels * PNG_BYTES_PER_PIXEL + PNG_OVERHEAD;
+    const int skies = c->data_dir[0] != '\0';
+    long skies_in_use = SKIES_KEPT + app->slots + c->max_jobs; /* kept, plus one per render and job */
+    if (skies_in_use > c->max_skies)
+        skies_in_use = c->max_skies;
+    const srv_memory_part p[SRV_MEMORY_PARTS] = {
+        {"png cache", (double)c->cache_bytes},
+        {"tables", (double)c->table_cache_bytes + app->slots * TABLE_BUILD_BYTES},
+        {"renders", app->slots * (double)c->max_pixels * RENDER_BYTES_PER_PIXEL},
+        {"jobs", (double)c->max_jobs * (double)c->max_pixels * RENDER_BYTES_PER_PIXEL},
+        {"decoded skies", skies ? skies_in_use * (double)c->sky_max_pixels * SKY_BYTES_PER_PIXEL : 0},
+        {"uploads", skies ? c->uploads * ((double)c->sky_max_bytes + c->sky_max_pixels * SKY_BYTES_PER_PIXEL) : 0},
+        {"requests", (double)c->max_connections * (double)(c->connection_memory + c->max_body)},
+        {"trace replies", (double)c->reply_bytes},
+        {"unsent PNGs of one client", (double)(c->connections_per_ip ? c->connections_per_ip : c->max_connections) *
+                                          png_max},
+        {"fixed", FIXED_MARGIN},
+    };
+    double sum = 0;
+    for (int k = 0; k < SRV_MEMORY_PARTS; k++) {
+        parts[k] = p[k];
+        sum += p[k].bytes;
+    }
+    return sum;
+}
