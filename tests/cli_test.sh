@@ -209,6 +209,16 @@ else
     fail "trace reads the scene from stdin (-)"
 fi
 
+# --- serve's flags, all in the README ------------------------------------------
+readme="$(dirname "$0")/../README.md"
+missing=$("$symray" serve --help 2>&1 | sed -n 's/^  \(--[a-z0-9-]*\).*/\1/p' |
+    while read -r flag; do grep -qF -- "| \`$flag" "$readme" || printf '%s ' "$flag"; done)
+if [ -z "$missing" ] && [ "$("$symray" serve --help 2>&1 | grep -c '^  --')" -gt 10 ]; then
+    pass "the README's table lists every flag of symray serve --help"
+else
+    fail "the README's table lists every flag of symray serve --help (missing: $missing)"
+fi
+
 if [ "$failures" -ne 0 ]; then
     printf '%d CLI check(s) failed\n' "$failures"
     exit 1

@@ -48,7 +48,8 @@ static const srv_setting settings[] = {
      .help = "seconds a queued render waits for a slot before 503 + Retry-After",
      .offset = AT(queue_wait)},
     {.name = "renders-per-client", .type = SET_INT, .metavar = "N", .min = 1, .max = 4096, .def = 8,
-     .help = "concurrent renders, traces and jobs per client IP; beyond that: 429",
+     .help = "concurrent renders and jobs per client IP, and as many traces (an unread trace reply counts); "
+             "beyond that: 429",
      .offset = AT(renders_per_client)},
     {.name = "max-connections", .type = SET_INT, .metavar = "N", .min = 1, .max = 65536, .def = 512,
      .help = "connections being served at once (one thread each), counted from a whole request head; "
@@ -94,7 +95,7 @@ static const srv_setting settings[] = {
              "(rays x expected steps per ray, at most max_steps); beyond: 422",
      .offset = AT(max_cost)},
     {.name = "deadline", .type = SET_SECONDS, .metavar = "S", .min = 0.01, .max = 86400, .def = 60,
-     .help = "seconds a render may run once it has a slot; then it is cancelled: 504",
+     .help = "seconds a render or trace may run once it has a slot; then it is cancelled (inside a ray too): 504",
      .offset = AT(deadline)},
     {.name = "seconds-per-step", .type = SET_NUMBER, .metavar = "S", .min = 0, .max = 1e-3, .def = 0,
      .help = "seconds one estimated ray-step takes on one thread, for refusing up front what cannot finish "

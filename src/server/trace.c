@@ -215,7 +215,7 @@ char *trace_run(srv_app *app, const srv_trace_req *tr, srv_ticket *t, srv_proble
     len += (size_t)sprintf(out, "{\"results\":[");
     for (size_t k = 0; k < tr->n; k++) {
         sr_error err = {0};
-        sr_trace_control ctl = {.max_states = tr->states, .cancel = &t->cancel};
+        sr_trace_control ctl = {.tables = app->tables, .max_states = tr->states, .cancel = &t->cancel};
         char *text = NULL;
         sr_status st = tr->has_pixel ? sr_trace_pixel_json_ctl(&tr->scene[k], tr->pixel[0], tr->pixel[1], &ctl, &text, &err)
                                      : sr_trace_direction_json_ctl(&tr->scene[k], tr->direction, &ctl, &text, &err);
