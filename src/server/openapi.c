@@ -166,9 +166,28 @@ static json_t *problem_types_text(void)
     return json_string(text);
 }
 
+/* The same table as data: [{"type", "status", "title"}] of every kind a
+ * reply can carry (components.x-problem-types), and the types as the enum
+ * of Problem.type. */
+static json_t *problem_types(int urns_only)
+{
+    json_t *list = json_array();
+    for (int k = 0; list && k < PB_KINDS; k++) {
+        const srv_problem_type *t = problem_type((srv_problem_kind)k);
+        if (t->status <= 0)
+            continue;
+        char urn[96];
+        snprintf(urn, sizeof urn, "%s%s", SRV_PROBLEM_TYPE_PREFIX, t->slug);
+        json_array_append_new(list, urns_only ? json_string(urn)
+                                              : json_pack("{s:s, s:i, s:s}", "type", urn, "status", t->status,
+                                                          "title", t->title));
+    }
+    return list;
+}
+
 static json_t *problem_schema(void)
 {
-    return json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s, s:o}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
+    json_t *schema = json_pack("{s:s, s:[s, s, s, s], s:{s:{s:s, s:o}, s:{s:s}, s:{s:s}, s:{s:s}, s:{s:s, s:s}, s:{s:s}, "
                      "s:{s:s}, s:{s:s}, s:{s:s}}}",
                      "type", "object", "required", "type", "title", "status", "detail", "properties", "type", "type",
                      "string", "description", problem_types_text(), "title", "type", "string", "status", "type", "integer",
@@ -176,6 +195,10 @@ static json_t *problem_schema(void)
                      "field", "type", "string", "description", "dotted path of the offending field", "pointer",
                      "type", "string", "allowed", "type", "string", "allowed_values", "type", "array", "limit",
                      "type", "object");
+    json_t *type = schema ? json_object_get(json_object_get(schema, "properties"), "type") : NULL;
+    if (type)
+        json_object_set_new(type, "enum", problem_types(1));
+    return schema;
 }
 
 static json_t *limits(const srv_app *app)
@@ -307,6 +330,9 @@ char *openapi_build(const srv_app *app)
         "a token of the server's --admin-token-file (Authorization: Bearer TOKEN): storing and deleting skies, "
         "and /metrics unless --metrics-public",
         "x-symray-limits", limits(app));
+    json_t *components = doc ? json_object_get(doc, "components") : NULL;
+    if (components)
+        json_object_set_new(components, "x-problem-types", problem_types(0));
     char *text = doc ? json_dumps(doc, JSON_COMPACT | JSON_ENSURE_ASCII | JSON_REAL_PRECISION(15)) : NULL;
     json_decref(doc);
     return text;

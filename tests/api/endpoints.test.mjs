@@ -186,6 +186,37 @@ describe('GET /openapi.json', () => {
       for (const m of methods) assert.ok(body.paths[p] && body.paths[p][m], `${m} ${p}`);
   });
 
+  test('every problem a reply carries is one of /openapi.json\'s types, with that type\'s status and title', async () => {
+    const { body } = await getJson(d.url + '/openapi.json');
+    const types = body.components['x-problem-types'];
+    assert.deepEqual(body.components.schemas.Problem.properties.type.enum, types.map(t => t.type));
+    assert.ok(types.length >= 30, `${types.length} types`);
+    const json = { 'Content-Type': 'application/json' };
+    const replies = await Promise.all([
+      fetch(d.url + '/v1/nothing'),
+      fetch(d.url + '/v1/render', { method: 'DELETE' }),
+      fetch(d.url + '/v1/render', { method: 'POST', headers: json, body: '{"camera": ' }),
+      fetch(d.url + '/v1/render', { method: 'POST', headers: json, body: '{"bogus": 1}' }),
+      fetch(d.url + '/v1/render', { method: 'POST', headers: { 'Content-Type': 'text/plain' }, body: '{}' }),
+      fetch(d.url + '/v1/render', { method: 'POST', headers: json, body: ' '.repeat(70000) }),
+      fetch(d.url + '/v1/render.png?camera.width=99999&camera.height=99999'),
+      fetch(d.url + '/v1/render.png?camera.fov=500'),
+      fetch(d.url + '/v1/skies/x', { method: 'PUT', headers: { 'Content-Type': 'image/png' }, body: 'x' }),
+      fetch(d.url + '/v1/jobs/nope'),
+      fetch(d.url + '/v1/trace', { method: 'POST', headers: json, body: '{"pixel": [1, 1], "states": 99999999}' }),
+    ]);
+    const seen = new Set();
+    for (const res of replies) {
+      const p = await res.json();
+      const t = types.find(x => x.type === p.type);
+      assert.ok(t, `${p.type} is not in x-problem-types`);
+      assert.equal(res.status, t.status, p.type);
+      assert.equal(p.title, t.title, p.type);
+      seen.add(p.type);
+    }
+    assert.ok(seen.size >= 8, [...seen].join());
+  });
+
   test('every answer a client must handle is documented: 200 replace, 304, and the 504 deadline type', async () => {
     const { body } = await getJson(d.url + '/openapi.json');
     const put = body.paths['/v1/skies/{name}'].put.responses;
