@@ -158,7 +158,10 @@ int trace_req_from_json(const srv_app *app, const char *body, size_t len, srv_tr
         rc = pixel ? take_pixel(pixel, tr, pb) : take_direction(direction, tr, pb);
     if (rc == 0 && states) {
         json_int_t n = json_is_integer(states) ? json_integer_value(states) : -1;
-        if (n < 0 || n > app->cfg.max_trace_states)
+        if (n < 0) /* not a count at all: the member's own rule, not the server's limit */
+            rc = problem_set(pb, PB_WRONG_TYPE, "states", "states must be a whole number of states, 0 or more (got %s)",
+                             json_is_number(states) ? "a negative or fractional number" : type_name(states));
+        else if (n > app->cfg.max_trace_states)
             rc = problem_limit(pb, PB_LIMIT_EXCEEDED, "states", "max-trace-states", (double)app->cfg.max_trace_states,
                                "states must be an integer in [0, %ld] (--max-trace-states)", app->cfg.max_trace_states);
         else if (n > 0 && direction)

@@ -36,6 +36,8 @@ describe('a trace\'s output is bounded before it runs', () => {
       assert.equal(ok.status, 200);
       const { results } = await ok.json();
       assert.deepEqual(results.map(r => r.states.length), [50, 50]);
+      for (const states of [-1, 1.5, '3', null]) // not a count: the member's rule, not the server's limit
+        await expectProblem(await trace({ pixel: [10, 10], states }), 422, { type: 'wrong-type', field: 'states' });
       for (const [states, methods] of [[51, ['rk4', 's2']], [101, ['rk4']], [4, Array(26).fill('rk4')]]) {
         const body = await expectProblem(await trace({ pixel: [10, 10], states, methods }), 422,
           { type: 'limit-exceeded', field: 'states' });
