@@ -99,6 +99,28 @@ describe('jobs yield the slot', () => {
   });
 });
 
+describe('pieces shorter than a row', () => {
+  test('a job whose rows are each longer than a piece renders in runs of a row, with the one-piece render\'s bytes', async () => {
+    // a seconds-per-step 30x the real one: the first pieces are a few pixels, then they grow from what they took
+    const slow = await startDaemon(['--slots', '1', '--threads', '1', '--seconds-per-step', '1e-5']);
+    const fresh = await startDaemon(['--cache-bytes', '0']);
+    try {
+      const scene = { mode: 'direct', camera: { width: 160, height: 30, fov: 60 }, crop: { x: 7, y: 3, width: 131, height: 11 } };
+      const res = await postJson(`${slow.url}/v1/jobs`, scene);
+      assert.equal(res.status, 202, await res.clone().text());
+      const j = await res.json();
+      await waitFor('the job to finish', async () => (await getJson(slow.url + j.url)).body.state === 'done', 30000, 50);
+      const piecewise = Buffer.from(await (await fetch(slow.url + j.image_url)).arrayBuffer());
+      const whole = await postJson(`${fresh.url}/v1/render`, scene);
+      assert.equal(whole.status, 200);
+      assert.deepEqual(Buffer.from(await whole.arrayBuffer()), piecewise);
+    } finally {
+      assert.equal((await slow.stop()).code, 0);
+      assert.equal((await fresh.stop()).code, 0);
+    }
+  });
+});
+
 describe('other origins', () => {
   test('may GET and HEAD images but not POST jobs', async () => {
     const pre = await fetch(`${d.url}/v1/jobs`, { method: 'OPTIONS',
