@@ -12,13 +12,23 @@
 # Exits non-zero if any check fails. About 8 minutes on 2 cores with the
 # default 60 s per target. Logs: build-hardening/ (HARDENING_LOGS).
 # FUZZ_SEED=N fixes libFuzzer's seed (CI does, so a run is reproducible).
+# --fuzz-runs N runs each target for N executions instead of N seconds;
+# --fuzz-keep DIR keeps each target's corpus in DIR/TARGET/corpus across
+# runs (the seeds are added, nothing is removed: the corpus keeps growing)
+# and adds a line per target to DIR/ledger.tsv (date, commit, target,
+# executions, seconds, corpus size, crashes), whose totals the fuzz table
+# shows; --fuzz-targets LIST picks targets. The fuzzers run under
+# nice -n ${FUZZ_NICE:-10} so a long run does not starve the machine.
 #
-# Usage: scripts/hardening.sh [--fuzz-seconds N] [--write-docs] [--steps asan,valgrind,fuzz] [--no-deps]
+# Usage: scripts/hardening.sh [--fuzz-seconds N | --fuzz-runs N] [--fuzz-keep DIR] [--fuzz-targets LIST]
+#                             [--write-docs] [--steps asan,valgrind,fuzz] [--no-deps]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 FUZZ_SECONDS=60
+FUZZ_RUNS=""  # executions per target instead of seconds
+FUZZ_KEEP=""  # a corpus directory kept across runs, with its ledger
 FUZZ_TARGETS="scene query png trace http" # tests/fuzz/fuzz_*.c
 WRITE_DOCS=0
 STEPS="asan,valgrind,fuzz"
@@ -28,11 +38,14 @@ while [ $# -gt 0 ]; do
     case "$1" in
     --fuzz-seconds) FUZZ_SECONDS=${2:?--fuzz-seconds needs N}; shift 2 ;;
     --fuzz-seconds=*) FUZZ_SECONDS=${1#*=}; shift ;;
+    --fuzz-runs) FUZZ_RUNS=${2:?--fuzz-runs needs N}; shift 2 ;;
+    --fuzz-keep) FUZZ_KEEP=${2:?--fuzz-keep needs DIR}; shift 2 ;;
+    --fuzz-targets) FUZZ_TARGETS=${2:?--fuzz-targets needs a list}; FUZZ_TARGETS=${FUZZ_TARGETS//,/ }; shift 2 ;;
     --write-docs) WRITE_DOCS=1; shift ;;
     --steps) STEPS=${2:?--steps needs a list}; shift 2 ;;
     --steps=*) STEPS=${1#*=}; shift ;;
     --no-deps) DEPS=0; shift ;;
-    -h | --help) sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,/^set -e/{/^#/p}' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "hardening: unknown argument '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -187,7 +200,9 @@ if step_on fuzz; then
             [ "$t" = png ] && dict="$ROOT/tests/fuzz/png.dict"
             [ "$t" = http ] && dict="$ROOT/tests/fuzz/http.dict" max_len=8192 # twice its head budget
             work="$FUZZ_ABS/run/$t"
-            rm -rf "$work"
+            [ -n "$FUZZ_KEEP" ] && mkdir -p "$FUZZ_KEEP/$t" && work=$(cd "$FUZZ_KEEP/$t" && pwd)
+            [ -n "$FUZZ_KEEP" ] || rm -rf "$work"
+            rm -rf "$work/artifacts"
             mkdir -p "$work/corpus" "$work/artifacts"
             find "tests/fuzz/corpus/$t" "tests/fuzz/crashes/$t" -maxdepth 1 -type f ! -name '.*' \
                 -exec cp {} "$work/corpus/" \; 2>/dev/null || true
@@ -196,7 +211,9 @@ if step_on fuzz; then
             note "fuzz_$t for ${FUZZ_SECONDS} s ($seeds seeds)"
             rc=0
             t0=$(date +%s)
-            (cd "$work" && "$FUZZ_ABS/tests/fuzz_$t" -max_total_time="$FUZZ_SECONDS" -max_len="$max_len" \
+            budget=(-max_total_time="$FUZZ_SECONDS")
+            [ -n "$FUZZ_RUNS" ] && budget=(-runs="$FUZZ_RUNS")
+            (cd "$work" && nice -n "${FUZZ_NICE:-10}" "$FUZZ_ABS/tests/fuzz_$t" "${budget[@]}" -max_len="$max_len" \
                 -timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=64 -dict="$dict" -artifact_prefix="$work/artifacts/" \
                 -print_final_stats=1 ${FUZZ_SEED:+-seed="$FUZZ_SEED"} "$work/corpus") >"$log" 2>&1 || rc=$?
             runs=$(sed -n 's/^Done \([0-9]*\) runs in \([0-9]*\) second.*/\1/p' "$log" | tail -n 1)
@@ -216,14 +233,22 @@ if step_on fuzz; then
                 fail "fuzz_$t (exit $rc, $crashes artifacts in $work/artifacts)"
                 show_log "$log"
             fi
-            FUZZ_ROWS+=("| fuzz_$t | ${secs:-?} | ${runs:-?} | $rate | $seeds → $after | $crashes | ${seed:-?} | $status |")
+            total=""
+            if [ -n "$FUZZ_KEEP" ]; then
+                printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$(date -u +%FT%TZ)" "$(git rev-parse --short HEAD 2>/dev/null || echo -)" \
+                    "$t" "${runs:-0}" "${secs:-0}" "$after" "$crashes" >>"$FUZZ_KEEP/ledger.tsv"
+                total=" (in all: $(awk -F'\t' -v t="$t" '$3 == t {n += $4} END {print n + 0}' "$FUZZ_KEEP/ledger.tsv"))"
+            fi
+            FUZZ_ROWS+=("| fuzz_$t | ${secs:-?} | ${runs:-?}$total | $rate | $seeds → $after | $crashes | ${seed:-?} | $status |")
         done
         # What the fuzzers found, under valgrind: uninitialised reads that ASan cannot see.
         if step_on valgrind && build_valgrind; then
             for t in $FUZZ_TARGETS; do
-                n=$(find "$FUZZ_ABS/run/$t/corpus" -type f | wc -l)
+                grown="$FUZZ_ABS/run/$t/corpus"
+                [ -n "$FUZZ_KEEP" ] && grown="$FUZZ_KEEP/$t/corpus"
+                n=$(find "$grown" -type f | wc -l)
                 run_valgrind "replay of the fuzzed corpus/$t ($n inputs)" "$LOGS/valgrind-fuzzed-$t.log" \
-                    "$VALGRIND_DIR/tests/replay_$t" "$FUZZ_ABS/run/$t/corpus"
+                    "$VALGRIND_DIR/tests/replay_$t" "$grown"
             done
         fi
     else
