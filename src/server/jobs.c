@@ -143,6 +143,7 @@ static int job_progress(void *ctx, double fraction)
 
 static void *worker_main(void *arg)
 {
+    srv_lower_priority(); /* a job can wait: requests and renders first */
     job *jb = arg;
     srv_jobs *j = jb->owner;
     srv_app *app = j->app;

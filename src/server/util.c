@@ -1,9 +1,14 @@
-/* util.c — the helpers of util.h. Pure functions only. */
+/* util.c — the helpers of util.h: pure functions, the clock and a
+ * thread's priority. */
 #include "util.h"
 
+#include <errno.h>
 #include <math.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "symray.h"
 
@@ -81,4 +86,13 @@ json_t *srv_json_number(double x)
     if (x == floor(x) && fabs(x) < 9007199254740992.0)
         return json_integer((json_int_t)x);
     return json_real(x);
+}
+
+void srv_lower_priority(void)
+{
+    id_t tid = (id_t)syscall(SYS_gettid);
+    errno = 0;
+    int now = getpriority(PRIO_PROCESS, tid);
+    if (errno == 0)
+        (void)setpriority(PRIO_PROCESS, tid, now + SRV_BACKGROUND_NICE);
 }

@@ -18,6 +18,12 @@ uint64_t srv_fnv1a(uint64_t h, const void *data, size_t n);
 
 /* Seconds on the monotonic clock. */
 double srv_now(void);
+/* The calling thread, and the OpenMP team it starts from now on, runs
+ * SRV_BACKGROUND_NICE nicer (Linux: nice is per thread, and new threads
+ * inherit it): for a job's worker, so request handling and interactive
+ * renders get the CPU first. Best effort; a thread cannot undo it. */
+#define SRV_BACKGROUND_NICE 5
+void srv_lower_priority(void);
 
 /* Appends text percent-encoded for a query component (unreserved and ',' kept)
  * to out[cap] at *len; returns 0, or -1 if it did not fit. */
