@@ -413,6 +413,7 @@ enum MHD_Result h_metrics(srv_request *r)
     g.renders_in_progress += tracing;
     g.renders_queued += trace_queued;
     cache_usage(app->cache, &g.cache_bytes, &g.cache_entries);
+    g.sky_decodes = skies_decodes(app->skies);
     jobs_counts(app->jobs, &g.jobs_queued, &g.jobs_running, &g.jobs_done, &g.jobs_failed);
     sr_table_cache_stats ts;
     sr_table_cache_get_stats(app->tables, &ts);

@@ -249,6 +249,8 @@ char *metrics_text(const srv_metrics *m, const srv_gauges *g)
     put(&t, "symray_render_slots %ld\n", g->slots);
     header(&t, "symray_render_threads", "gauge", "OpenMP threads per render.");
     put(&t, "symray_render_threads %ld\n", g->threads_per_render);
+    header(&t, "symray_sky_decodes_total", "counter", "Stored skies decoded for renders (kept decoded between them).");
+    put(&t, "symray_sky_decodes_total %ld\n", g->sky_decodes);
     header(&t, "symray_cache_bytes", "gauge", "Bytes of PNGs in the cache.");
     put(&t, "symray_cache_bytes %ld\n", g->cache_bytes);
     header(&t, "symray_cache_entries", "gauge", "PNGs in the cache.");

@@ -34,6 +34,7 @@ typedef struct {
     long requests_in_flight;
     int draining;
     long table_lookups, table_hits, table_builds, table_evictions, tables, table_bytes;
+    long sky_decodes;
 } srv_gauges;
 
 typedef struct srv_metrics srv_metrics;

@@ -52,6 +52,7 @@ struct srv_skies {
     srv_sky_ref *builtin[SR_SKY_IMAGE]; /* by sr_sky_kind; bsc built on first use */
     unsigned long clock;
     atomic_uint tmp_counter;
+    atomic_long decodes; /* stored skies decoded for renders (the cache's misses) */
 };
 
 static const uint8_t png_signature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
@@ -395,6 +396,7 @@ int skies_acquire(srv_skies *s, const sr_scene *scene, srv_sky_ref **ref, uint64
     } else if (!r) {
         sr_sky *sky = NULL;
         sr_error err = {0};
+        atomic_fetch_add(&s->decodes, 1);
         sr_status st = sr_sky_from_scene(scene, s->dir, &sky, &err);
         if (st != SR_OK) {
             rc = problem_from_sr(pb, st, &err);
@@ -692,3 +694,5 @@ json_t *skies_list_json(srv_skies *s)
     return json_pack("{s:b, s:o, s:o, s:I, s:I}", "storage", skies_enabled(s), "builtin", builtin, "stored", stored,
                      "store_bytes", (json_int_t)all, "store_limit", (json_int_t)s->lim.store_bytes);
 }
+
+long skies_decodes(const srv_skies *s) { return s ? atomic_load(&((srv_skies *)s)->decodes) : 0; }

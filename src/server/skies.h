@@ -45,6 +45,9 @@ int skies_scene_hash(srv_skies *s, const sr_scene *scene, uint64_t *hash, srv_pr
 int skies_acquire(srv_skies *s, const sr_scene *scene, srv_sky_ref **ref, uint64_t *hash,
                   srv_problem *pb);
 const sr_sky *sky_ref_sky(const srv_sky_ref *r);
+/* Stored skies decoded for renders so far: once each while it stays among
+ * the decoded ones kept, not once a render. */
+long skies_decodes(const srv_skies *s);
 void sky_ref_release(srv_sky_ref *r); /* NULL is a no-op */
 
 /* Stores a PNG under name after checking the name, the PNG signature and

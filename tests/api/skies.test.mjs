@@ -6,7 +6,7 @@ import { existsSync, readdirSync } from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { ADMIN, ADMIN_TOKEN, expectProblem, getJson, makePng, rawRequest, startDaemon, tempDir, waitFor } from './helpers.mjs';
+import { ADMIN, ADMIN_TOKEN, expectProblem, getJson, makePng, metric, rawRequest, startDaemon, tempDir, waitFor } from './helpers.mjs';
 
 let d, dataDir;
 before(async () => {
@@ -19,8 +19,8 @@ after(async () => { assert.equal((await d.stop()).code, 0); });
 const sky = (r, g, b) => makePng(64, 32, (x, y) => [(x * 4 + r) & 255, (y * 8 + g) & 255, b]);
 const put = (name, body, type = 'image/png') =>
   fetch(`${d.url}/v1/skies/${name}`, { method: 'PUT', headers: { 'Content-Type': type, ...ADMIN }, body });
-const renderWith = (name, extra = {}) =>
-  fetch(`${d.url}/v1/render.png?camera.width=32&camera.height=18&integrator.method=exact&sky.kind=image&sky.image=${name}`, extra);
+const renderWith = (name, extra = {}, query = '') =>
+  fetch(`${d.url}/v1/render.png?camera.width=32&camera.height=18&integrator.method=exact&sky.kind=image&sky.image=${name}${query}`, extra);
 
 describe('sky images', () => {
   test('PUT stores a sky (201), GET returns its bytes, the list shows it', async () => {
@@ -52,6 +52,21 @@ describe('sky images', () => {
     assert.notDeepEqual(Buffer.from(await b.arrayBuffer()), bytesA);
     const c = await renderWith('swap', { headers: { 'If-None-Match': b.headers.get('etag') } });
     assert.equal(c.status, 304);
+  });
+
+  test('a stored sky is decoded once, not once a render; a replaced one once more (issue 12, #7)', async () => {
+    const decodes = async () => metric(d.url, 'symray_sky_decodes_total');
+    assert.equal((await put('once', sky(1, 2, 3))).status, 201);
+    const before = await decodes();
+    for (const fov of [31, 32, 33]) {
+      const res = await renderWith('once', {}, `&camera.fov=${fov}`);
+      assert.equal(res.status, 200);
+      await res.arrayBuffer();
+    }
+    assert.equal(await decodes(), before + 1);
+    assert.equal((await put('once', sky(9, 8, 7))).status, 200);
+    for (const fov of [34, 35]) await (await renderWith('once', {}, `&camera.fov=${fov}`)).arrayBuffer();
+    assert.equal(await decodes(), before + 2);
   });
 
   test('upload names follow the scene rule: a \'.\' is fine, the file stays in the sky directory', async () => {
