@@ -14,8 +14,6 @@
 #define PNG_OVERHEAD 65536.0
 /* A decoded image sky: float RGB, 12 bytes a pixel. */
 #define SKY_BYTES_PER_PIXEL 12.0
-/* Decoded image skies kept for reuse (skies.c's SKY_KEEP_DECODED). */
-#define SKIES_KEPT 2
 /* A deflection table being built beside the cache's (nodes, stencils, cells). */
 #define TABLE_BUILD_BYTES (16.0 * 1048576)
 /* The program, its libraries, the star field and the catalogue, thread
@@ -27,7 +25,7 @@ double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PAR
     const srv_config *c = &app->cfg;
     const double png_max = (double)c->max_pixels * PNG_BYTES_PER_PIXEL + PNG_OVERHEAD;
     const int skies = c->data_dir[0] != '\0';
-    long skies_in_use = SKIES_KEPT + app->slots + c->max_jobs; /* kept, plus one per render and job */
+    long skies_in_use = SKY_KEEP_DECODED + app->slots + c->max_jobs; /* kept, plus one per render and job */
     if (skies_in_use > c->max_skies)
         skies_in_use = c->max_skies;
     const srv_memory_part p[SRV_MEMORY_PARTS] = {

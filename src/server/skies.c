@@ -21,8 +21,6 @@
 
 #include "util.h"
 
-/* Decoded image skies kept for reuse (each can be hundreds of MB of floats). */
-#define SKY_KEEP_DECODED 2
 #define TMP_PREFIX ".tmp-"
 /* NAME.owner beside NAME.png holds the label of the credential that stored it. */
 #define OWNER_SUFFIX ".owner"

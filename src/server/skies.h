@@ -25,6 +25,9 @@ typedef struct {
     long quota_bytes; /* the stored bytes of the skies one credential stored */
 } srv_sky_limits;
 
+/* Decoded image skies kept for reuse (each can be hundreds of MB of floats). */
+#define SKY_KEEP_DECODED 2
+
 typedef struct srv_skies srv_skies;
 typedef struct srv_sky_ref srv_sky_ref;
 
