@@ -218,8 +218,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     /* Prefixes: every one for short inputs; for longer ones 32 spread over
      * them and those at the end of a passed head, where the answer turns
-     * from "incomplete" to the head. (Every prefix of 256 bytes made a run
-     * ten times slower, re-parsing the same bytes, for little new.) */
+     * from "incomplete" to the head. (Every prefix up to 256 bytes halved
+     * the executions a second, re-parsing the same bytes, for little new.) */
     size_t step = size <= 64 ? 1 : size / 32;
     for (size_t n = 0; n < size; n += step)
         check_prefix(buf, n, v, &h, &pb);
