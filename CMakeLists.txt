@@ -37,6 +37,7 @@ find_package(OpenMP REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux libwebp)
 find_package(ZLIB REQUIRED) # png_io.c bounds a PNG's image data before libpng inflates it
 pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 find_package(Threads REQUIRED)
@@ -59,6 +60,8 @@ add_library(symray_core STATIC
   src/core/tracer.c
   src/core/scene.c
   src/core/camera.c
+  src/core/observer.c
+  src/core/stars.c
   src/core/sky.c
   src/core/table_build.c
   src/core/table_disk.c
@@ -67,7 +70,8 @@ add_library(symray_core STATIC
   src/core/render.c
   src/core/estimate.c
   src/core/colour.c
-  src/core/disk.c)
+  src/core/disk.c
+  src/core/film.c)
 # Each library's public header is the only one its include directory holds;
 # its other headers are private, so a layer that reaches past another's
 # contract fails to compile.
@@ -83,9 +87,10 @@ add_library(symray_io STATIC
   src/io/bsc.c
   src/io/trace_json.c
   src/io/integrators_json.c
+  src/io/webp_io.c
   src/io/request.c)
 target_include_directories(symray_io PUBLIC src/io/include PRIVATE src/io)
-target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG ZLIB::ZLIB)
+target_link_libraries(symray_io PUBLIC symray_core PkgConfig::JANSSON PkgConfig::PNG PkgConfig::WEBPMUX ZLIB::ZLIB)
 
 # The render service: the only code that includes microhttpd.h.
 add_library(symray_server STATIC
@@ -136,6 +141,17 @@ target_link_libraries(bench_render PRIVATE symray_io)
 # A thin-disk frame in mode table against the same camera's sky (issue 13); not a test.
 add_executable(bench_disk bench/bench_disk.c)
 target_link_libraries(bench_disk PRIVATE symray_io symray_bench)
+add_executable(bench_pass bench/bench_pass.c)
+target_link_libraries(bench_pass PRIVATE symray_bench)
+add_executable(bench_png bench/bench_png.c)
+target_link_libraries(bench_png PRIVATE symray_io symray_bench)
+add_executable(bench_motion bench/bench_motion.c)
+target_link_libraries(bench_motion PRIVATE symray_io symray_bench)
+# The disk camera's per-pixel answers and frame cost, for bench/gyoto_disk.sh (issue 13); not a test.
+add_executable(bench_film bench/bench_film.c)
+target_link_libraries(bench_film PRIVATE symray_io symray_bench)
+add_executable(disk_maps bench/disk_maps.c)
+target_link_libraries(disk_maps PRIVATE symray_io symray_bench)
 
 # The reports (issue 5): one function per report in symray_bench, run as
 # `symray bench precision|paper`, and by bench_precision and bench_paper, the

@@ -102,7 +102,9 @@ const TRACE_ROWS = [
   ['order', 'Image order'], ['b', 'Impact parameter b'], ['delta', 'δ = b/b_c − 1'], ['steps', 'Steps'],
   ['evaluations', 'Evaluations'], ['iterations', 'Iterations'], ['rejected', 'Rejected steps'],
   ['h_max', 'max |H|'], ['h_final', 'final H'], ['r_min', 'Closest approach r_min'], ['error', 'Error vs'],
+  ['error_estimate', 'Error estimate (rad)'],
   ['mode', 'Traced in mode'], ['table_error', 'Table error estimate'],
+  ['direction', 'Direction, camera frame'], ['static_direction', 'Direction, static frame'], ['doppler', 'Doppler D'],
 ];
 
 function showTrace(results, i, j, v) {
@@ -127,6 +129,7 @@ function showTrace(results, i, j, v) {
         if (!ref || r === ref || !r.sky || !ref.sky || !r.sky.direction || !ref.sky.direction) return '—';
         return fmtNum(angleBetween(r.sky.direction, ref.sky.direction));
       }
+      if (Array.isArray(r[key])) return r[key].map(fmtNum).join(', ');
       return fmtNum(r[key]);
     });
     if (key === 'error' && !ref) continue;

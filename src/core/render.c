@@ -1,8 +1,11 @@
 /* render.c — the render loop: every sample's sky point found (looked up in the
- * observer's deflection table, or traced per pixel in mode direct) and
- * coloured (the sky, or the order map and its legend; or, traced per pixel,
- * a diagnostic: steps, max |H|, error against `exact` or status, on a fixed
- * scale with its legend bar). OpenMP over rows; a
+ * observer's deflection table, or traced per pixel in mode direct; a moving
+ * eye's direction first mapped to the static frame, observer.c) and
+ * coloured (the sky, light at its shift s for the uniform sky and the disk,
+ * or the order map and its legend; or, traced per pixel, a diagnostic:
+ * steps, max |H|, error against `exact` or status, on a fixed scale with its
+ * legend bar); a star sky's stars are points drawn over each finished row
+ * (stars.c). OpenMP over rows; a
  * pixel depends only on the scene and the pixel, and the counters are integer
  * sums, so the bytes are the same for any thread count. Progress is reported
  * from one thread; a cancel flag is polled per row (per pixel where pixels
@@ -13,8 +16,12 @@
 #include <omp.h>
 #include <stdio.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "disk.h"
+#include "stars.h"
 #include "table.h"
 
 static const double PI = 3.14159265358979323846;
@@ -98,7 +105,7 @@ static void redshift_colour(int k, uint8_t rgb[3])
 }
 
 /* Output status's colour per sr_ray_reason (the header lists them). */
-#define REASONS 12
+#define REASONS 13
 static const uint8_t STATUS_PALETTE[REASONS][3] = {
     {255, 0, 255},   /* none (not a fate a ray ends with) */
     {68, 119, 170},  /* sky: escaped to r = R */
@@ -112,6 +119,7 @@ static const uint8_t STATUS_PALETTE[REASONS][3] = {
     {170, 51, 119},  /* step-underflow: failed */
     {80, 80, 80},    /* knife-edge: undecided */
     {255, 255, 255}, /* step-limit: max-steps */
+    {255, 221, 0},   /* inaccurate: escaped or captured, error estimate past 1e-4 rad */
 };
 
 void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3])
@@ -176,24 +184,58 @@ typedef struct {
     const volatile int *cancel; /* the caller's flag (sr_render_control), or NULL */
     int disk;                   /* the scene has a disk */
     disk_shading shading;
+    /* A moving eye (cam.moving): mode table maps each sample's direction to
+     * the static frame by sr_aberrate, traced samples start from the eye's
+     * own frame (observer.c), so the two modes check each other. */
+    sr_observer_frame frame;
+    /* sky.kind uniform: light, shifted per sample by s = D sqrt(1 - rg/R) / sqrt(1 - rg/r_o) */
+    int uniform_sky;
+    const sr_colour_table *colours;
+    double sky_scale; /* 2^exposure / Y(sky.temperature) */
+    /* A star sky in output image: its stars are points (stars.c), drawn
+     * over each row; the per-sample pass reads only its diffuse part. */
+    int point_stars;
+    star_field stars;
 } render_ctx;
+
+/* The static-frame direction d of the sample the eye sees along d_cam, as
+ * a traced ray starts it (from the eye's tetrad); returns D. */
+static double traced_direction(const render_ctx *c, const double d_cam[3], double d[3])
+{
+    if (!c->cam.moving) {
+        memcpy(d, d_cam, 3 * sizeof *d);
+        return 1.0;
+    }
+    return sr_observer_frame_direction(&c->frame, d_cam, d);
+}
 
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
  * can take tens of ms, a row of them tens of seconds past a deadline. */
 static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
 
-/* What a sample shows for its fate: the sky (or its order's colour), black
+/* What a sample shows for its fate: the sky (or its order's colour; the
+ * uniform sky's light at its shift, doppler being the sample's D), black
  * for the hole (captured, and undecided rays hugging the photon sphere),
  * magenta where the method broke down, so an error is never passed off as sky. */
-static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, float rgb[3])
+static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, double doppler,
+                  float rgb[3])
 {
     switch (st) {
     case SR_RAY_ESCAPED:
-        if (c->scene->output == SR_OUTPUT_ORDER) {
+        if (c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
+            const sr_scene *s = c->scene;
+            double light[3];
+            sr_colour_blackbody(c->colours, sr_sky_shift(s->rg, s->observer.r, s->sky.radius, doppler) *
+                                s->sky.temperature, c->sky_scale, light);
+            for (int k = 0; k < 3; k++)
+                rgb[k] = sr_tone(c->colours, light[k]);
+        } else if (c->scene->output == SR_OUTPUT_ORDER) {
             int order = order_of(swept);
             const uint8_t *p = ORDER_PALETTE[order < SR_ORDER_COLOURS ? order : SR_ORDER_COLOURS - 1];
             for (int k = 0; k < 3; k++)
                 rgb[k] = p[k] / 255.0f;
+        } else if (c->point_stars) {
+            sr_sky_sample_diffuse(c->sky, sky, rgb);
         } else {
             sr_sky_sample(c->sky, sky, rgb);
         }
@@ -256,16 +298,17 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 
 /* A sample with a disk: the disk's crossings over what lies behind them
  * (the sky, or the shadow), which is not looked at where the disk hides it. */
-static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, float rgb[3])
+static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
+                            float rgb[3])
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
-    sr_disk_report_ray(s, c->e1, d, res, &rep);
+    sr_disk_report_ray(s, c->e1, d, res, doppler, &rep);
     const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};
     if (!hidden) {
-        shade(c, res->status, res->sky, res->swept, under);
+        shade(c, res->status, res->sky, res->swept, doppler, under);
         if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
             for (int ch = 0; ch < 3; ch++)
                 under[ch] = REDSHIFT_SKY[ch];
@@ -279,28 +322,31 @@ static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray
         shade_disk(c, d, &rep, under, rgb);
 }
 
-/* Rounds to the nearest byte (halves up: no libm call per channel). */
+/* Rounds to the nearest byte (halves up: no libm call per channel), NaN to
+ * 0. Clamped by two selects the compiler makes maxsd and minsd: a dark sky's
+ * pixels would mispredict a branch on v > 0 every few pixels. */
 static uint8_t to_byte(double v)
 {
-    if (!(v > 0))
-        return 0;
-    if (v >= 1)
-        return 255;
+    v = v > 0 ? v : 0; /* NaN too */
+    v = v < 1 ? v : 1;
     return (uint8_t)(v * 255.0 + 0.5);
 }
 
 /* Does any sample of the frame look outside the shadow? The view lies within
  * the corner's angle of the forward direction, so a frame whose widest angle
- * from the hole stays inside beta_c (with room for rounding) needs no table. */
+ * from the hole stays inside the shadow's edge (sr_edge_angle, with room for
+ * rounding) needs no table. */
 static int frame_leaves_shadow(const render_ctx *c)
 {
     const sr_camera *cam = &c->cam;
+    if (cam->moving) /* aberration moves the shadow's edge in the eye's frame */
+        return 1;
     double hole_cos = -(cam->forward[0] * c->e1[0] + cam->forward[1] * c->e1[1] + cam->forward[2] * c->e1[2]);
     double to_hole = acos(hole_cos > 1 ? 1 : hole_cos < -1 ? -1 : hole_cos);
     double aspect = (double)cam->height / cam->width;
     double corner = atan(cam->tan_half_fov * sqrt(1.0 + aspect * aspect));
-    double beta_c = sr_critical_angle(c->scene->rg, c->scene->observer.r);
-    return !(to_hole + corner < beta_c - 1e-9);
+    double edge = sr_edge_angle(c->scene->rg, c->scene->observer.r, c->scene->sky.radius);
+    return !(to_hole + corner < edge - 1e-9);
 }
 
 /* The camera's direction through image point (x, y) (sr_camera_direction's
@@ -321,6 +367,35 @@ static inline void sample_direction(const sr_camera *cam, const double base[3], 
     double inv = 1.0 / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     for (int k = 0; k < 3; k++)
         d[k] *= inv;
+}
+
+/* The directions of m samples at image points x[k] on rows base[k], as
+ * sample_direction gives them, two at a time where the CPU has SSE2 (one
+ * sqrtpd and one divpd for two samples: each lane is the scalar IEEE
+ * result, so the bytes do not depend on the CPU). */
+static void sample_directions(const sr_camera *cam, int m, const double *const *base, const double *x,
+                              double (*d)[3])
+{
+    const double scale = 2.0 * cam->tan_half_fov / cam->width;
+    int k = 0;
+#ifdef __SSE2__
+    for (; k + 1 < m; k += 2) {
+        double sq[2];
+        for (int j = 0; j < 2; j++) {
+            double a = x[k + j] * scale - cam->tan_half_fov, *v = d[k + j];
+            for (int i = 0; i < 3; i++)
+                v[i] = base[k + j][i] + a * cam->right[i];
+            sq[j] = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+        }
+        double inv[2];
+        _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_loadu_pd(sq))));
+        for (int j = 0; j < 2; j++)
+            for (int i = 0; i < 3; i++)
+                d[k + j][i] *= inv[j];
+    }
+#endif
+    for (; k < m; k++)
+        sample_direction(cam, base[k], x[k], d[k]);
 }
 
 /* ------------------------------------------------------------ the legend */
@@ -503,7 +578,15 @@ typedef struct {
     long rays, steps, escaped, captured, failed, undecided, max_steps;
     uint64_t orders; /* bit k: some sample has order k (63: 63 or more); output order only */
     uint64_t reasons; /* bit k: some pixel shows reason k; output status only */
+    double worst;     /* the largest error estimate of the samples (-1: none yet) */
 } tally;
+
+/* A sample's error estimate into the row's worst (NaN: nothing to count). */
+static void note_estimate(tally *t, double estimate)
+{
+    if (estimate > t->worst)
+        t->worst = estimate;
+}
 
 static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swept)
 {
@@ -518,11 +601,21 @@ static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swep
     }
 }
 
-/* The pixel from the sum of its n x n samples' colours. */
+/* The pixel from the sum of its n x n samples' colours. When n x n is a
+ * power of two (n = 1, 2, 4) its reciprocal is exact, so multiplying gives
+ * the quotient's very bits without the divides (they were a sizeable share
+ * of the 1080p pass). */
 static void put_pixel(uint8_t *px, const double acc[3], int n)
 {
+    const int nn = n * n;
+    if ((nn & (nn - 1)) == 0) {
+        const double inv = 1.0 / nn;
+        for (int k = 0; k < 3; k++)
+            px[k] = to_byte(acc[k] * inv);
+        return;
+    }
     for (int k = 0; k < 3; k++)
-        px[k] = to_byte(acc[k] / (n * n));
+        px[k] = to_byte(acc[k] / nn);
 }
 
 /* Mode direct: row j, one traced ray per sample. */
@@ -534,14 +627,17 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
         double acc[3] = {0, 0, 0};
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                const double D = traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+                note_estimate(t, res.error_estimate);
                 float rgb[3];
                 if (c->disk)
-                    shade_with_disk(c, su.direction, &res, rgb);
+                    shade_with_disk(c, su.direction, &res, D, rgb);
                 else
-                    shade(c, res.status, res.sky, res.swept, rgb);
+                    shade(c, res.status, res.sky, res.swept, D, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
                 count(c, t, res.status, res.swept);
@@ -550,31 +646,6 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
             }
         put_pixel(row + 3 * i, acc, n);
     }
-}
-
-/* Output error: the angle between a traced sample's sky point and the one
- * `exact` gives for the same direction d; NaN where there is nothing to
- * compare (the method or `exact` undecided), pi where `exact` captures. */
-static double sample_error(const render_ctx *c, const double d[3], const sr_ray_result *res)
-{
-    const double *e1 = c->e1, rg = c->scene->rg, r0 = c->scene->observer.r;
-    double n_r = d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2], e2[3];
-    for (int k = 0; k < 3; k++)
-        e2[k] = d[k] - n_r * e1[k];
-    double n_perp = sqrt(e2[0] * e2[0] + e2[1] * e2[1] + e2[2] * e2[2]);
-    double swept = 0;
-    sr_ray_status st = sr_exact_swept(rg, r0, c->scene->sky.radius, r0 * n_perp / sqrt(1.0 - rg / r0), n_r >= 0,
-                                      &swept);
-    if (st == SR_RAY_CAPTURED)
-        return PI;
-    if (st != SR_RAY_ESCAPED)
-        return NAN;
-    double cs = cos(swept), sn = n_perp > 0 ? sin(swept) / n_perp : 0.0, x[3];
-    for (int k = 0; k < 3; k++)
-        x[k] = cs * e1[k] + sn * e2[k];
-    const double *y = res->sky;
-    double cr[3] = {x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
-    return atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), x[0] * y[0] + x[1] * y[1] + x[2] * y[2]);
 }
 
 /* Diagnostic outputs (mode direct): row j, one traced ray per sample; the
@@ -592,9 +663,12 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
         sr_ray_reason worst_reason = SR_REASON_NONE;
         for (int a = 0; a < n; a++)
             for (int b = 0; b < n; b++) {
-                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, su.direction);
+                double d_cam[3];
+                sample_direction(&c->cam, base[a], c->x0 + i + (b + 0.5) / n, d_cam);
+                traced_direction(c, d_cam, su.direction);
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+                note_estimate(t, res.error_estimate);
                 count(c, t, res.status, res.swept);
                 t->rays++;
                 t->steps += res.steps;
@@ -615,7 +689,7 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
                         grey = 1;
                         continue;
                     }
-                    v = sample_error(c, su.direction, &res);
+                    v = res.error_estimate; /* against exact: pi where exact captures, NaN undecided */
                     if (isnan(v)) {
                         grey = 1;
                         continue;
@@ -661,14 +735,16 @@ static void next_sample(int n, int *i, int *a, int *b)
 /* A table sample with a disk: its crossings from the table (n of them, in
  * x), or, where the table cannot answer them (n < 0), the ray traced
  * (counted in the tally). */
-static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_status fate, const double sky[3],
-                             double swept, int n, const sr_crossing *x, double b, tally *t, float rgb[3])
+static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
+                             const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
+                             float rgb[3])
 {
     sr_ray_result res;
     if (n < 0) {
         sr_ray_setup su = c->setup;
         memcpy(su.direction, d, sizeof su.direction);
         sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
+        note_estimate(t, res.error_estimate);
         t->rays++;
         t->steps += res.steps;
     } else {
@@ -679,7 +755,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], sr_ray_stat
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, rgb);
+    shade_with_disk(c, d, &res, doppler, rgb);
 }
 
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
@@ -692,17 +768,29 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     double acc[3] = {0, 0, 0};
     for (long q0 = 0; q0 < total; q0 += SR_TABLE_BATCH) {
         int m = total - q0 < SR_TABLE_BATCH ? (int)(total - q0) : SR_TABLE_BATCH;
-        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH];
+        double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH], D[SR_TABLE_BATCH];
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
+        const double *rows[SR_TABLE_BATCH];
+        double xs[SR_TABLE_BATCH];
         for (int k = 0; k < m; k++) {
-            sample_direction(&c->cam, base[ga], c->x0 + gi + (gb + 0.5) * step, d[k]);
+            rows[k] = base[ga];
+            xs[k] = c->x0 + gi + (gb + 0.5) * step;
             next_sample(n, &gi, &ga, &gb);
         }
+        sample_directions(&c->cam, m, rows, xs, d);
+        for (int k = 0; k < m; k++) {
+            D[k] = 1.0;
+            if (c->cam.moving) { /* the table's way: aberration per sample */
+                double d_cam[3] = {d[k][0], d[k][1], d[k][2]};
+                D[k] = sr_aberrate(c->cam.velocity, d_cam, d[k]);
+            }
+        }
         if (c->table && c->disk) {
-            sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &disk);
+            sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst,
+                                       &disk);
         } else if (c->table) {
-            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate);
+            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst);
         } else { /* the whole frame is shadow */
             for (int k = 0; k < m; k++)
                 fate[k] = SR_RAY_CAPTURED;
@@ -710,9 +798,10 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         for (int k = 0; k < m; k++) {
             float rgb[3];
             if (c->disk)
-                shade_table_disk(c, d[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t, rgb);
+                shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t,
+                                 rgb);
             else
-                shade(c, fate[k], sky[k], swept[k], rgb);
+                shade(c, fate[k], sky[k], swept[k], D[k], rgb);
             for (int ch = 0; ch < 3; ch++)
                 acc[ch] += rgb[ch];
             count(c, t, fate[k], swept[k]);
@@ -722,6 +811,30 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             }
             next_sample(n, &si, &sa, &sb);
         }
+    }
+}
+
+void sr_render_stats_add(sr_render_stats *sum, const sr_render_stats *s)
+{
+    sum->rays += s->rays;
+    sum->steps += s->steps;
+    sum->escaped += s->escaped;
+    sum->captured += s->captured;
+    sum->failed += s->failed;
+    sum->undecided += s->undecided;
+    sum->max_steps += s->max_steps;
+    sum->samples += s->samples;
+    sum->orders |= s->orders;
+    sum->reasons |= s->reasons;
+    if (s->error_estimate > sum->error_estimate || (isnan(sum->error_estimate) && !isnan(s->error_estimate)))
+        sum->error_estimate = s->error_estimate; /* the worst piece's */
+    sum->mode = s->mode;
+    sum->mode_reason = s->mode_reason;
+    if (s->table_nodes) { /* the first piece built or found the table */
+        sum->table_error = s->table_error;
+        sum->disk_error = s->disk_error;
+        sum->table_nodes = s->table_nodes;
+        sum->table_cached |= s->table_cached;
     }
 }
 
@@ -755,6 +868,13 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     for (int k = 0; k < 3; k++)
         c.e1[k] = c.cam.position[k] / scene->observer.r;
     c.disk = scene->disk.kind != SR_DISK_NONE;
+    if (c.cam.moving)
+        sr_observer_frame_from_scene(scene, &c.frame);
+    c.uniform_sky = scene->sky.kind == SR_SKY_UNIFORM;
+    if (c.uniform_sky) { /* exposure 0: the sky seen unshifted has Y = 1 */
+        c.colours = sr_colour_table_get();
+        c.sky_scale = exp2(scene->camera.exposure) / sr_colour_luminance(c.colours, scene->sky.temperature);
+    }
     if (c.disk)
         sr_disk_shading_init(scene, &c.shading);
     const char *mode_reason = NULL;
@@ -774,13 +894,36 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         sr_table_get_info(c.table, &info);
     }
 
+    /* Point stars: found in the observer's table (mode direct: a table of
+     * `exact`'s rays, as a point has no pixel of its own to trace). */
+    const sr_table *star_table = c.table;
+    sr_table_spec star_spec;
+    c.point_stars = scene->output == SR_OUTPUT_IMAGE && sr_sky_star_count(sky) > 0;
+    if (c.point_stars && c.mode == SR_MODE_DIRECT) {
+        sr_table_spec_from_scene(scene, &star_spec);
+        star_spec.integrator.method = sr_method_find("exact");
+        star_spec.integrator.frame = SR_FRAME_PLANAR;
+        if ((st = sr_table_acquire(cache, &star_spec, threads, &star_table, NULL, err)) != SR_OK) {
+            sr_table_release(cache, c.table);
+            return st;
+        }
+    }
+    if (c.point_stars && (st = stars_prepare(scene, sky, &c.cam, star_table, threads, &c.stars, err)) != SR_OK) {
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
+        sr_table_release(cache, c.table);
+        return st;
+    }
+    const sr_colour_table *star_colours = sr_colour_table_get();
+
     long rays = 0, steps = 0, esc = 0, cap = 0, fail = 0, und = 0, maxs = 0;
     uint64_t orders = 0, reasons = 0;
+    double worst = -1;
     const int diag = sr_output_is_diagnostic(scene->output); /* mode direct: sr_scene_effective_mode */
     int rows_done = 0, cancelled = 0;
 
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads) \
-    reduction(+ : rays, steps, esc, cap, fail, und, maxs) reduction(| : orders, reasons)
+    reduction(+ : rays, steps, esc, cap, fail, und, maxs) reduction(| : orders, reasons) reduction(max : worst)
     for (int j = 0; j < Hh; j++) {
         int stop;
 #pragma omp atomic read
@@ -790,7 +933,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         double base[SR_MAX_SAMPLES][3]; /* n <= SR_MAX_SAMPLES: sr_scene_validate */
         for (int a = 0; a < n; a++)
             row_base(&c.cam, c.y0 + j + (a + 0.5) / n, base[a]);
-        tally t = {0};
+        tally t = {.worst = -1};
         uint8_t *row = rgb8 + 3 * (size_t)j * W;
         if (diag)
             row_diag(&c, (const double (*)[3])base, row, &t);
@@ -798,6 +941,8 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
             row_table(&c, (const double (*)[3])base, row, &t);
         else
             row_direct(&c, (const double (*)[3])base, row, &t);
+        if (c.point_stars)
+            stars_paint_row(&c.stars, star_colours, j, row);
         rays += t.rays;
         steps += t.steps;
         esc += t.escaped;
@@ -807,6 +952,7 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         maxs += t.max_steps;
         orders |= t.orders;
         reasons |= t.reasons;
+        worst = t.worst > worst ? t.worst : worst;
         int done;
 #pragma omp atomic capture
         done = ++rows_done;
@@ -839,6 +985,12 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->table_cached = c.table != NULL && !built;
         stats->orders = orders;
         stats->reasons = reasons;
+        stats->error_estimate = worst >= 0 ? worst : NAN;
+    }
+    if (c.point_stars) {
+        stars_free(&c.stars);
+        if (star_table != c.table)
+            sr_table_release(cache, star_table);
     }
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))

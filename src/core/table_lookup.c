@@ -10,6 +10,8 @@
 
 #include "table_impl.h"
 
+#define PI_TABLE 3.14159265358979323846
+
 /* The interval holding u among iv's, through its uniform lookup cells. */
 static long find_in(const interval *iv, const int32_t *cell, long n_cells, double lo_u, double inv_cell, double u)
 {
@@ -34,9 +36,12 @@ static const interval *find_interval(const sr_table *t, double u)
     return &t->iv[find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u)];
 }
 
-/* swept (and fate) as the table knows it at edge tangent tt. */
-static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr_ray_reason *reason)
+/* swept (and fate) as the table knows it at edge tangent tt, and the error
+ * estimate of an escaped answer (NaN otherwise). */
+static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr_ray_reason *reason,
+                                 double *estimate)
 {
+    *estimate = NAN;
     if (!(tt > -t->t_decided)) { /* the capture side of the edge (NaN: beta = 0 seen from r ~ rg) */
         *reason = SR_REASON_PHOTON_SPHERE;
         return SR_RAY_CAPTURED;
@@ -52,7 +57,10 @@ static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr
         return iv->status;
     }
     *swept = poly_eval(iv, (u - iv->u0) * iv->inv_w);
-    *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+    *estimate = iv->estimate;
+    *reason = iv->estimate > SR_INACCURATE_RAD ? SR_REASON_INACCURATE
+              : isinf(t->spec.sky_radius)      ? SR_REASON_TAIL
+                                               : SR_REASON_SKY;
     return SR_RAY_ESCAPED;
 }
 
@@ -106,8 +114,9 @@ static double flat_swept(const sr_table *t, double n_r, double n_perp)
     return atan2(s * n_perp, r0 + s * n_r);
 }
 
-sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const double d[3], double sky[3],
-                              double *swept, sr_ray_reason *reason)
+/* sr_table_sample with the answer's error estimate. */
+static sr_ray_status sample_one(const sr_table *t, const double e1[3], const double d[3], double sky[3],
+                                double *swept, sr_ray_reason *reason, double *estimate)
 {
     /* the ray's orbit plane, as the tracer builds it: e1, and e2 along d's
      * part perpendicular to e1 */
@@ -119,9 +128,10 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
     if (t->flat) {
         *swept = flat_swept(t, n_r, n_perp);
         *reason = isinf(t->spec.sky_radius) ? SR_REASON_TAIL : SR_REASON_SKY;
+        *estimate = 0; /* straight lines are exact */
         st = SR_RAY_ESCAPED;
     } else {
-        st = table_swept(t, edge_tangent(t, n_r, n_perp), swept, reason);
+        st = table_swept(t, edge_tangent(t, n_r, n_perp), swept, reason, estimate);
         if (st != SR_RAY_ESCAPED)
             return st;
     }
@@ -134,6 +144,13 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
     return st;
 }
 
+sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const double d[3], double sky[3],
+                              double *swept, sr_ray_reason *reason)
+{
+    double estimate;
+    return sample_one(t, e1, d, sky, swept, reason, &estimate);
+}
+
 /* The batched form of sr_table_sample, stage by stage over the batch: a
  * sample is one long chain of dependent steps (sqrt, divide, log, search,
  * polynomial, sincos, divide) that keeps the CPU waiting; run one stage for
@@ -142,10 +159,22 @@ static int crossings_of(const sr_table *t, const double e1[3], double e2z, doubl
                         double swept, double u, long k, double b, sr_crossing *out);
 static double impact_of(const sr_table *t, double n_perp);
 
+/* Does a ray that swept less than half a turn end on the eye's side of the
+ * plane z = 0? Its height along the path, z(psi) = e1z cos psi + e2z sin psi,
+ * is a sinusoid, whose zeros lie half a turn apart: at most one falls within
+ * the path, and then the two ends differ in sign. Same sign, clear of
+ * rounding at both ends: no crossing, and no atan2 to find it (most sky
+ * samples of an inclined eye; sr_plane_first_crossing decides the rest). */
+static int stays_on_eyes_side(double e1z, double end_z, double swept)
+{
+    const double clear = 1e-9;
+    return swept < 3.0 && ((e1z > clear && end_z > clear) || (e1z < -clear && end_z < -clear));
+}
+
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
  * the geometry and edge tangents, already at hand). */
 static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
-                         double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
+                         double *swept, sr_ray_status *status, double *worst, sr_table_disk_batch *disk)
 {
     double n_r[SR_TABLE_BATCH], n_perp[SR_TABLE_BATCH], e2[SR_TABLE_BATCH][3], u[SR_TABLE_BATCH];
     double tt[SR_TABLE_BATCH];
@@ -163,6 +192,8 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
             swept[k] = flat_swept(t, n_r[k], n_perp[k]);
             status[k] = SR_RAY_ESCAPED;
         }
+        if (n > 0 && !(*worst >= 0))
+            *worst = 0; /* straight lines are exact */
     } else {
         for (int k = 0; k < n; k++) {
             tt[k] = edge_tangent(t, n_r[k], n_perp[k]);
@@ -179,8 +210,11 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
                 ivk[k] = find_in(t->iv, t->cell, t->n_cells, t->u_lo, t->inv_cell, u[k]);
                 const interval *iv = &t->iv[ivk[k]];
                 status[k] = iv->status;
-                if (iv->status == SR_RAY_ESCAPED)
+                if (iv->status == SR_RAY_ESCAPED) {
                     swept[k] = poly_eval(iv, (u[k] - iv->u0) * iv->inv_w);
+                    if (iv->estimate > *worst)
+                        *worst = iv->estimate;
+                }
             }
     }
     for (int k = 0; k < n; k++)
@@ -197,7 +231,8 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
         return;
     for (int k = 0; k < n; k++) {
         disk->b[k] = impact_of(t, n_perp[k]);
-        disk->n[k] = t->flat || !t->spec.disk || !(n_perp[k] > 0)
+        disk->n[k] = t->flat || !t->spec.disk || !(n_perp[k] > 0) ||
+                             (status[k] == SR_RAY_ESCAPED && stays_on_eyes_side(e1[2], sky[k][2], swept[k]))
                          ? 0
                          : crossings_of(t, e1, e2[k][2] / n_perp[k], tt[k], status[k], swept[k], u[k], ivk[k],
                                         disk->b[k], disk->crossing[k]);
@@ -263,15 +298,16 @@ static double impact_of(const sr_table *t, double n_perp)
 }
 
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status)
+                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst)
 {
-    sample_batch(t, e1, n, d, sky, swept, status, NULL);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, NULL);
 }
 
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                                double (*sky)[3], double *swept, sr_ray_status *status, sr_table_disk_batch *disk)
+                                double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
+                                sr_table_disk_batch *disk)
 {
-    sample_batch(t, e1, n, d, sky, swept, status, disk);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, disk);
 }
 
 int sr_table_crossings(const sr_table *t, const double e1[3], const double d[3], sr_ray_status status,
@@ -311,7 +347,7 @@ int sr_table_ray(const sr_table *t, const double position[3], const double direc
     out->h_max = out->h_final = out->r_min = NAN;
     out->swept = NAN;
     out->sky[0] = out->sky[1] = out->sky[2] = NAN;
-    out->status = sr_table_sample(t, e1, d, out->sky, &out->swept, &out->reason);
+    out->status = sample_one(t, e1, d, out->sky, &out->swept, &out->reason, &out->error_estimate);
     if (out->status != SR_RAY_ESCAPED)
         out->sky[0] = out->sky[1] = out->sky[2] = NAN;
     if (t->spec.disk) {
@@ -332,4 +368,113 @@ void sr_table_get_info(const sr_table *t, sr_table_info *info)
 const sr_table_spec *sr_table_get_spec(const sr_table *t)
 {
     return &t->spec;
+}
+
+/* ------------------------------------------------------- point stars
+ * A star is a point, so its images are found by inverting the table: the
+ * beta whose ray sweeps a given angle, and there the slope dswept/dbeta that
+ * the magnification needs (stars.c). */
+
+/* Straight lines: swept and its slope by central differences (swept is
+ * smooth and the answer is only a magnification). */
+static void flat_swept_slope(const sr_table *t, double beta, double *swept, double *slope)
+{
+    const double h = 1e-7;
+    *swept = flat_swept(t, -cos(beta), sin(beta));
+    *slope = (flat_swept(t, -cos(beta + h), sin(beta + h)) - flat_swept(t, -cos(beta - h), sin(beta - h))) / (2 * h);
+}
+
+/* swept and dswept/du at u = ln tan((beta - beta_c)/2); -1 unless escaped. */
+static int swept_at_u(const sr_table *t, double u, double *swept, double *dswept_du)
+{
+    if (!(u >= log(t->t_decided)) || !(exp(u) >= t->t_first))
+        return -1;
+    const interval *iv = find_interval(t, u);
+    if (iv->status != SR_RAY_ESCAPED)
+        return -1;
+    const double x = (u - iv->u0) * iv->inv_w;
+    *swept = poly_eval(iv, x);
+    double d = 0;
+    for (int k = STENCIL - 1; k >= 1; k--)
+        d = d * x + k * iv->c[k];
+    *dswept_du = d * iv->inv_w;
+    return 0;
+}
+
+int sr_table_swept_slope(const sr_table *t, double beta, double *swept, double *slope)
+{
+    if (t->flat) {
+        flat_swept_slope(t, beta, swept, slope);
+        return 0;
+    }
+    const double beta_c = atan2(t->sin_bc, t->cos_bc), eps = beta - beta_c;
+    double dsdu;
+    if (!(eps > 0) || swept_at_u(t, log(tan(0.5 * eps)), swept, &dsdu) != 0)
+        return -1;
+    *slope = dsdu / sin(eps); /* du/dbeta = 1 / sin eps */
+    return 0;
+}
+
+int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
+{
+    if (t->flat) { /* swept falls from pi (beta = 0) to 0 (beta = pi): bisect */
+        double lo = 0, hi = PI_TABLE;
+        for (int it = 0; it < 200 && hi - lo > 1e-15; it++) {
+            double mid = 0.5 * (lo + hi), s, d;
+            flat_swept_slope(t, mid, &s, &d);
+            if (s > target)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        *beta = 0.5 * (lo + hi);
+        return target > 0 && target < PI_TABLE ? 0 : -1;
+    }
+    /* swept falls with u, interval by interval: the interval whose start is
+     * at or above target and whose end below it, by bisection on the
+     * intervals' first coefficients (swept at their starts), then Newton's
+     * steps on its polynomial over x in [0, 1], kept inside a bracket */
+    long k0 = 0, n = t->n_iv;
+    const double u_decided = log(t->t_decided);
+    while (k0 < n && (t->iv[k0].status != SR_RAY_ESCAPED || !(t->iv[k0].u0 >= u_decided)))
+        k0++;
+    if (k0 >= n || !(target < t->iv[k0].c[0]) || !(target >= 0))
+        return -1; /* nearer the edge than the table resolves, or not a swept angle */
+    long lo_k = k0, hi_k = n - 1;
+    while (lo_k < hi_k) { /* the last escaped interval starting at or above target */
+        long mid = (lo_k + hi_k + 1) / 2;
+        if (t->iv[mid].status == SR_RAY_ESCAPED && t->iv[mid].c[0] >= target)
+            lo_k = mid;
+        else
+            hi_k = mid - 1;
+    }
+    const interval *iv = &t->iv[lo_k];
+    const double start = iv->c[0], end = poly_eval(iv, 1.0);
+    /* from the chord's root: swept is nearly linear in u across one interval */
+    double a = 0, b = 1, x = start > end ? (start - target) / (start - end) : 0.5;
+    if (!(x > 0 && x < 1))
+        x = 0.5;
+    if (end > target) /* past the last interval's end (beta = pi sweeps 0): the end itself */
+        x = 1, a = b = 1;
+    for (int it = 0; it < 60 && b - a > 1e-15; it++) {
+        double sw = poly_eval(iv, x), d = 0;
+        for (int k = STENCIL - 1; k >= 1; k--)
+            d = d * x + k * iv->c[k];
+        if (sw == target)
+            break;
+        if (sw > target)
+            a = x;
+        else
+            b = x;
+        double next = d < 0 ? x - (sw - target) / d : 0.5 * (a + b);
+        if (!(next > a && next < b))
+            next = 0.5 * (a + b);
+        const double step = fabs(next - x);
+        x = next;
+        if (step <= 1e-15) /* converged: Newton's last step is below x's rounding */
+            break;
+    }
+    const double beta_c = atan2(t->sin_bc, t->cos_bc), u = iv->u0 + x / iv->inv_w;
+    *beta = beta_c + 2.0 * atan(exp(u));
+    return 0;
 }

@@ -87,6 +87,9 @@ sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky *
     case SR_SKY_GRID:
         *sky = sr_sky_new_grid();
         break;
+    case SR_SKY_UNIFORM:
+        *sky = sr_sky_new_uniform();
+        break;
     case SR_SKY_BSC:
         return sky_from_catalogue(sky, err);
     case SR_SKY_IMAGE:
@@ -101,6 +104,24 @@ sr_status sr_sky_from_scene(const sr_scene *scene, const char *sky_dir, sr_sky *
 
 /* ----------------------------------------------------------------- render */
 
+sr_status sr_scene_check_still(const sr_scene *scene, sr_error *err)
+{
+    if (sr_scene_is_still(scene))
+        return SR_OK;
+    const char *field = "animation.path";
+    for (size_t i = 0; i < sr_param_count(); i++) {
+        const sr_param *p = sr_param_at(i);
+        if (sr_param_is_film(p) && !sr_param_is_default(p, scene)) {
+            field = p->path;
+            break;
+        }
+    }
+    return sr_fail_rule(err, SR_ERR_RULE, field,
+                        "animation fields describe a film: GET /v1/animation.webp, or symray animate; a still takes "
+                        "none",
+                        " (got %s)", field);
+}
+
 sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_render_control *ctl,
                         sr_bytes *png, sr_render_stats *stats, sr_error *err)
 {
@@ -109,6 +130,8 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     if (!sky)
         return sr_fail(err, SR_ERR_INTERNAL, "sky", "no sky to render against");
     sr_status st = sr_scene_validate(scene, err);
+    if (st == SR_OK)
+        st = sr_scene_check_still(scene, err);
     if (st != SR_OK)
         return st;
 
@@ -133,7 +156,7 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory writing the canonical scene");
     }
     sr_bytes encoded = {0};
-    st = sr_png_encode_rgb8(rgb8, w, h, scene_json, &encoded, err);
+    st = sr_png_encode_rgb8_threads(rgb8, w, h, scene_json, ctl ? ctl->threads : 0, &encoded, err);
     free(scene_json);
     free(rgb8);
     if (st != SR_OK) {
@@ -142,6 +165,78 @@ sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_rende
     }
     *png = encoded;
     return SR_OK;
+}
+
+/* ------------------------------------------------------------------- films */
+
+typedef struct {
+    const sr_render_control *outer;
+    int k, n;
+} film_progress;
+
+/* A frame's progress as the film's. */
+static int frame_progress(void *ctx, double fraction)
+{
+    const film_progress *fp = ctx;
+    return fp->outer->progress(fp->outer->ctx, (fp->k + fraction) / fp->n);
+}
+
+/* Tables a film keeps when its caller keeps none (one per eye: turn and
+ * zoom need one, orbit one, infall one a frame and never the last again). */
+#define FILM_TABLE_BYTES (16u << 20)
+
+sr_status sr_render_film(const sr_scene *film, const sr_sky *sky, const sr_render_control *ctl,
+                         sr_film_frame_fn frame, void *frame_ctx, sr_bytes *webp, sr_render_stats *stats,
+                         sr_error *err)
+{
+    webp->data = NULL;
+    webp->len = webp->cap = 0;
+    sr_render_stats sum = {.table_error = NAN, .disk_error = NAN, .error_estimate = NAN};
+    if (!sky)
+        return sr_fail(err, SR_ERR_INTERNAL, "sky", "no sky to render against");
+    sr_status st = sr_film_validate(film, err);
+    if (st != SR_OK)
+        return st;
+    int w, h;
+    sr_scene_window(film, NULL, NULL, &w, &h);
+    uint8_t *rgb = malloc((size_t)w * (size_t)h * 3);
+    sr_table_cache *own = NULL;
+    sr_render_control c = ctl ? *ctl : (sr_render_control){0};
+    if (!c.tables && !(c.tables = own = sr_table_cache_new(FILM_TABLE_BYTES)))
+        st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory");
+    if (!rgb)
+        st = sr_fail(err, SR_ERR_MEMORY, "", "out of memory for a %dx%d frame", w, h);
+    sr_webp_film *enc = NULL;
+    if (st == SR_OK)
+        st = sr_webp_film_begin(w, h, film->animation.fps, film->animation.quality, film->animation.lossless, &enc,
+                                err);
+    film_progress fp = {ctl, 0, film->animation.frames};
+    if (ctl && ctl->progress) {
+        c.progress = frame_progress;
+        c.ctx = &fp;
+    }
+    for (int k = 0; st == SR_OK && k < film->animation.frames; k++) {
+        sr_scene still;
+        sr_render_stats s = {0};
+        fp.k = k;
+        if ((st = sr_film_frame(film, k, &still, err)) != SR_OK || (st = sr_render(&still, sky, rgb, &c, &s, err)) != SR_OK)
+            break;
+        sr_render_stats_add(&sum, &s);
+        if (frame && frame(frame_ctx, k, &still, rgb, w, h) != 0)
+            st = sr_fail(err, SR_ERR_CANCELLED, "", "the film was stopped at frame %d", k);
+        else
+            st = sr_webp_film_add(enc, rgb, err);
+    }
+    if (st == SR_OK) {
+        st = sr_webp_film_finish(enc, webp, err);
+        enc = NULL;
+    }
+    sr_webp_film_abort(enc);
+    sr_table_cache_free(own);
+    free(rgb);
+    if (stats)
+        *stats = sum;
+    return st;
 }
 
 /* ------------------------------------------------------------------ trace */
@@ -183,8 +278,26 @@ static int sample_state(void *ctx, const sr_ray_state *st)
     return 0;
 }
 
+/* The static-frame direction of mode->direction (the camera's frame) as
+ * the render finds it in that mode: the aberration formula for a lookup,
+ * the eye's own tetrad for a traced ray (observer.c); and its Doppler factor. */
+static void eye_to_static(const sr_scene *scene, const sr_camera *cam, sr_mode how, sr_trace_mode *mode)
+{
+    mode->has_direction = 1;
+    if (!cam->moving) {
+        memcpy(mode->static_direction, mode->direction, sizeof mode->static_direction);
+        mode->doppler = 1.0;
+    } else if (how == SR_MODE_TABLE) {
+        mode->doppler = sr_aberrate(cam->velocity, mode->direction, mode->static_direction);
+    } else {
+        sr_observer_frame frame;
+        sr_observer_frame_from_scene(scene, &frame);
+        mode->doppler = sr_observer_frame_direction(&frame, mode->direction, mode->static_direction);
+    }
+}
+
 /* The disk's view of a traced ray (from setup's eye along its direction). */
-static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res,
+static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const sr_ray_result *res, double doppler,
                         sr_disk_report *out)
 {
     double e1[3], d[3], r0 = sqrt(setup->position[0] * setup->position[0] + setup->position[1] * setup->position[1] +
@@ -195,7 +308,7 @@ static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const 
         e1[k] = setup->position[k] / r0;
         d[k] = setup->direction[k] / dn;
     }
-    sr_disk_report_ray(scene, e1, d, res, out);
+    sr_disk_report_ray(scene, e1, d, res, doppler, out);
 }
 
 sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err)
@@ -213,7 +326,12 @@ sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3]
         return st;
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
-    memcpy(setup.direction, dir, sizeof setup.direction);
+    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
+    double dn = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    for (int k = 0; k < 3; k++)
+        mode.direction[k] = dn > 0 && isfinite(dn) ? dir[k] / dn : dir[k]; /* the tracer names a bad one */
+    eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
+    memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
     setup.cancel = ctl ? ctl->cancel : NULL;
     sr_ray_result res;
     if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
@@ -221,9 +339,8 @@ sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3]
     if (ctl)
         ctl->steps = res.steps;
     sr_disk_report disk;
-    sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     if (scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, &setup, &res, &disk);
+        disk_report(scene, &setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
@@ -233,9 +350,15 @@ sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3]
 /* Mode table: the pixel looked up in the observer's table; nothing traced.
  * Returns SR_OK with *json NULL when the table cannot answer the pixel's
  * disk crossings: the caller traces it. */
-static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_ray_setup *setup,
-                                  char **json, sr_error *err)
+static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables, const sr_camera *cam,
+                                  const double d_cam[3], char **json, sr_error *err)
 {
+    sr_ray_setup su, *setup = &su;
+    sr_ray_setup_from_scene(scene, cam, &su);
+    sr_trace_mode mode = {.mode = SR_MODE_TABLE};
+    memcpy(mode.direction, d_cam, sizeof mode.direction);
+    eye_to_static(scene, cam, SR_MODE_TABLE, &mode);
+    memcpy(su.direction, mode.static_direction, sizeof su.direction);
     sr_table_spec spec;
     sr_table_spec_from_scene(scene, &spec);
     const sr_table *table = NULL;
@@ -249,11 +372,12 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
     sr_table_release(tables, table);
     if (!answered)
         return SR_OK;
-    sr_trace_mode mode = {
-        .mode = SR_MODE_TABLE, .table_error = info.error, .table_nodes = info.nodes, .disk_error = info.disk_error};
+    mode.table_error = info.error;
+    mode.table_nodes = info.nodes;
+    mode.disk_error = info.disk_error;
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, setup, &res, &disk);
+        disk_report(scene, setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     *json = sr_trace_to_json_mode(&scene->integrator, &res, NULL, 0, &mode);
@@ -292,13 +416,14 @@ sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_
 
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
-    sr_camera_direction(&cam, i + 0.5, j + 0.5, setup.direction);
     setup.cancel = ctl->cancel;
-
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
+    sr_camera_direction(&cam, i + 0.5, j + 0.5, mode.direction);
+    eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
+    memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
         if (max_states == 0) {
-            st = table_pixel_json(scene, ctl->tables, &setup, json, err);
+            st = table_pixel_json(scene, ctl->tables, &cam, mode.direction, json, err);
             if (st != SR_OK || *json)
                 return st;
             mode.mode_reason = "the table does not cover this pixel's disk crossings: it was traced directly";
@@ -331,7 +456,7 @@ sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_
         ctl->steps = res.steps;
     sr_disk_report disk;
     if (st == SR_OK && scene->disk.kind != SR_DISK_NONE) {
-        disk_report(scene, &setup, &res, &disk);
+        disk_report(scene, &setup, &res, mode.doppler, &disk);
         mode.disk = &disk;
     }
     if (st == SR_OK) {

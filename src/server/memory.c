@@ -32,6 +32,9 @@ double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PAR
         {"png cache", (double)c->cache_bytes},
         {"tables", (double)c->table_cache_bytes + app->slots * TABLE_BUILD_BYTES},
         {"renders", app->slots * (double)c->max_pixels * RENDER_BYTES_PER_PIXEL},
+        /* a film answered at once (GET /v1/animation.webp): its frames pass one by one through the
+         * render's buffers; its WebP grows to at most about a PNG's bytes for all its pixels */
+        {"films", app->slots * (double)c->film_frame_pixels * PNG_BYTES_PER_PIXEL},
         {"jobs", (double)c->max_jobs * (double)c->max_pixels * RENDER_BYTES_PER_PIXEL},
         {"decoded skies", skies ? skies_in_use * (double)c->sky_max_pixels * SKY_BYTES_PER_PIXEL : 0},
         {"uploads", skies ? c->uploads * ((double)c->sky_max_bytes + c->sky_max_pixels * SKY_BYTES_PER_PIXEL) : 0},

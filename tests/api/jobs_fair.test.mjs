@@ -101,11 +101,12 @@ describe('jobs yield the slot', () => {
 
 describe('pieces shorter than a row', () => {
   test('a job whose rows are each longer than a piece renders in runs of a row, with the one-piece render\'s bytes', async () => {
-    // a seconds-per-step 30x the real one: the first pieces are a few pixels, then they grow from what they took
+    // a seconds-per-step 30x the real one: the first pieces are the fewest pixels allowed, then they grow from what they took
     const slow = await startDaemon(['--slots', '1', '--threads', '1', '--seconds-per-step', '1e-5']);
     const fresh = await startDaemon(['--cache-bytes', '0']);
     try {
-      const scene = { mode: 'direct', camera: { width: 160, height: 30, fov: 60 }, crop: { x: 7, y: 3, width: 131, height: 11 } };
+      // rows of 600 pixels, pieces from 256 (PIECE_MIN_PIXELS) up
+      const scene = { mode: 'direct', camera: { width: 640, height: 30, fov: 60 }, crop: { x: 7, y: 3, width: 600, height: 5 } };
       const res = await postJson(`${slow.url}/v1/jobs`, scene);
       assert.equal(res.status, 202, await res.clone().text());
       const j = await res.json();

@@ -138,8 +138,13 @@ typedef enum {
     SR_REASON_NO_CONVERGENCE,  /* failed: implicit iteration did not converge */
     SR_REASON_STEP_UNDERFLOW,  /* failed: adaptive step fell below its floor */
     SR_REASON_KNIFE_EDGE,      /* undecided: |delta| within the method's error */
-    SR_REASON_STEP_LIMIT       /* max_steps */
+    SR_REASON_STEP_LIMIT,      /* max_steps */
+    SR_REASON_INACCURATE       /* escaped or captured, but error_estimate > SR_INACCURATE_RAD */
 } sr_ray_reason;
+
+/* A ray whose error estimate (sr_ray_result.error_estimate) passes this many
+ * radians on the sky keeps its fate but says so: reason inaccurate. */
+#define SR_INACCURATE_RAD 1e-4
 
 const char *sr_ray_status_name(sr_ray_status s);
 const char *sr_ray_reason_name(sr_ray_reason r);
@@ -229,6 +234,13 @@ typedef struct {
     double h_max;       /* max |H| along the ray (H = 0 exactly) */
     double h_final;     /* H at the end */
     double r_min;       /* smallest r reached */
+    /* The ray's error (rad): the angle between its sky point and the closed
+     * form's (sr_exact_swept) for the same direction; pi if the closed form
+     * gives the other fate, 0 for two captures and for `exact` itself; NaN
+     * when there is nothing to compare (a failed or undecided ray, or the
+     * closed form at its knife edge). A table's answer carries its
+     * interval's estimate instead (docs/physics.md, "The error estimate"). */
+    double error_estimate;
     int n_crossings;    /* setup.plane_crossings: the crossings before the ray ended, in order */
     sr_crossing crossing[SR_MAX_CROSSINGS];
 } sr_ray_result;
@@ -277,8 +289,10 @@ typedef enum {
     SR_SKY_BSC,       /* Yale Bright Star Catalogue (xplanet's stars/BSC) */
     SR_SKY_FOUR_COLOR,/* the paper's Fig. 7 */
     SR_SKY_GRID,      /* lines every 15 degrees */
-    SR_SKY_IMAGE      /* equirectangular image */
+    SR_SKY_IMAGE,     /* equirectangular image */
+    SR_SKY_UNIFORM    /* an isotropic blackbody at sky.temperature: light, shifted like every light */
 } sr_sky_kind;
+#define SR_SKY_KINDS (SR_SKY_UNIFORM + 1)
 
 const char *sr_sky_kind_name(sr_sky_kind k);
 
@@ -294,6 +308,25 @@ typedef enum {
     SR_OPACITY_OPAQUE = 0,      /* a ray ends at its first crossing inside the annulus */
     SR_OPACITY_TRANSPARENT = 1  /* optically thin: every crossing inside adds its light, the ray goes on */
 } sr_disk_opacity;
+
+/* A film's path (animation.path): how frame k's scene follows from the
+ * film's (src/core/film.c). */
+typedef enum {
+    SR_FILM_ORBIT = 0,  /* once round the eye's circular orbit, equal steps of orbital angle */
+    SR_FILM_INFALL = 1, /* radial free fall from observer.r to animation.to_r, equal steps of proper time */
+    SR_FILM_ZOOM = 2,   /* the ladder's zoom toward the shadow's edge, rung from_rung for rungs rungs */
+    SR_FILM_TURN = 3    /* the camera's yaw once round */
+} sr_film_path;
+
+/* How the eye moves (src/core/observer.c; docs/physics.md, "The moving eye"). */
+typedef enum {
+    SR_MOTION_STATIC = 0,  /* at rest in the hole's frame (the static observer) */
+    SR_MOTION_ORBIT = 1,   /* a circular geodesic along z x r-hat: v = sqrt(M / (r - 2M)) */
+    SR_MOTION_INFALL = 2,  /* radial free fall from rest at infinity: v = sqrt(rg / r) inward */
+    SR_MOTION_VELOCITY = 3 /* observer.velocity, as the static observer measures it */
+} sr_motion;
+
+const char *sr_motion_name(sr_motion m);
 
 /* How a render finds each pixel's sky point. */
 typedef enum {
@@ -329,6 +362,9 @@ typedef struct {
     double rg;
     struct {
         double r, theta, phi;
+        sr_motion motion;
+        double velocity[3]; /* motion velocity: [vx, vy, vz] in the hole's axes, |v| < 1 */
+        int velocity_set;   /* 0: null (every other motion) */
     } observer;
     struct {
         double forward[3];
@@ -341,6 +377,7 @@ typedef struct {
     struct {
         sr_sky_kind kind;
         double radius;   /* INFINITY: at infinity */
+        double temperature; /* K: kind uniform's blackbody, seen by a static eye at the sky sphere */
         char image[64];  /* name of a stored sky (kind image) */
     } sky;
     struct {
@@ -369,6 +406,18 @@ typedef struct {
     struct {
         int x, y, width, height;
     } crop;
+    /* A film (GET /v1/animation.webp, symray animate): the scene is its
+     * first frame's, and these say how the rest follow. Still renders take
+     * the defaults only (sr_scene_is_still). */
+    struct {
+        sr_film_path path;
+        int frames, fps;
+        double to_r; /* infall's end; not given, 1.1 rg and follows rg */
+        int to_r_given;
+        int from_rung, rungs; /* zoom */
+        int quality;          /* lossy WebP quality, 0-100 */
+        int lossless;         /* 0 or 1 */
+    } animation;
 } sr_scene;
 
 void sr_scene_defaults(sr_scene *s);
@@ -385,8 +434,19 @@ double sr_default_disk_outer(double rg);
 #define SR_DISK_T_MIN 500.0
 #define SR_DISK_T_MAX 100000.0
 #define SR_EXPOSURE_MAX 20.0
+/* sky.temperature (kind uniform) bounds and default. */
+#define SR_SKY_T_MIN 500.0
+#define SR_SKY_T_MAX 100000.0
+#define SR_SKY_T_DEFAULT 5800.0
 /* Checks the rules that tie fields together (rg < r < sky.radius, ...). */
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err);
+/* animation.to_r when not given: 1.1 rg. */
+#define SR_FILM_TO_R_RG 1.1
+double sr_default_film_to_r(double rg);
+/* The parameter table's bounds for a film. */
+#define SR_FILM_MAX_FRAMES 600
+#define SR_FILM_MAX_FPS 60
+#define SR_FILM_MIN_RUNG 3
 /* 1 if name may be sky.image, the name of a stored sky:
  * ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ with no "..", so it names a file in one
  * directory and nothing outside it. SR_SKY_NAME_PATTERN is the same rule as
@@ -428,6 +488,9 @@ double sr_estimate_ray_steps(const sr_scene *s);
  * noise (its order and tau, or its tolerance); 0 without a hole. */
 double sr_estimate_table_rays(const sr_scene *s);
 void sr_estimate_scene(const sr_scene *s, sr_estimate *out);
+/* A film's: its frames' rays and tables (one table for every path but
+ * infall, which needs one a frame) and the encoding of its pixels. */
+void sr_estimate_film(const sr_scene *film, sr_estimate *out);
 
 /* ------------------------------------------------------------- colour
  * Light with a spectrum (src/core/colour.c; docs/physics.md, "Light and
@@ -474,21 +537,29 @@ typedef struct {
 } sr_disk_report;
 
 /* The report of the ray from the scene's eye (unit position e1) along unit
- * direction d, whose result res holds its crossings and impact parameter. */
+ * static-frame direction d, whose result res holds its crossings and impact
+ * parameter; doppler: the eye's D along it (1 for a static eye), which every
+ * g gains. */
 void sr_disk_report_ray(const sr_scene *s, const double e1[3], const double d[3], const sr_ray_result *res,
-                        sr_disk_report *out);
+                        double doppler, sr_disk_report *out);
 /* The azimuth in [0, 2 pi), in the hole's axes, of the point at in-plane
  * angle psi on the ray from the eye (unit position e1) along unit direction d. */
 double sr_disk_crossing_phi(const double e1[3], const double d[3], double psi);
 
 /* ---------------------------------------------------------------- camera */
 
-/* Pinhole camera of a static observer (the issue's exact convention). */
+/* Pinhole camera (the issue's exact convention). Its frame is the eye's:
+ * the static observer's, boosted by velocity without rotation, so forward,
+ * right and up are components along the hole's axes in the eye's frame and
+ * sr_camera_direction gives a direction there (sr_aberrate maps it to the
+ * static frame that rays are traced in). */
 typedef struct {
     double position[3];
     double forward[3], right[3], up[3];
     double tan_half_fov;
     int width, height;
+    int moving;         /* observer.motion is not static (velocity may still be 0: infall with rg = 0) */
+    double velocity[3]; /* the eye's velocity, measured by the static observer (sr_observer_velocity) */
 } sr_camera;
 
 sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err);
@@ -500,6 +571,43 @@ void sr_ray_setup_from_scene(const sr_scene *s, const sr_camera *cam, sr_ray_set
 /* Direction through image point (x, y) in pixels; the centre of pixel (i, j)
  * is (i + 0.5, j + 0.5); i = 0 left, j = 0 top. */
 void sr_camera_direction(const sr_camera *cam, double x, double y, double d[3]);
+
+/* ------------------------------------------------------------ the moving eye
+ * (src/core/observer.c; docs/physics.md, "The moving eye"). Directions are
+ * unit vectors toward the source, in the hole's axes; v is the eye's
+ * velocity measured by the static observer at its position, |v| < 1. */
+
+/* The velocity observer.motion gives (a valid scene: sr_scene_validate). */
+void sr_observer_velocity(const sr_scene *s, double v[3]);
+/* Aberration: the direction d' seen by an eye moving with v, as the static
+ * observer sees it, d = [(d'par - v) + d'perp / gamma] / (1 - v.d').
+ * Returns the Doppler factor D = nu_eye / nu_static = 1 / (gamma (1 - v.d')).
+ * Its inverse is the boost by -v. */
+double sr_aberrate(const double v[3], const double d_moving[3], double d_static[3]);
+/* D from the static direction: gamma (1 + v.d). */
+double sr_doppler_static(const double v[3], const double d_static[3]);
+/* The shift s = nu_eye / nu_emit of light from a static source on the sky
+ * sphere (radius R, INFINITY: at infinity) seen with Doppler factor D by an
+ * eye at r_obs: D sqrt(1 - rg/R) / sqrt(1 - rg/r_obs). */
+double sr_sky_shift(double rg, double r_obs, double sky_radius, double doppler);
+
+/* The eye's local frame from the metric: its 4-velocity u and its spatial
+ * legs along the hole's axes (the static legs boosted from n to u), with
+ * components on (t, r, theta-hat, phi-hat), where the metric is
+ * diag(-f, 1/f, 1, 1). Mode direct starts its rays here, not from
+ * sr_aberrate, so the two modes check each other. */
+typedef struct {
+    double f;                     /* 1 - rg / r at the eye */
+    double u[4], n[4];            /* the eye's and the static observer's 4-velocities */
+    double leg[3][4];             /* the eye's legs along x, y, z */
+    double er[3], eth[3], eph[3]; /* r-hat, theta-hat, phi-hat at the eye, in the hole's axes */
+} sr_observer_frame;
+
+void sr_observer_frame_from_scene(const sr_scene *s, sr_observer_frame *frame);
+/* The static direction of the light an eye sees along d_cam (its frame's
+ * unit direction), from the photon's 4-momentum projected on the static
+ * observer; returns D, the ratio of the two energies. */
+double sr_observer_frame_direction(const sr_observer_frame *frame, const double d_cam[3], double d_static[3]);
 
 /* ------------------------------------------------------------------- sky */
 
@@ -514,6 +622,9 @@ typedef struct {
 sr_sky *sr_sky_new_stars(void);                 /* embedded field */
 sr_sky *sr_sky_new_four_color(void);
 sr_sky *sr_sky_new_grid(void);
+/* sky.kind uniform: samples black; the render draws its light from the
+ * scene (sky.temperature, shifted per sample). */
+sr_sky *sr_sky_new_uniform(void);
 /* Copies the catalogue. */
 sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
 /* Copies w*h*3 floats in [0,1] (the file's own encoding, no gamma change),
@@ -521,8 +632,50 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
  * v = theta/180deg so a panorama is not mirrored when seen from inside. */
 sr_sky *sr_sky_new_image(const float *rgb, int w, int h);
 void sr_sky_free(sr_sky *sky); /* NULL is a no-op */
-/* Colour (display RGB in [0,1]) seen along unit direction dir. Thread-safe. */
+/* Colour (display RGB in [0,1]) seen along unit direction dir, the sky as
+ * a map (stars as small discs). Thread-safe. */
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* What a render draws under its point stars: a star sky's diffuse part
+ * alone (the embedded field's Milky Way glow, a painted texture; black for
+ * a catalogue); any other sky, sr_sky_sample. */
+void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* Catalogue stars carry no colour: as light they are blackbodies at this
+ * temperature (K), whose colour is near the sRGB white (D65, 6504 K). */
+#define SR_CATALOGUE_STAR_T 6500.0
+/* The stars a render draws as points (0 for a sky that has none), and star
+ * i: its unit direction, its blackbody temperature (K) and its brightness at
+ * rest (the display peak its magnitude gives, 1.2 at magnitude 1). */
+size_t sr_sky_star_count(const sr_sky *sky);
+void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness);
+
+/* ------------------------------------------------------------ point stars
+ * A star is a point: its images are where the deflection, inverted, sends
+ * rays to it, each half-turn one more (src/core/stars.c; docs/physics.md,
+ * "Light with a spectrum"). */
+
+typedef struct {
+    double x, y;                /* where it is drawn: pixels of the full image (sr_camera_direction's convention) */
+    double direction[3];        /* toward it, in the camera's frame */
+    double static_direction[3]; /* the same light as the static observer at the eye sees it */
+    double swept;               /* rad: the angle its light swept around the hole */
+    double magnification;       /* |mu|: the image's solid angle in the camera's frame over its source's on the
+                                   sky, sin beta / |sin swept dswept/dbeta| / D^2, |sin swept| clamped below by
+                                   SR_STAR_SIN_CAUSTIC near the caustics (the star on the eye's axis) */
+    double shift;               /* s = nu_eye / nu_emit (sr_sky_shift) */
+    int order;                  /* floor(swept / pi) */
+    int in_front;               /* in front of the camera (x, y are meaningless otherwise) */
+} sr_star_image;
+
+#define SR_STAR_MAX_IMAGES 6
+#define SR_STAR_SIN_CAUSTIC 2e-3
+/* The images of a star at unit direction star (from the hole, in its axes)
+ * that the scene's eye (cam) sees, found in the observer's table t (the
+ * eye's position's; sr_table_build): orders 0 to 5, those the table
+ * resolves. Returns how many. Bolometrically an image's flux is s^4 |mu|
+ * times the star's at rest at infinity; its light a blackbody at s T. */
+struct sr_table;
+int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
+                   sr_star_image out[SR_STAR_MAX_IMAGES]);
 
 /* ---------------------------------------------------------------- render */
 
@@ -555,6 +708,7 @@ typedef struct {
     double table_error;      /* mode table: the table's error estimate (rad, see sr_table_info); else NaN */
     double disk_error;       /* mode table with a disk: the disk's estimate (sr_table_info.disk_error); else NaN */
     long table_nodes;        /* mode table: nodes in the table (0: none was needed) */
+    double error_estimate;   /* the largest error_estimate (rad) of the samples' rays, traced or looked up; NaN: none */
     int table_cached;        /* mode table: 1 if the table came from the cache, not built */
     uint64_t orders;         /* output order: bit k, some sample has order k (63: 63 or more) */
     uint64_t reasons;        /* output status: bit k, some pixel shows sr_ray_reason k */
@@ -571,6 +725,10 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8,
  * into rgb8, which holds the window sr_scene_window gives: what sr_render
  * draws at its end unless skip_legend. orders and reasons: the union of the
  * pieces' sr_render_stats. */
+/* Adds render s's counts into sum (pieces of one image, frames of one
+ * film): rays, steps and fates summed, orders and reasons joined, the mode
+ * and the table's figures from the last piece that had a table. */
+void sr_render_stats_add(sr_render_stats *sum, const sr_render_stats *s);
 void sr_render_legend(const sr_scene *scene, uint64_t orders, uint64_t reasons, uint8_t *rgb8);
 
 /* The colour output "order" gives order k (sRGB bytes); k >= SR_ORDER_COLOURS
@@ -609,7 +767,7 @@ void sr_diag_band_colour(int k, int n, uint8_t rgb[3]);
  * sr_ray_reason code written on it: 1 sky (blue), 2 tail (light blue),
  * 3 photon-sphere (black), 4 horizon, 5 pole, 6 step-too-large,
  * 7 non-finite, 8 no-convergence, 9 step-underflow (warm colours),
- * 10 knife-edge (dark grey), 11 step-limit (white). */
+ * 10 knife-edge (dark grey), 11 step-limit (white), 12 inaccurate (yellow). */
 void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3]);
 
 /* ------------------------------------------------------ deflection table
@@ -635,6 +793,16 @@ void sr_status_colour(sr_ray_reason reason, uint8_t rgb[3]);
  * beta_c < 90 deg outside the photon sphere, > 90 deg inside it. 0 when rg = 0. */
 double sr_critical_angle(double rg, double r0);
 
+/* The shadow's edge for a sky sphere at R (rad, from the direction to the
+ * hole): the angle below which rays from a static observer at r0 never
+ * reach the sky. beta_c, except for an eye inside the photon sphere with the
+ * sky sphere below it too (r0 < R < 1.5 rg): an outgoing ray with b > b_c
+ * turns back at an apoapsis below 1.5 rg, but reaches the sky first when
+ * that apoapsis is at or above R, i.e. when b <= R / sqrt(1 - rg/R); the edge
+ * is then the ray grazing the sky, sin beta = (R/r0) sqrt((1 - rg/r0)/(1 -
+ * rg/R)), beta > 90 deg, short of beta_c. The table is built about this edge. */
+double sr_edge_angle(double rg, double r0, double R);
+
 /* Everything a table depends on, and nothing else (the cache key). */
 typedef struct {
     double rg, observer_r, sky_radius;
@@ -656,7 +824,7 @@ typedef struct {
                          interval's mid-point. Noise-limited tables (a coarse tau)
                          report the level they stopped at, which may exceed tolerance. */
     double tolerance; /* what was asked */
-    double beta_c;    /* rad */
+    double beta_c;    /* rad: the edge the table is built about (sr_edge_angle) */
     long nodes;       /* traced rays the table interpolates */
     long intervals;
     long rays;        /* rays traced to build it: nodes + mid-point checks */
@@ -732,5 +900,26 @@ typedef struct {
  * border. Requires rg > 0 and 0 <= k <= SR_LADDER_MAX_RUNG. */
 #define SR_LADDER_MAX_RUNG 9
 sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_rung *rung, sr_error *err);
+/* The same framing at a fractional rung x in [0, SR_LADDER_MAX_RUNG] (a
+ * zoom film's frames lie between rungs). */
+sr_status sr_ladder_scene_at(const sr_scene *base, double x, sr_scene *out, sr_ladder_rung *rung, sr_error *err);
+/* A zoom from rung `from` to rung `to` at fraction f in [0, 1]: framed as
+ * the ladder, on aim points a geometric step apart from the one whose exact
+ * swept angle is (from + 1/2) pi to the one at (to + 1/2) pi, so a zoom of
+ * two rungs ends on the same sky it began with, one turn deeper. */
+sr_status sr_zoom_scene(const sr_scene *base, double from, double to, double f, sr_scene *out, sr_error *err);
+
+/* ------------------------------------------------------------ films
+ * A film is a scene whose animation fields say how its frames follow
+ * (src/core/film.c); each frame is a still scene, rendered as any other. */
+
+/* 1 if s asks for a still: its animation fields are the defaults. */
+int sr_scene_is_still(const sr_scene *s);
+/* The rules a film adds to sr_scene_validate's (from_rung + rungs within
+ * the ladder, rungs even so the zoom loops, to_r between rg and observer.r,
+ * ...), each a 422 naming its animation field. */
+sr_status sr_film_validate(const sr_scene *film, sr_error *err);
+/* Frame k (0 <= k < animation.frames) of film as a still scene. */
+sr_status sr_film_frame(const sr_scene *film, int k, sr_scene *frame, sr_error *err);
 
 #endif
