@@ -313,6 +313,12 @@ static void disk_report(const sr_scene *scene, const sr_ray_setup *setup, const 
 
 sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], char **json, sr_error *err)
 {
+    return sr_trace_direction_json_ctl(scene, dir, NULL, json, err);
+}
+
+sr_status sr_trace_direction_json_ctl(const sr_scene *scene, const double dir[3], sr_trace_control *ctl,
+                                      char **json, sr_error *err)
+{
     *json = NULL;
     sr_camera cam;
     sr_status st = sr_camera_from_scene(scene, &cam, err);
@@ -326,9 +332,12 @@ sr_status sr_trace_direction_json(const sr_scene *scene, const double dir[3], ch
         mode.direction[k] = dn > 0 && isfinite(dn) ? dir[k] / dn : dir[k]; /* the tracer names a bad one */
     eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
     memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
+    setup.cancel = ctl ? ctl->cancel : NULL;
     sr_ray_result res;
     if ((st = sr_trace_ray(&scene->integrator, &setup, &res, NULL, NULL, err)) != SR_OK)
         return st;
+    if (ctl)
+        ctl->steps = res.steps;
     sr_disk_report disk;
     if (scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, &setup, &res, mode.doppler, &disk);
@@ -378,13 +387,19 @@ static sr_status table_pixel_json(const sr_scene *scene, sr_table_cache *tables,
 sr_status sr_trace_pixel_json(const sr_scene *scene, int i, int j, int max_states, char **json,
                               sr_error *err)
 {
-    return sr_trace_pixel_json_with_tables(scene, NULL, i, j, max_states, json, err);
+    sr_trace_control ctl = {.max_states = max_states};
+    return sr_trace_pixel_json_ctl(scene, i, j, &ctl, json, err);
 }
 
-sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache *tables, int i, int j,
-                                          int max_states, char **json, sr_error *err)
+sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_control *ctl, char **json,
+                                  sr_error *err)
 {
     *json = NULL;
+    sr_trace_control none = {0};
+    if (!ctl)
+        ctl = &none;
+    const int max_states = ctl->max_states;
+    ctl->steps = 0;
     if (max_states < 0 || max_states > TRACE_MAX_STATES)
         return sr_fail_range(err, "states", 0, TRACE_MAX_STATES, 0, "states must be in [0, %d] (got %d)",
                              TRACE_MAX_STATES, max_states);
@@ -401,13 +416,14 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
 
     sr_ray_setup setup;
     sr_ray_setup_from_scene(scene, &cam, &setup);
+    setup.cancel = ctl->cancel;
     sr_trace_mode mode = {.mode = SR_MODE_DIRECT, .table_error = NAN, .disk_error = NAN};
     sr_camera_direction(&cam, i + 0.5, j + 0.5, mode.direction);
     eye_to_static(scene, &cam, SR_MODE_DIRECT, &mode);
     memcpy(setup.direction, mode.static_direction, sizeof setup.direction);
     if (sr_scene_effective_mode(scene, &mode.mode_reason) == SR_MODE_TABLE) {
         if (max_states == 0) {
-            st = table_pixel_json(scene, tables, &cam, mode.direction, json, err);
+            st = table_pixel_json(scene, ctl->tables, &cam, mode.direction, json, err);
             if (st != SR_OK || *json)
                 return st;
             mode.mode_reason = "the table does not cover this pixel's disk crossings: it was traced directly";
@@ -436,6 +452,8 @@ sr_status sr_trace_pixel_json_with_tables(const sr_scene *scene, sr_table_cache 
             st = sr_trace_ray(&scene->integrator, &setup, &res, sample_state, &sampler, err);
         }
     }
+    if (st == SR_OK)
+        ctl->steps = res.steps;
     sr_disk_report disk;
     if (st == SR_OK && scene->disk.kind != SR_DISK_NONE) {
         disk_report(scene, &setup, &res, mode.doppler, &disk);

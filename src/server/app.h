@@ -25,7 +25,8 @@ typedef struct srv_app {
     int threads; /* OpenMP threads per render */
     double seconds_per_step; /* one ray-step on one thread: --seconds-per-step, or calibrated at start */
     char cpus_why[96];
-    srv_admit *admit;
+    srv_admit *admit;       /* render slots: renders and job pieces */
+    srv_admit *trace_admit; /* trace slots (--trace-slots), one thread each */
     srv_cache *cache;
     srv_skies *skies;
     srv_jobs *jobs;
@@ -37,6 +38,7 @@ typedef struct srv_app {
     char *openapi;     /* the generated document, made once at start */
     atomic_int draining;
     atomic_long in_flight; /* requests between their first byte and completion */
+    atomic_long reply_held; /* bytes of trace replies being made or not yet sent (--reply-bytes) */
 } srv_app;
 
 #endif

@@ -38,6 +38,9 @@ static const srv_setting settings[] = {
     {.name = "threads", .type = SET_INT, .metavar = "N", .min = 0, .max = 1024, .def = 0,
      .help = "OpenMP threads per render; 0: usable CPUs (affinity and cgroup quota) / slots",
      .offset = AT(threads)},
+    {.name = "trace-slots", .type = SET_INT, .metavar = "N", .min = 1, .max = 256, .def = 1,
+     .help = "traces run in slots of their own, one thread each, queued like renders: a flood of traces "
+             "never holds a render slot", .offset = AT(trace_slots)},
     {.name = "queue-depth", .type = SET_INT, .metavar = "N", .min = 0, .max = 4096, .def = 8,
      .help = "renders that may wait for a slot; beyond that: 503 + Retry-After",
      .offset = AT(queue_depth)},
@@ -45,7 +48,8 @@ static const srv_setting settings[] = {
      .help = "seconds a queued render waits for a slot before 503 + Retry-After",
      .offset = AT(queue_wait)},
     {.name = "renders-per-client", .type = SET_INT, .metavar = "N", .min = 1, .max = 4096, .def = 8,
-     .help = "concurrent renders, traces and jobs per client IP; beyond that: 429",
+     .help = "concurrent renders and jobs per client IP, and as many traces (an unread trace reply counts); "
+             "beyond that: 429",
      .offset = AT(renders_per_client)},
     {.name = "max-connections", .type = SET_INT, .metavar = "N", .min = 1, .max = 65536, .def = 512,
      .help = "connections being served at once (one thread each), counted from a whole request head; "
@@ -96,7 +100,7 @@ static const srv_setting settings[] = {
              "(rays x expected steps per ray, at most max_steps); beyond: 422",
      .offset = AT(max_cost)},
     {.name = "deadline", .type = SET_SECONDS, .metavar = "S", .min = 0.01, .max = 86400, .def = 60,
-     .help = "seconds a render may run once it has a slot; then it is cancelled: 504",
+     .help = "seconds a render or trace may run once it has a slot; then it is cancelled (inside a ray too): 504",
      .offset = AT(deadline)},
     {.name = "seconds-per-step", .type = SET_NUMBER, .metavar = "S", .min = 0, .max = 1e-3, .def = 0,
      .help = "seconds one estimated ray-step takes on one thread, for refusing up front what cannot finish "
@@ -151,7 +155,15 @@ static const srv_setting settings[] = {
      .help = "sky uploads received at once (each buffers up to sky-max-bytes); beyond: 503",
      .offset = AT(uploads)},
     {.name = "max-trace-states", .type = SET_INT, .metavar = "N", .min = 0, .max = 1000000, .def = 10000,
-     .help = "largest \"states\" of POST /v1/trace; beyond: 422", .offset = AT(max_trace_states)},
+     .help = "states one POST /v1/trace may record in all (\"states\" x methods); beyond: 422",
+     .offset = AT(max_trace_states)},
+    {.name = "max-trace-bytes", .type = SET_INT, .metavar = "BYTES", .min = 65536, .max = 1073741824,
+     .def = 4194304, .help = "largest reply a POST /v1/trace may need (its bound, from states and methods); "
+                             "beyond: 422", .offset = AT(max_trace_bytes)},
+    {.name = "reply-bytes", .type = SET_INT, .metavar = "BYTES", .min = 65536, .max = 68719476736.0,
+     .def = 67108864, .help = "trace replies being made or not yet taken by their clients, in all (each "
+                              "counted at its bound); a trace that would pass it: 503",
+     .offset = AT(reply_bytes)},
     {.name = "drain", .type = SET_SECONDS, .metavar = "S", .min = 0, .max = 3600, .def = 10,
      .help = "on SIGTERM/SIGINT: seconds in-flight requests may take to finish",
      .offset = AT(drain)},

@@ -24,6 +24,7 @@ typedef struct {
     char web_dir[PATH_MAX];
     long slots;              /* 0: auto */
     long threads;            /* per render; 0: usable CPUs / slots */
+    long trace_slots;        /* traces' own slots (one thread each) */
     long queue_depth;        /* renders that may wait for a slot */
     double queue_wait;       /* seconds a render may wait for a slot */
     long renders_per_client; /* concurrent renders + traces + jobs per client IP */
@@ -62,7 +63,9 @@ typedef struct {
     char admin_token_file[PATH_MAX];
     long metrics_public;     /* 0 / 1 */
     long uploads;            /* concurrent sky uploads */
-    long max_trace_states;
+    long max_trace_states;   /* states x methods of one trace */
+    long max_trace_bytes;    /* the largest bound of one trace's reply */
+    long reply_bytes;        /* trace replies held (at their bounds), in all */
     double drain;            /* seconds to finish in-flight requests on SIGTERM */
     long access_log;         /* 0 / 1 */
     char cors_origins[1024]; /* origins (comma-separated) whose pages may POST; "" none */

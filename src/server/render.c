@@ -260,13 +260,16 @@ int srv_scene_from_query(const srv_kv *kv, size_t n, sr_scene *scene, srv_proble
     sr_scene_defaults(scene);
     sr_error err = {0};
     for (size_t i = 0; i < n; i++) {
+        /* the name as the client decoded it may hold any byte: quoted escaped, as in the log */
+        char key[4 * 60 + 1];
+        srv_log_escape(kv[i].key, strnlen(kv[i].key, 60), key, sizeof key);
         if (!kv[i].value)
-            return problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
-                               "query parameter \"%.60s\" needs a value (%.60s=VALUE)", kv[i].key, kv[i].key);
+            return problem_set(pb, PB_MALFORMED_QUERY, key, "query parameter \"%s\" needs a value (%s=VALUE)", key,
+                               key);
         for (size_t j = 0; j < i; j++) /* as a JSON body may not repeat a key */
             if (strcmp(kv[j].key, kv[i].key) == 0) {
-                problem_set(pb, PB_MALFORMED_QUERY, kv[i].key,
-                            "query parameter \"%.60s\" is given more than once; give it once", kv[i].key);
+                problem_set(pb, PB_MALFORMED_QUERY, key, "query parameter \"%s\" is given more than once; give it once",
+                            key);
                 snprintf(pb->allowed, sizeof pb->allowed, "each parameter at most once");
                 return -1;
             }
@@ -356,15 +359,14 @@ void render_req_free(srv_render_req *rq)
 
 /* ---------------------------------------------------------------- render */
 
-static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
+int srv_cancelled_problem(srv_app *app, const srv_ticket *t, const char *what, const char *hint, srv_problem *pb)
 {
     switch ((srv_cancel_reason)t->reason) {
     case CANCEL_DEADLINE:
         metrics_reject(app->metrics, REJECT_DEADLINE);
         problem_limit(pb, PB_DEADLINE, "", "deadline", t->run_seconds,
-                      "the render ran past this server's deadline of %g s and was cancelled "
-                      "(--deadline; use fewer pixels, or POST /v1/jobs)",
-                      t->run_seconds);
+                      "the %s ran past this server's deadline of %g s and was cancelled (--deadline; %s)",
+                      what, t->run_seconds, hint);
         return -1;
     case CANCEL_CLIENT_GONE:
         metrics_reject(app->metrics, REJECT_CLIENT_GONE);
@@ -373,8 +375,13 @@ static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
     case CANCEL_SHUTDOWN:
     case CANCEL_NONE: break;
     }
-    problem_set(pb, PB_DRAINING, "", "the server is shutting down; the render was cancelled");
+    problem_set(pb, PB_DRAINING, "", "the server is shutting down; the %s was cancelled", what);
     return -1;
+}
+
+static int cancelled(srv_app *app, const srv_ticket *t, srv_problem *pb)
+{
+    return srv_cancelled_problem(app, t, "render", "use fewer pixels, or POST /v1/jobs", pb);
 }
 
 /* The sky the render of rq uses, re-keying rq when the stored sky changed
@@ -490,7 +497,11 @@ int render_run_film_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int 
 
 /* A job's piece aims at about this long, so a render that arrives waits at
  * most about this for the slot a job holds. */
-#define PIECE_SECONDS 0.2
+#define PIECE_SECONDS 0.05
+/* ... but never fewer pixels than this: a piece's wall time includes the
+ * machine's other work, and shrinking to it would leave a crawl of tiny
+ * pieces, each paying the slot's and the render's fixed costs. */
+#define PIECE_MIN_PIXELS 256.0
 
 typedef struct {
     int (*progress)(void *, double);
@@ -513,9 +524,10 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     sr_scene_window(scene, &x0, &y0, &w, &h);
     sr_estimate e;
     sr_estimate_scene(scene, &e);
+    /* pixels a piece should take: first from the estimate, then from what
+     * the last piece took (the machine's load, the estimate's error) */
     double seconds = srv_estimated_seconds(app, e.cost, app->threads);
-    int rows = seconds > 0 ? (int)ceil(h * PIECE_SECONDS / seconds) : h;
-    rows = rows < 1 ? 1 : rows > h ? h : rows;
+    double per_piece = seconds > 0 ? fmax(PIECE_MIN_PIXELS, (double)w * h * PIECE_SECONDS / seconds) : (double)w * h;
 
     srv_sky_ref *sky = NULL;
     if (acquire_sky(app, rq, &sky, pb) != 0)
@@ -531,34 +543,50 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
     sr_render_stats sum = {.table_error = NAN, .disk_error = NAN, .error_estimate = NAN};
     double rendering = 0;
     int rc = 0;
-    for (int y = 0; rc == 0 && y < h; y += rows) {
+    /* a piece: whole rows from the start of a row, or a run of one row
+     * (a wide direct row alone can take longer than a piece should) */
+    for (int y = 0, x = 0; rc == 0 && y < h;) {
         if (admit_slot(app->admit, t, ADMIT_PIECE, pb) != 0) {
             rc = t->cancel ? cancelled(app, t, pb) : -1;
             break;
         }
         sr_scene band = *scene;
-        band.crop.x = x0;
+        band.crop.x = x0 + x;
         band.crop.y = y0 + y;
-        band.crop.width = w;
-        band.crop.height = y + rows <= h ? rows : h - y;
-        pp.done = (double)y / h;
-        pp.share = (double)band.crop.height / h;
+        if (x == 0 && per_piece >= w) {
+            band.crop.width = w;
+            band.crop.height = (int)fmin(per_piece / w, h - y);
+        } else {
+            band.crop.width = (int)fmax(1, fmin(per_piece, w - x));
+            band.crop.height = 1;
+        }
+        const size_t pixels = (size_t)band.crop.width * band.crop.height;
+        pp.done = ((double)y * w + x) / ((double)w * h);
+        pp.share = (double)pixels / ((double)w * h);
         sr_render_stats st = {0};
         sr_error err = {0};
         double started = srv_now();
-        sr_status s = sr_render(&band, sky_ref_sky(sky), rgb8 + (size_t)y * w * 3, &ctl, &st, &err);
-        rendering += srv_now() - started;
+        sr_status s = sr_render(&band, sky_ref_sky(sky), rgb8 + ((size_t)y * w + x) * 3, &ctl, &st, &err);
+        double took = srv_now() - started;
+        rendering += took;
         admit_release_slot(app->admit, t);
         if (s != SR_OK)
             rc = s == SR_ECANCELLED ? cancelled(app, t, pb) : problem_from_sr(pb, s, &err);
         else
             sr_render_stats_add(&sum, &st);
+        if (took > 0) /* aim the next piece at PIECE_SECONDS, changing by at most 4x at a time */
+            per_piece = fmax(PIECE_MIN_PIXELS, (double)pixels * fmin(4, fmax(0.25, PIECE_SECONDS / took)));
+        x += band.crop.width;
+        if (x >= w) {
+            x = 0;
+            y += band.crop.height;
+        }
     }
     sky_ref_release(sky);
     sr_bytes png = {0};
-    if (rc == 0 && (rc = admit_slot(app->admit, t, ADMIT_PIECE, pb)) != 0) /* the encoding is a piece too */
-        rc = t->cancel ? cancelled(app, t, pb) : -1;
-    if (rc == 0) {
+    if (rc == 0 && t->cancel)
+        rc = cancelled(app, t, pb);
+    if (rc == 0) { /* the encoding takes no slot: no render waits behind it */
         sr_render_legend(scene, sum.orders, sum.reasons, rgb8);
         char *json = sr_scene_to_json(scene);
         sr_error err = {0};
@@ -566,7 +594,6 @@ int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*pro
         sr_status s = json ? sr_png_encode_rgb8_threads(rgb8, w, h, json, app->threads, &png, &err) : SR_ENOMEM;
         rendering += srv_now() - started;
         free(json);
-        admit_release_slot(app->admit, t);
         if (s != SR_OK)
             rc = s == SR_ENOMEM ? out_of_memory(pb) : problem_from_sr(pb, s, &err);
     }

@@ -77,6 +77,11 @@ double srv_estimated_seconds(const srv_app *app, double cost, int threads);
  * sky does not exist (a render would refuse it too) or memory runs out. */
 json_t *render_estimate_json(srv_app *app, const sr_scene *s, srv_problem *pb);
 
+/* The problem of work cancelled under ticket t, by its reason: 504 naming
+ * --deadline (with a hint how to fit), client gone, job cancelled, shutting
+ * down; what is "render" or "trace". Returns -1. */
+int srv_cancelled_problem(srv_app *app, const srv_ticket *t, const char *what, const char *hint, srv_problem *pb);
+
 /* Renders rq (a still's PNG, or rq->film's WebP) with the slot t holds; progress may be NULL. On success *out
  * is a referenced PNG, also put in the cache. On cancellation the problem
  * says why (504 deadline, 503 shutdown, status 0 client gone, 409 user). */
@@ -88,11 +93,13 @@ int render_run(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(
 int render_run_film_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                            void *progress_ctx, srv_png **out, srv_problem *pb);
 
-/* The same for a job: in row bands of about 0.2 s each, each band taking a
- * slot as a job piece (behind every waiting render and trace, round robin
- * with other clients' jobs) and giving it back, then the legend over the
- * whole and the encoding as a last piece. The bytes are the one-piece
- * render's. The ticket holds its client place but no slot. */
+/* The same for a job: in pieces of about 0.05 s each (whole rows, or a run
+ * of one row; sized from the estimate, then from what the last piece
+ * took), each taking a slot as a job piece (behind every waiting render,
+ * round robin with other clients' jobs) and giving it back, then the
+ * legend over the whole and the encoding, which takes no slot. The bytes
+ * are the one-piece render's. The ticket holds its client place but no
+ * slot. */
 int render_run_pieces(srv_app *app, srv_render_req *rq, srv_ticket *t, int (*progress)(void *, double),
                       void *progress_ctx, srv_png **out, srv_problem *pb);
 

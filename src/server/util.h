@@ -19,6 +19,7 @@ uint64_t srv_fnv1a(uint64_t h, const void *data, size_t n);
 /* Seconds on the monotonic clock. */
 double srv_now(void);
 
+
 /* Appends text percent-encoded for a query component (unreserved and ',' kept)
  * to out[cap] at *len; returns 0, or -1 if it did not fit. */
 int srv_url_encode(char *out, size_t cap, size_t *len, const char *text);

@@ -52,7 +52,7 @@ describe('jobs yield the slot', () => {
     assert.equal(during.status, 200);
     const s = await state(j);
     assert.ok(s.state === 'running' && s.progress < 1, `the job still runs (${s.state}, ${s.progress})`);
-    // a piece is about 0.2 s: the render waits at most about that, plus its own time
+    // a piece is about 0.05 s: the render waits at most about that, plus its own time
     assert.ok(during.ms < alone.ms + 2000, `${during.ms} ms during the job, ${alone.ms} ms alone`);
     assert.equal((await fetch(d.url + j.url, { method: 'DELETE' })).status, 204);
   });
@@ -96,6 +96,29 @@ describe('jobs yield the slot', () => {
       assert.equal(whole.status, 200);
       assert.deepEqual(Buffer.from(await whole.arrayBuffer()), piecewise);
     } finally { assert.equal((await fresh.stop()).code, 0); }
+  });
+});
+
+describe('pieces shorter than a row', () => {
+  test('a job whose rows are each longer than a piece renders in runs of a row, with the one-piece render\'s bytes', async () => {
+    // a seconds-per-step 30x the real one: the first pieces are the fewest pixels allowed, then they grow from what they took
+    const slow = await startDaemon(['--slots', '1', '--threads', '1', '--seconds-per-step', '1e-5']);
+    const fresh = await startDaemon(['--cache-bytes', '0']);
+    try {
+      // rows of 600 pixels, pieces from 256 (PIECE_MIN_PIXELS) up
+      const scene = { mode: 'direct', camera: { width: 640, height: 30, fov: 60 }, crop: { x: 7, y: 3, width: 600, height: 5 } };
+      const res = await postJson(`${slow.url}/v1/jobs`, scene);
+      assert.equal(res.status, 202, await res.clone().text());
+      const j = await res.json();
+      await waitFor('the job to finish', async () => (await getJson(slow.url + j.url)).body.state === 'done', 30000, 50);
+      const piecewise = Buffer.from(await (await fetch(slow.url + j.image_url)).arrayBuffer());
+      const whole = await postJson(`${fresh.url}/v1/render`, scene);
+      assert.equal(whole.status, 200);
+      assert.deepEqual(Buffer.from(await whole.arrayBuffer()), piecewise);
+    } finally {
+      assert.equal((await slow.stop()).code, 0);
+      assert.equal((await fresh.stop()).code, 0);
+    }
   });
 });
 
