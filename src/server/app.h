@@ -38,7 +38,7 @@ typedef struct srv_app {
     char *openapi;     /* the generated document, made once at start */
     atomic_int draining;
     atomic_long in_flight; /* requests between their first byte and completion */
-    atomic_long reply_held; /* bytes of trace replies being made or not yet sent (--reply-bytes) */
+    atomic_long reply_held; /* bytes of replies being made or not yet sent (--reply-bytes) */
 } srv_app;
 
 #endif

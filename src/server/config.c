@@ -161,8 +161,8 @@ static const srv_setting settings[] = {
      .def = 4194304, .help = "largest reply a POST /v1/trace may need (its bound, from states and methods); "
                              "beyond: 422", .offset = AT(max_trace_bytes)},
     {.name = "reply-bytes", .type = SET_INT, .metavar = "BYTES", .min = 65536, .max = 68719476736.0,
-     .def = 67108864, .help = "trace replies being made or not yet taken by their clients, in all (each "
-                              "counted at its bound); a trace that would pass it: 503",
+     .def = 67108864, .help = "replies being made or not yet taken by their clients, in all: traces at their "
+                              "bound, images (PNG, WebP) at their size; one that would pass it: 503",
      .offset = AT(reply_bytes)},
     {.name = "drain", .type = SET_SECONDS, .metavar = "S", .min = 0, .max = 3600, .def = 10,
      .help = "on SIGTERM/SIGINT: seconds in-flight requests may take to finish",

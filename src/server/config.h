@@ -65,7 +65,7 @@ typedef struct {
     long uploads;            /* concurrent sky uploads */
     long max_trace_states;   /* states x methods of one trace */
     long max_trace_bytes;    /* the largest bound of one trace's reply */
-    long reply_bytes;        /* trace replies held (at their bounds), in all */
+    long reply_bytes;        /* replies held (traces at their bounds, images at their size), in all */
     double drain;            /* seconds to finish in-flight requests on SIGTERM */
     long access_log;         /* 0 / 1 */
     char cors_origins[1024]; /* origins (comma-separated) whose pages may POST; "" none */

@@ -242,15 +242,42 @@ enum MHD_Result reply_problem_now(srv_request *r, const srv_problem *pb)
     return MHD_NO; /* MHD closes the connection */
 }
 
-static void release_png(void *cls) { png_release(cls); }
+typedef struct {
+    srv_app *app;
+    srv_png *png;
+    size_t reserved;
+} held_png;
+
+static void release_png(void *cls)
+{
+    held_png *h = cls;
+    reply_unreserve(h->app, h->reserved);
+    png_release(h->png);
+    free(h);
+}
 
 enum MHD_Result reply_png(srv_request *r, unsigned status, srv_png *png, const srv_header *headers)
 {
     size_t len = png_size(png);
-    struct MHD_Response *resp = MHD_create_response_from_buffer_with_free_callback_cls(
-        len, (void *)png_data(png), release_png, png);
-    if (!resp) {
+    held_png *h = malloc(sizeof *h);
+    /* an image reply holds its bytes (a cached one's too: the cache may let
+     * them go) until its client takes them, in the same budget as traces;
+     * one larger than the whole budget (a long lossless film) needs it all */
+    const size_t reserved = len < (size_t)r->app->cfg.reply_bytes ? len : (size_t)r->app->cfg.reply_bytes;
+    if (!h || reply_reserve(r->app, reserved) != 0) {
+        free(h);
         png_release(png);
+        srv_problem pb;
+        problem_set(&pb, PB_BUSY, "", "replies not yet taken by their clients fill this server's %ld bytes "
+                                      "(--reply-bytes)", r->app->cfg.reply_bytes);
+        pb.retry_after = 1;
+        return reply_problem(r, &pb, NULL);
+    }
+    *h = (held_png){r->app, png, reserved};
+    struct MHD_Response *resp =
+        MHD_create_response_from_buffer_with_free_callback_cls(len, (void *)png_data(png), release_png, h);
+    if (!resp) {
+        release_png(h);
         return MHD_NO;
     }
     MHD_add_response_header(resp, MHD_HTTP_HEADER_CONTENT_TYPE, png_content_type(png));

@@ -39,9 +39,9 @@ double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PAR
         {"decoded skies", skies ? skies_in_use * (double)c->sky_max_pixels * SKY_BYTES_PER_PIXEL : 0},
         {"uploads", skies ? c->uploads * ((double)c->sky_max_bytes + c->sky_max_pixels * SKY_BYTES_PER_PIXEL) : 0},
         {"requests", (double)c->max_connections * (double)(c->connection_memory + c->max_body)},
-        {"trace replies", (double)c->reply_bytes},
-        {"unsent PNGs of one client", (double)(c->connections_per_ip ? c->connections_per_ip : c->max_connections) *
-                                          png_max},
+        {"replies not yet taken (traces, images)", (double)c->reply_bytes},
+        /* an image larger than the whole budget is let through alone, holding it all */
+        {"the one image past that", png_max > (double)c->reply_bytes ? png_max - (double)c->reply_bytes : 0},
         {"fixed", FIXED_MARGIN},
     };
     double sum = 0;
