@@ -13,6 +13,7 @@
 #include <arpa/inet.h>
 #include <errno.h>
 #include <jansson.h>
+#include <malloc.h>
 #include <microhttpd.h>
 #include <pthread.h>
 #include <signal.h>
@@ -237,8 +238,17 @@ static int check_addresses(const srv_config *cfg)
     return 0;
 }
 
+/* A render's large buffers (its image, its PNG, the star layer's images)
+ * come and go with every request, on whichever thread serves it. glibc
+ * raises its mmap threshold each time such a block is freed, so later ones
+ * come from per-thread heaps that keep the memory: RSS then grows with the
+ * number of connection threads. A fixed threshold (which turns the raising
+ * off) sends every block past it to mmap and back to the system on free. */
+#define LARGE_BLOCK_BYTES (256 * 1024)
+
 int symray_serve_main(int argc, char **argv)
 {
+    mallopt(M_MMAP_THRESHOLD, LARGE_BLOCK_BYTES);
     srv_app *app = calloc(1, sizeof *app);
     if (!app) {
         fprintf(stderr, "symray: out of memory\n");
