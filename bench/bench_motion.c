@@ -48,17 +48,7 @@ static int time_pass(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, int
 int main(int argc, char **argv)
 {
     int threads = 2, repeat = 5;
-    for (int k = 1; k < argc; k++) {
-        if (strcmp(argv[k], "--threads") == 0 && k + 1 < argc)
-            threads = atoi(argv[++k]);
-        else if (strcmp(argv[k], "--repeat") == 0 && k + 1 < argc)
-            repeat = atoi(argv[++k]);
-        else {
-            fprintf(stderr, "usage: bench_motion [--threads N] [--repeat N]\n");
-            return 2;
-        }
-    }
-    if (repeat < 1 || repeat > 100 || threads < 1)
+    if (bench_frame_args(argc, argv, "bench_motion", &threads, &repeat) != 0)
         return 2;
     char load_before[64], load_after[64];
     bench_load(load_before, sizeof load_before);
