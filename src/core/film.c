@@ -4,7 +4,7 @@
  * camera's yaw once round), zoom (the ladder's framing at a fractional
  * rung), orbit and infall (the moving eye along its geodesic). Owns the
  * film's rules and the frames' geometry; must not render, encode or
- * allocate (src/io/film.c encodes, render.c draws).
+ * allocate (src/io/webp_io.c encodes, render.c draws).
  */
 #include <math.h>
 #include <string.h>
@@ -114,15 +114,6 @@ static sr_status turned(const sr_scene *film, double a, sr_scene *frame, sr_erro
     return SR_OK;
 }
 
-static void spherical(double theta_deg, double phi_deg, double er[3], double eth[3], double eph[3])
-{
-    const double th = theta_deg * FILM_PI / 180.0, ph = phi_deg * FILM_PI / 180.0;
-    const double st = sin(th), ct = cos(th), sp = sin(ph), cp = cos(ph);
-    er[0] = st * cp, er[1] = st * sp, er[2] = ct;
-    eth[0] = ct * cp, eth[1] = ct * sp, eth[2] = -st;
-    eph[0] = -sp, eph[1] = cp, eph[2] = 0;
-}
-
 /* v in the basis (a, b, c) and back: the camera keeps its place in the
  * eye's frame (r-hat, direction of motion, the orbit's normal). */
 static void to_basis(const double v[3], const double a[3], const double b[3], const double c[3], double out[3])
@@ -146,8 +137,15 @@ static void from_basis(const double x[3], const double a[3], const double b[3], 
  * states its velocity. */
 static sr_status orbiting(const sr_scene *still, double alpha, sr_scene *frame, sr_error *err)
 {
-    double er[3], eth[3], eph[3], p[3], t[3], n[3];
-    spherical(still->observer.theta, still->observer.phi, er, eth, eph);
+    /* the start's axes and orbital velocity, as the moving eye owns them */
+    sr_scene start = *still;
+    start.observer.motion = SR_MOTION_ORBIT;
+    sr_observer_frame axes;
+    sr_observer_frame_from_scene(&start, &axes);
+    double v0[3], p[3], t[3], n[3];
+    sr_observer_velocity(&start, v0);
+    const double *er = axes.er, *eth = axes.eth, *eph = axes.eph;
+    const double speed = sqrt(v0[0] * v0[0] + v0[1] * v0[1] + v0[2] * v0[2]);
     const double c = cos(alpha), s = sin(alpha);
     for (int i = 0; i < 3; i++) {
         p[i] = c * er[i] + s * eph[i];
@@ -161,7 +159,6 @@ static sr_status orbiting(const sr_scene *still, double alpha, sr_scene *frame, 
         frame->observer.theta = 90.0;
         frame->observer.motion = SR_MOTION_ORBIT;
     } else {
-        const double speed = sqrt(0.5 * still->rg / (still->observer.r - still->rg));
         frame->observer.motion = SR_MOTION_VELOCITY;
         frame->observer.velocity_set = 1;
         for (int i = 0; i < 3; i++)
