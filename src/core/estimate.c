@@ -124,8 +124,9 @@ void sr_estimate_scene(const sr_scene *s, sr_estimate *out)
 }
 
 /* A film's pixel costs its frame's share and, beyond that, its encoding:
- * WebP at FILM_WEBP_METHOD measured ~40 ns a pixel here against ~190 ns a
- * ray-step (bench/bench_film), so a quarter of a step, rounded up. */
+ * lossy WebP measured ~43 ns a pixel here (bench/bench_film) against the
+ * ~350 ns a ray-step the daemon calibrates on this machine, an eighth of a
+ * step; counted as half, leaving room for lossless frames. */
 #define FILM_ENCODE_STEPS_PER_PIXEL 0.5
 
 void sr_estimate_film(const sr_scene *film, sr_estimate *out)

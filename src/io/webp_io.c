@@ -13,8 +13,9 @@
 
 #include "symray_io.h"
 
-/* The encoder's speed against size (0 fast ... 6 small): measured on the
- * orbit film (bench/bench_film.c), 2 keeps the encoding under the pixels. */
+/* The encoder's speed against size (0 fast ... 6 small). At 2 the encoding
+ * stays well under the frames' rendering: 10 ms of a 640x360 frame against
+ * 39 ms for an orbit's (bench/bench_film; other methods not measured). */
 #define FILM_WEBP_METHOD 2
 
 struct sr_webp_film {
