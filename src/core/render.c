@@ -364,12 +364,19 @@ static void row_base(const sr_camera *cam, double y, double base[3])
         base[k] = cam->forward[k] + b * cam->up[k];
 }
 
-static inline void sample_direction(const sr_camera *cam, const double base[3], double x, double d[3])
+/* The unnormalised direction through image point x of the row base, and
+ * its squared length: what sample_direction and sample_directions share. */
+static inline double image_ray(const sr_camera *cam, const double base[3], double x, double d[3])
 {
     double a = x * (2.0 * cam->tan_half_fov / cam->width) - cam->tan_half_fov; /* t (2x/W - 1) */
     for (int k = 0; k < 3; k++)
         d[k] = base[k] + a * cam->right[k];
-    double inv = 1.0 / sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    return d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+}
+
+static inline void sample_direction(const sr_camera *cam, const double base[3], double x, double d[3])
+{
+    double inv = 1.0 / sqrt(image_ray(cam, base, x, d));
     for (int k = 0; k < 3; k++)
         d[k] *= inv;
 }
@@ -381,18 +388,10 @@ static inline void sample_direction(const sr_camera *cam, const double base[3], 
 static void sample_directions(const sr_camera *cam, int m, const double *const *base, const double *x,
                               double (*d)[3])
 {
-    const double scale = 2.0 * cam->tan_half_fov / cam->width;
     int k = 0;
 #ifdef __SSE2__
     for (; k + 1 < m; k += 2) {
-        double sq[2];
-        for (int j = 0; j < 2; j++) {
-            double a = x[k + j] * scale - cam->tan_half_fov, *v = d[k + j];
-            for (int i = 0; i < 3; i++)
-                v[i] = base[k + j][i] + a * cam->right[i];
-            sq[j] = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-        }
-        double inv[2];
+        double sq[2] = {image_ray(cam, base[k], x[k], d[k]), image_ray(cam, base[k + 1], x[k + 1], d[k + 1])}, inv[2];
         _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_loadu_pd(sq))));
         for (int j = 0; j < 2; j++)
             for (int i = 0; i < 3; i++)

@@ -52,7 +52,9 @@ int srv_check_cost(const srv_app *app, double cost, int threads, srv_budget whic
     return 0;
 }
 
-int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, srv_problem *pb)
+/* What one render (a still, or a film's frame) may hold: its pixels (a
+ * crop's own), samples and step budget. */
+static int check_render_size(const srv_app *app, const sr_scene *s, srv_problem *pb)
 {
     const srv_config *c = &app->cfg;
     int w, h; /* a crop renders (and is limited by) its own pixels */
@@ -73,6 +75,13 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, sr
         return problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)c->max_steps,
                              "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
                              s->integrator.max_steps, c->max_steps);
+    return 0;
+}
+
+int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, srv_problem *pb)
+{
+    if (check_render_size(app, s, pb) != 0)
+        return -1;
     sr_estimate e;
     sr_estimate_scene(s, &e);
     const budget b = budget_of(app, which);
@@ -89,21 +98,10 @@ int srv_check_limits(const srv_app *app, const sr_scene *s, srv_budget which, sr
 int srv_check_film_limits(const srv_app *app, const sr_scene *film, srv_budget which, srv_problem *pb)
 {
     const srv_config *c = &app->cfg;
+    if (check_render_size(app, film, pb) != 0) /* each frame is a render */
+        return -1;
     int w, h;
     sr_scene_window(film, NULL, NULL, &w, &h);
-    if ((long long)w * h > c->max_pixels) /* each frame is a render */
-        return problem_limit(pb, PB_LIMIT_EXCEEDED, "camera.width", "max-pixels", (double)c->max_pixels,
-                             "camera.width x camera.height = %d x %d; this server renders at most %ld pixels a frame "
-                             "(--max-pixels)",
-                             w, h, c->max_pixels);
-    if (film->camera.samples > c->max_samples)
-        return problem_limit(pb, PB_LIMIT_EXCEEDED, "camera.samples", "max-samples", (double)c->max_samples,
-                             "camera.samples = %d; this server allows at most %ld (--max-samples)",
-                             film->camera.samples, c->max_samples);
-    if (film->integrator.max_steps > c->max_steps)
-        return problem_limit(pb, PB_LIMIT_EXCEEDED, "integrator.max_steps", "max-steps", (double)c->max_steps,
-                             "integrator.max_steps = %ld; this server allows at most %ld (--max-steps)",
-                             film->integrator.max_steps, c->max_steps);
     const double frame_pixels = (double)film->animation.frames * w * h;
     if (which == BUDGET_RENDER && frame_pixels > (double)c->film_frame_pixels)
         return problem_limit(pb, PB_LIMIT_EXCEEDED, "animation.frames", "film-frame-pixels",
