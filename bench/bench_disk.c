@@ -56,17 +56,8 @@ static int time_frames(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, i
     out->cold_cpu = bench_median(c, (size_t)repeat);
     sr_table_cache *cache = sr_table_cache_new(256u << 20);
     sr_render_control ctl = {.threads = threads, .tables = cache};
-    if (sr_render(scene, sky, rgb, &ctl, &out->stats, &err) != SR_OK)
+    if (!bench_warm_pass("bench_disk", scene, sky, rgb, &ctl, repeat, &out->pass, &out->pass_cpu, &out->stats))
         return 0;
-    for (int r = 0; r < repeat; r++) {
-        double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
-        if (sr_render(scene, sky, rgb, &ctl, &out->stats, &err) != SR_OK)
-            return 0;
-        w[r] = bench_wall_seconds() - t0;
-        c[r] = bench_process_cpu_seconds() - c0;
-    }
-    out->pass = bench_median(w, (size_t)repeat);
-    out->pass_cpu = bench_median(c, (size_t)repeat);
     sr_table_spec spec;
     sr_table_spec_from_scene(scene, &spec);
     const sr_table *t = NULL;

@@ -24,25 +24,11 @@
 static int time_pass(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, int threads, int repeat, double *cpu,
                      double *wall)
 {
-    double c[100], w[100];
-    sr_error err = {0};
     sr_table_cache *cache = sr_table_cache_new(256u << 20);
     sr_render_control ctl = {.threads = threads, .tables = cache};
-    if (!cache || sr_render(scene, sky, rgb, &ctl, NULL, &err) != SR_OK) {
-        fprintf(stderr, "bench_motion: %s\n", err.message);
-        return 0;
-    }
-    for (int r = 0; r < repeat; r++) {
-        double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
-        if (sr_render(scene, sky, rgb, &ctl, NULL, &err) != SR_OK)
-            return 0;
-        w[r] = bench_wall_seconds() - t0;
-        c[r] = bench_process_cpu_seconds() - c0;
-    }
-    *cpu = bench_median(c, (size_t)repeat);
-    *wall = bench_median(w, (size_t)repeat);
+    int ok = cache && bench_warm_pass("bench_motion", scene, sky, rgb, &ctl, repeat, wall, cpu, NULL);
     sr_table_cache_free(cache);
-    return 1;
+    return ok;
 }
 
 int main(int argc, char **argv)

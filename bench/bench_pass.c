@@ -110,22 +110,14 @@ int main(int argc, char **argv)
     double pass1 = 0, passn = 0, passn_cpu = 0;
     for (int pass = 0; pass < 2; pass++) {
         sr_render_control ctl = {.threads = pass ? threads : 1, .tables = cache};
-        sr_render_stats st;
-        if (sr_render(&scene, sky, rgb, &ctl, &st, &err) != SR_OK) { /* warms the cache */
-            fprintf(stderr, "bench_pass: %s\n", err.message);
+        double wall, cpu;
+        if (!bench_warm_pass("bench_pass", &scene, sky, rgb, &ctl, repeat, &wall, &cpu, NULL))
             return 1;
-        }
-        for (int r = 0; r < repeat; r++) {
-            double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
-            sr_render(&scene, sky, rgb, &ctl, &st, &err);
-            w[r] = bench_wall_seconds() - t0;
-            c[r] = bench_process_cpu_seconds() - c0;
-        }
         if (pass == 0) {
-            pass1 = bench_median(c, (size_t)repeat);
+            pass1 = cpu;
         } else {
-            passn = bench_median(w, (size_t)repeat);
-            passn_cpu = bench_median(c, (size_t)repeat);
+            passn = wall;
+            passn_cpu = cpu;
         }
     }
 
