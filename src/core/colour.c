@@ -133,7 +133,12 @@ void sr_colour_table_init(void) { (void)sr_colour_table_get(); }
 
 void sr_colour_blackbody(const sr_colour_table *t, double T, double scale, double rgb[3])
 {
-    double u = (log(T) - t->log_t0) * t->inv_dlog;
+    sr_colour_blackbody_ln(t, log(T), scale, rgb);
+}
+
+void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale, double rgb[3])
+{
+    double u = (ln_T - t->log_t0) * t->inv_dlog;
     if (!(u > 0))
         u = 0; /* NaN, or colder than the table: its coldest colour, at its own (vanishing) luminance */
     int i = (int)u;

@@ -28,6 +28,8 @@ const sr_colour_table *sr_colour_table_get(void);
  * comes from Planck's law up to one constant; divide by Y(T_ref) to measure
  * against a reference). */
 void sr_colour_blackbody(const sr_colour_table *t, double T, double scale, double rgb[3]);
+/* The same from ln T (what a caller that already has ln T calls). */
+void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale, double rgb[3]);
 double sr_colour_luminance(const sr_colour_table *t, double T);
 
 /* The one tone curve: linear light to a display value in [0, 1], 1 - e^-x

@@ -283,22 +283,21 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
         sr_disk_checker(s->rg, hit->r, sr_disk_crossing_phi(c->e1, d, hit->psi), rgb);
         return;
     }
+    if (s->disk.opacity == SR_OPACITY_OPAQUE) { /* its light alone: one function of g T */
+        sr_disk_display(&c->shading, s->rg, hit->r, hit->g, rgb);
+        return;
+    }
     double light[3] = {0, 0, 0};
     for (int k = rep->hit; k < rep->n; k++) {
         if (!rep->crossing[k].inside)
             continue;
         double l[3];
-        sr_disk_light(s, &c->shading, rep->crossing[k].r, rep->crossing[k].g, l);
+        sr_disk_light(&c->shading, s->rg, rep->crossing[k].r, rep->crossing[k].g, l);
         for (int ch = 0; ch < 3; ch++)
             light[ch] += l[ch];
-        if (s->disk.opacity == SR_OPACITY_OPAQUE)
-            break;
     }
-    for (int ch = 0; ch < 3; ch++) {
-        float t = sr_tone(c->shading.colours, light[ch]);
-        /* opaque: the disk's light alone; transparent: screened over what lies behind */
-        rgb[ch] = s->disk.opacity == SR_OPACITY_OPAQUE ? t : 1.0f - (1.0f - under[ch]) * (1.0f - t);
-    }
+    for (int ch = 0; ch < 3; ch++) /* screened over what lies behind */
+        rgb[ch] = 1.0f - (1.0f - under[ch]) * (1.0f - sr_tone(c->shading.colours, light[ch]));
 }
 
 /* A sample with a disk: the disk's crossings over what lies behind them
@@ -308,7 +307,7 @@ static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
-    sr_disk_report_ray(s, c->e1, d, res, doppler, &rep);
+    sr_disk_report_from(&c->shading.eye, c->e1, d, res, doppler, &rep);
     const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};

@@ -699,6 +699,7 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory for a deflection table");
     t->spec = *spec;
     t->r0 = spec->observer_r;
+    t->lapse0 = sqrt(1.0 - spec->rg / spec->observer_r);
     t->info.tolerance = spec->tolerance;
     t->info.bytes = sizeof *t;
     if (spec->rg == 0) { /* model only what the scene needs: no hole, no table */

@@ -294,7 +294,7 @@ static int crossings_of(const sr_table *t, const double e1[3], double e2z, doubl
 
 static double impact_of(const sr_table *t, double n_perp)
 {
-    return t->r0 * n_perp / sqrt(1.0 - t->spec.rg / t->r0);
+    return t->r0 * n_perp / t->lapse0;
 }
 
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],

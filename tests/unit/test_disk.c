@@ -3,12 +3,14 @@
  * quadrature, its zero and peak; the redshift's limits and its Doppler
  * asymmetry; blackbody colours against the CIE's own illuminant A (a
  * 2856 K blackbody) and the Planckian locus; the colour table against the
- * direct integral; the tone curve's bounds. */
+ * direct integral; the tone curve's bounds; a disk pixel's colour from
+ * the render's two shading tables against the closed-form chain. */
 #include <math.h>
 #include <stdlib.h>
 
 #include "check.h"
 #include "colour.h"
+#include "disk.h"
 #include "symray.h"
 
 /* Circular prograde geodesics of Schwarzschild, r in M: E, L per unit mass, Omega. */
@@ -156,6 +158,67 @@ TEST(the_tone_curve_is_monotone_and_never_passes_white)
     CHECK(last > 0.999f);
 }
 
+/* What a disk pixel shows, the long way: the closed-form T(r), the colour
+ * table at g T, the exposure, the tone curve per channel. */
+static void closed_form_display(const sr_scene *s, double scale, double r, double g, float out[3])
+{
+    const sr_colour_table *t = sr_colour_table_get();
+    const double T = sr_disk_emitter_temperature(s, r);
+    double light[3] = {0, 0, 0};
+    if (T > 0)
+        sr_colour_blackbody(t, g * T, scale, light);
+    for (int k = 0; k < 3; k++)
+        out[k] = sr_tone(t, light[k]);
+}
+
+TEST(the_shading_tables_give_the_closed_forms_colour_to_half_a_display_step)
+{
+    static const double temperatures[] = {500, 9000, 100000}, exposures[] = {-4, 0, 8};
+    static const double inner[] = {3, 4.5}, outer[] = {15, 10000};
+    double worst = 0, worst_light = 0;
+    for (int e = 0; e < 2; e++)
+        for (int a = 0; a < 3; a++)
+            for (int x = 0; x < 3; x++)
+                for (int w = 0; w < 2; w++) {
+                    sr_scene s;
+                    sr_scene_defaults(&s);
+                    s.disk.kind = SR_DISK_THIN;
+                    s.disk.emission = e ? SR_EMISSION_UNIFORM : SR_EMISSION_PAGE_THORNE;
+                    s.disk.temperature = temperatures[a];
+                    s.camera.exposure = exposures[x];
+                    s.disk.inner = inner[w];
+                    s.disk.outer = outer[w];
+                    disk_shading *ds = malloc(sizeof *ds); /* ~60 kB */
+                    CHECK(ds != NULL);
+                    if (!ds)
+                        return;
+                    sr_disk_shading_init(&s, ds);
+                    /* r from just outside the ISCO (the faint inner ring) out, log-spaced */
+                    for (double dr = 1e-7; s.disk.inner + dr <= s.disk.outer; dr *= 1.05)
+                        for (double g = 0.25; g <= 2.5; g *= 1.1) {
+                            const double r = s.disk.inner + dr;
+                            float want[3], got[3];
+                            closed_form_display(&s, ds->scale, r, g, want);
+                            sr_disk_display(ds, s.rg, r, g, got);
+                            double lin[3], y_want = 0, y_got = 0;
+                            sr_disk_light(ds, s.rg, r, g, lin);
+                            const double T = sr_disk_emitter_temperature(&s, r);
+                            if (T > 0)
+                                y_want = ds->scale * sr_colour_luminance(ds->colours, g * T);
+                            y_got = 0.2126729 * lin[0] + 0.7151522 * lin[1] + 0.0721750 * lin[2];
+                            if (y_want > 1e-6)
+                                worst_light = fmax(worst_light, fabs(y_got / y_want - 1));
+                            for (int k = 0; k < 3; k++)
+                                worst = fmax(worst, fabs(got[k] - want[k]));
+                        }
+                    free(ds);
+                }
+    fprintf(stderr, "  worst display error %.3g of white (%.3g steps of 8 bits); worst luminance %.3g\n", worst,
+            worst * 255, worst_light);
+    CHECK(worst * 255 < 0.5); /* a byte moves only where the closed form lies within this of a rounding edge */
+    CHECK(worst_light < 1e-4);
+}
+
 /* The plane's first crossing: the height h(psi) = cos(psi) e1z +
  * sin(psi) e2z vanishes there (evaluated in long double; roots lie half a
  * turn apart, so the one in (0, pi] is the first), to the precision of psi
@@ -204,6 +267,7 @@ int main(void)
     RUN(blackbody_chromaticities_are_the_cie_ones);
     RUN(the_colour_table_is_the_direct_integral);
     RUN(the_tone_curve_is_monotone_and_never_passes_white);
+    RUN(the_shading_tables_give_the_closed_forms_colour_to_half_a_display_step);
     RUN(the_first_crossing_of_the_plane_is_the_heights_first_root);
     return CHECK_EXIT();
 }
