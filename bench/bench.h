@@ -100,6 +100,16 @@ double bench_median(double *v, size_t n);
  * Returns 1, or 0 with the error on stderr after name. */
 int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
                     const sr_render_control *ctl, int repeat, double *wall, double *cpu, sr_render_stats *stats);
+/* A frame cold (a new table cache each run: the table built, then the
+ * pass) and warm (bench_warm_pass), medians of repeat (1-100) runs each, and
+ * the cached table's info (zeros where the frame needs no table). */
+typedef struct {
+    double cold, cold_cpu, pass, pass_cpu; /* seconds */
+    sr_render_stats stats;                 /* the last warm pass's */
+    sr_table_info info;
+} bench_frame_timing;
+int bench_frames(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, int threads, int repeat,
+                 bench_frame_timing *out);
 /* mkdir -p. Returns 0 or -1 (errno set). */
 int bench_mkdir_p(const char *dir);
 /* dir + "/" + name into out (cap bytes). Returns out. */

@@ -27,50 +27,6 @@
 #define WIDTH 1920
 #define HEIGHT 1080
 
-typedef struct {
-    double cold, cold_cpu, pass, pass_cpu;
-    sr_render_stats stats;
-    sr_table_info info;
-} timing;
-
-/* Cold (a new cache each run) and warm (the table cached) frames of scene. */
-static int time_frames(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, int threads, int repeat, timing *out)
-{
-    double *w = malloc((size_t)repeat * sizeof *w), *c = malloc((size_t)repeat * sizeof *c);
-    sr_error err = {0};
-    if (!w || !c)
-        return 0;
-    for (int r = 0; r < repeat; r++) {
-        sr_table_cache *cache = sr_table_cache_new(256u << 20);
-        sr_render_control ctl = {.threads = threads, .tables = cache};
-        double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
-        if (sr_render(scene, sky, rgb, &ctl, &out->stats, &err) != SR_OK) {
-            fprintf(stderr, "bench_disk: %s\n", err.message);
-            return 0;
-        }
-        w[r] = bench_wall_seconds() - t0;
-        c[r] = bench_process_cpu_seconds() - c0;
-        sr_table_cache_free(cache);
-    }
-    out->cold = bench_median(w, (size_t)repeat);
-    out->cold_cpu = bench_median(c, (size_t)repeat);
-    sr_table_cache *cache = sr_table_cache_new(256u << 20);
-    sr_render_control ctl = {.threads = threads, .tables = cache};
-    if (!bench_warm_pass("bench_disk", scene, sky, rgb, &ctl, repeat, &out->pass, &out->pass_cpu, &out->stats))
-        return 0;
-    sr_table_spec spec;
-    sr_table_spec_from_scene(scene, &spec);
-    const sr_table *t = NULL;
-    if (sr_table_acquire(cache, &spec, threads, &t, NULL, &err) != SR_OK)
-        return 0;
-    sr_table_get_info(t, &out->info);
-    sr_table_release(cache, t);
-    sr_table_cache_free(cache);
-    free(w);
-    free(c);
-    return 1;
-}
-
 int main(int argc, char **argv)
 {
     int threads = 2, repeat = 5;
@@ -91,9 +47,9 @@ int main(int argc, char **argv)
     sky_only.disk.kind = SR_DISK_NONE;
     sr_sky *sky = sr_sky_new_stars();
     uint8_t *rgb = malloc((size_t)WIDTH * HEIGHT * 3);
-    timing d = {0}, s = {0};
-    if (!sky || !rgb || !time_frames(&disk, sky, rgb, threads, repeat, &d) ||
-        !time_frames(&sky_only, sky, rgb, threads, repeat, &s))
+    bench_frame_timing d = {0}, s = {0};
+    if (!sky || !rgb || !bench_frames("bench_disk", &disk, sky, rgb, threads, repeat, &d) ||
+        !bench_frames("bench_disk", &sky_only, sky, rgb, threads, repeat, &s))
         return 1;
     bench_load(load_after, sizeof load_after);
     const long samples = (long)WIDTH * HEIGHT;

@@ -177,6 +177,43 @@ int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, 
     return 1;
 }
 
+int bench_frames(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, int threads, int repeat,
+                 bench_frame_timing *out)
+{
+    double w[100], c[100];
+    sr_error err = {0};
+    if (repeat < 1 || repeat > 100)
+        return 0;
+    for (int r = 0; r < repeat; r++) {
+        sr_table_cache *cache = sr_table_cache_new(256u << 20);
+        sr_render_control ctl = {.threads = threads, .tables = cache};
+        double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
+        sr_status st = sr_render(scene, sky, rgb, &ctl, &out->stats, &err);
+        w[r] = bench_wall_seconds() - t0;
+        c[r] = bench_process_cpu_seconds() - c0;
+        sr_table_cache_free(cache);
+        if (st != SR_OK) {
+            fprintf(stderr, "%s: %s\n", name, err.message);
+            return 0;
+        }
+    }
+    out->cold = bench_median(w, (size_t)repeat);
+    out->cold_cpu = bench_median(c, (size_t)repeat);
+    sr_table_cache *cache = sr_table_cache_new(256u << 20);
+    sr_render_control ctl = {.threads = threads, .tables = cache};
+    memset(&out->info, 0, sizeof out->info);
+    int ok = bench_warm_pass(name, scene, sky, rgb, &ctl, repeat, &out->pass, &out->pass_cpu, &out->stats);
+    sr_table_spec spec;
+    sr_table_spec_from_scene(scene, &spec);
+    const sr_table *t = NULL;
+    if (ok && sr_table_acquire(cache, &spec, threads, &t, NULL, &err) == SR_OK) { /* the cached table: its size */
+        sr_table_get_info(t, &out->info);
+        sr_table_release(cache, t);
+    }
+    sr_table_cache_free(cache);
+    return ok;
+}
+
 int bench_mkdir_p(const char *dir)
 {
     char buf[4096];

@@ -76,6 +76,7 @@ enum { GLOW_N = 256 };
 
 struct sr_sky {
     sky_type type;
+    uint64_t serial;  /* sr_sky_serial */
     sky_image image;  /* SKY_IMAGE */
     float *glow;      /* SKY_STARS */
     star_index index; /* SKY_STARS, SKY_CATALOGUE */
@@ -672,8 +673,12 @@ static void grid_sample(double theta, double phi, double sin_theta, float out[3]
 /* ------------------------------------------------------------ constructors */
 
 static sr_sky *sky_alloc(sky_type t) {
+    static _Atomic uint64_t made;
     sr_sky *s = calloc(1, sizeof *s);
-    if (s) s->type = t;
+    if (s) {
+        s->type = t;
+        s->serial = ++made;
+    }
     return s;
 }
 
@@ -772,6 +777,8 @@ void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3])
     cube_sample(sky->glow, GLOW_N, face, a, b, rgb);
     for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
 }
+
+uint64_t sr_sky_serial(const sr_sky *sky) { return sky->serial; }
 
 size_t sr_sky_star_count(const sr_sky *sky) {
     return sky && (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) ? sky->index.n : 0;

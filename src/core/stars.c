@@ -3,11 +3,15 @@
  * eye's motion magnify them (|mu|, the image's solid angle in the camera's
  * frame over its source's), how they are shifted (s), and their light
  * spread over about a pixel of the image, screened over the rows the render
- * loop has drawn. Owns no state; allocates once per render (the window's
- * star images), never per pixel. docs/physics.md, "Light with a spectrum".
+ * loop has drawn. Owns one piece of state: the star rays of the last few
+ * eye positions (the deflection table inverted for every star, which no
+ * camera changes), kept between renders and shared by them, behind a
+ * mutex; allocates once per render (the window's star images), never per
+ * pixel. docs/physics.md, "Light with a spectrum".
  */
 #include <math.h>
 #include <omp.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -26,15 +30,25 @@ static const double PI = 3.14159265358979323846;
  * the direct image's flux. */
 #define STAR_TURNS 3
 
-static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
-                   sr_star_image out[SR_STAR_MAX_IMAGES])
+static double dot3(const double a[3], const double b[3])
 {
-    const double r0 = s->observer.r, minus_v[3] = {-cam->velocity[0], -cam->velocity[1], -cam->velocity[2]};
-    double e1[3], w[3];
-    for (int k = 0; k < 3; k++)
-        e1[k] = cam->position[k] / r0;
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* What of a star's image the eye's position alone decides, not its camera
+ * or its motion: the static-frame direction it is seen along, |mu| before
+ * aberration, its swept angle and its order. */
+typedef struct {
+    double static_direction[3];
+    double mu, swept;
+    int order;
+} star_ray;
+
+/* A star's images seen from the unit position e1, through table t. Returns how many. */
+static int star_rays(const sr_table *t, const double e1[3], const double star[3],
+                     star_ray out[SR_STAR_MAX_IMAGES])
+{
+    double w[3];
     /* the orbit plane of e1 and the star: w across e1, toward the star */
     const double ca = dot3(e1, star);
     for (int k = 0; k < 3; k++)
@@ -50,51 +64,202 @@ int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_tabl
     for (int k = 0; k < 3; k++)
         w[k] /= sa;
     const double alpha = atan2(sa, ca);
-    const double aspect = (double)cam->height / cam->width;
     int n = 0;
     for (int turn = 0; turn < STAR_TURNS; turn++)
         for (int side = 1; side >= -1; side -= 2) {
             const double target = side > 0 ? alpha + 2 * PI * turn : 2 * PI - alpha + 2 * PI * turn;
             double beta, swept, slope;
-            if (sr_table_beta_for_swept(t, target, &beta) != 0 || sr_table_swept_slope(t, beta, &swept, &slope) != 0)
+            if (sr_table_beta_for_swept(t, target, &beta) != 0 ||
+                sr_table_swept_slope(t, beta, &swept, &slope) != 0)
                 continue;
-            sr_star_image *im = &out[n++];
+            star_ray *ray = &out[n++];
             const double cb = cos(beta), sb = sin(beta);
             for (int k = 0; k < 3; k++)
-                im->static_direction[k] = -cb * e1[k] + sb * side * w[k];
+                ray->static_direction[k] = -cb * e1[k] + sb * side * w[k];
             /* dOmega_eye / dOmega_sky = sin beta dbeta / (sin swept dswept), near the axis
              * (the Einstein ring's caustic) no smaller than SR_STAR_SIN_CAUSTIC */
-            const double mu = sb / (fmax(fabs(sin(swept)), SR_STAR_SIN_CAUSTIC) * fabs(slope));
-            double D = 1.0;
-            if (cam->moving)
-                D = 1.0 / sr_aberrate(minus_v, im->static_direction, im->direction);
-            else
-                memcpy(im->direction, im->static_direction, sizeof im->direction);
-            im->magnification = mu / (D * D); /* aberration: dOmega' = dOmega / D^2 */
-            im->shift = sr_sky_shift(s->rg, r0, s->sky.radius, D);
-            im->order = (int)floor(target / PI);
-            im->swept = swept;
-            const double f = dot3(im->direction, cam->forward);
-            im->in_front = f > 0;
-            const double a = dot3(im->direction, cam->right) / f, b = dot3(im->direction, cam->up) / f;
-            im->x = 0.5 * cam->width * (a / cam->tan_half_fov + 1.0);
-            im->y = 0.5 * cam->height * (1.0 - b / (cam->tan_half_fov * aspect));
+            ray->mu = sb / (fmax(fabs(sin(swept)), SR_STAR_SIN_CAUSTIC) * fabs(slope));
+            ray->order = (int)floor(target / PI);
+            ray->swept = swept;
         }
     return n;
+}
+
+/* The image of ray that the scene's camera sees: aberrated by its motion,
+ * its magnification and shift, where it lands. */
+static void star_view(const sr_scene *s, const sr_camera *cam, const star_ray *ray, sr_star_image *im)
+{
+    const double minus_v[3] = {-cam->velocity[0], -cam->velocity[1], -cam->velocity[2]};
+    memcpy(im->static_direction, ray->static_direction, sizeof im->static_direction);
+    double D = 1.0;
+    if (cam->moving)
+        D = 1.0 / sr_aberrate(minus_v, im->static_direction, im->direction);
+    else
+        memcpy(im->direction, im->static_direction, sizeof im->direction);
+    im->magnification = ray->mu / (D * D); /* aberration: dOmega' = dOmega / D^2 */
+    im->shift = sr_sky_shift(s->rg, s->observer.r, s->sky.radius, D);
+    im->order = ray->order;
+    im->swept = ray->swept;
+    const double f = dot3(im->direction, cam->forward), aspect = (double)cam->height / cam->width;
+    im->in_front = f > 0;
+    const double a = dot3(im->direction, cam->right) / f, b = dot3(im->direction, cam->up) / f;
+    im->x = 0.5 * cam->width * (a / cam->tan_half_fov + 1.0);
+    im->y = 0.5 * cam->height * (1.0 - b / (cam->tan_half_fov * aspect));
+}
+
+int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
+                   sr_star_image out[SR_STAR_MAX_IMAGES])
+{
+    double e1[3];
+    for (int k = 0; k < 3; k++)
+        e1[k] = cam->position[k] / s->observer.r;
+    star_ray rays[SR_STAR_MAX_IMAGES];
+    const int n = star_rays(t, e1, star, rays);
+    for (int q = 0; q < n; q++)
+        star_view(s, cam, &rays[q], &out[q]);
+    return n;
+}
+
+/* ------------------------------------------------------------ the eye's star rays, kept */
+
+/* A sky's star rays from one eye position: what every render from there
+ * shares, whatever its camera (a turn, a zoom, a resize) or motion. Kept in
+ * a few slots, least recently used replaced; refs counts the slot and each
+ * render holding it, the last one out frees it. */
+#define STAR_MEMO_SLOTS 2
+
+typedef struct {
+    uint64_t table, sky; /* sr_table_serial, sr_sky_serial */
+    double e1[3];
+    size_t n_stars;
+    unsigned char *count; /* per star */
+    double *luminance;    /* per star: Y(T) of its temperature at rest */
+    star_ray *ray;        /* n_stars x SR_STAR_MAX_IMAGES */
+    int refs;
+    uint64_t used;
+} star_memo;
+
+/* One sky's rays of n stars: its images, their count, the stars' luminance at rest. */
+static double memo_bytes(size_t n)
+{
+    return sizeof(star_memo) + (double)n * (SR_STAR_MAX_IMAGES * sizeof(star_ray) + 1 + sizeof(double));
+}
+
+double sr_star_rays_bound(size_t n_stars, int renders)
+{
+    return (STAR_MEMO_SLOTS + (renders > 0 ? renders : 0)) * memo_bytes(n_stars);
+}
+
+static pthread_mutex_t memo_lock = PTHREAD_MUTEX_INITIALIZER;
+static star_memo *memo_slot[STAR_MEMO_SLOTS];
+static uint64_t memo_clock;
+
+static void memo_free(star_memo *m)
+{
+    if (!m)
+        return;
+    free(m->count);
+    free(m->luminance);
+    free(m->ray);
+    free(m);
+}
+
+static void memo_release(star_memo *m)
+{
+    if (!m)
+        return;
+    pthread_mutex_lock(&memo_lock);
+    const int last = --m->refs == 0;
+    pthread_mutex_unlock(&memo_lock);
+    if (last)
+        memo_free(m);
+}
+
+static int memo_is(const star_memo *m, uint64_t table, uint64_t sky, const double e1[3])
+{
+    return m && m->table == table && m->sky == sky && m->e1[0] == e1[0] && m->e1[1] == e1[1] &&
+           m->e1[2] == e1[2];
+}
+
+/* The slot's memo for (t, sky, e1), or one built now (and kept). NULL: out of memory. */
+static star_memo *memo_acquire(const sr_table *t, const sr_sky *sky, const double e1[3], int threads)
+{
+    const uint64_t tid = sr_table_serial(t), sid = sr_sky_serial(sky);
+    pthread_mutex_lock(&memo_lock);
+    for (int k = 0; k < STAR_MEMO_SLOTS; k++)
+        if (memo_is(memo_slot[k], tid, sid, e1)) {
+            star_memo *m = memo_slot[k];
+            m->refs++;
+            m->used = ++memo_clock;
+            pthread_mutex_unlock(&memo_lock);
+            return m;
+        }
+    pthread_mutex_unlock(&memo_lock);
+
+    const size_t n = sr_sky_star_count(sky);
+    star_memo *m = calloc(1, sizeof *m);
+    if (!m)
+        return NULL;
+    m->table = tid, m->sky = sid, m->n_stars = n;
+    memcpy(m->e1, e1, sizeof m->e1);
+    m->count = malloc(n);
+    m->luminance = malloc(n * sizeof *m->luminance);
+    m->ray = malloc(n * SR_STAR_MAX_IMAGES * sizeof *m->ray);
+    if (!m->count || !m->luminance || !m->ray) {
+        memo_free(m);
+        return NULL;
+    }
+    const sr_colour_table *colours = sr_colour_table_get();
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+    for (size_t i = 0; i < n; i++) {
+        double dir[3], T, brightness;
+        sr_sky_star_at(sky, i, dir, &T, &brightness);
+        m->count[i] = (unsigned char)star_rays(t, e1, dir, &m->ray[i * SR_STAR_MAX_IMAGES]);
+        m->luminance[i] = sr_colour_luminance(colours, T);
+    }
+
+    pthread_mutex_lock(&memo_lock);
+    int victim = 0;
+    for (int k = 0; k < STAR_MEMO_SLOTS; k++) {
+        if (memo_is(memo_slot[k], tid, sid, e1)) { /* another render built it meanwhile: use that one */
+            star_memo *kept = memo_slot[k];
+            kept->refs++;
+            kept->used = ++memo_clock;
+            pthread_mutex_unlock(&memo_lock);
+            memo_free(m);
+            return kept;
+        }
+        if (!memo_slot[k] || (memo_slot[victim] && memo_slot[k]->used < memo_slot[victim]->used))
+            victim = k;
+    }
+    star_memo *old = memo_slot[victim];
+    const int old_last = old && --old->refs == 0;
+    m->refs = 2; /* the slot's and the caller's */
+    m->used = ++memo_clock;
+    memo_slot[victim] = m;
+    pthread_mutex_unlock(&memo_lock);
+    if (old_last)
+        memo_free(old);
+    return m;
 }
 
 /* ------------------------------------------------------------ drawing */
 
 /* The footprint's weights along one axis for a point at c (pixels): the
- * Gaussian at the centres of pixels floor(c) - REACH .. + REACH, and their sum. */
+ * Gaussian at the centres of pixels floor(c) - REACH .. + REACH, and their
+ * sum. Two exps, not one a pixel: from x_k to x_k + 1 the Gaussian
+ * e^(-a x^2) gains e^(-a (2 x_k + 1)), a ratio that itself gains e^(-2a)
+ * each pixel (the weights agree with one exp each to a few ulps). */
 static double axis_weights(double c, double wts[2 * STAR_REACH + 1])
 {
-    const int p0 = (int)floor(c) - STAR_REACH;
-    double sum = 0;
+    const double a = 1.0 / (2 * STAR_SIGMA * STAR_SIGMA), x0 = (int)floor(c) - STAR_REACH + 0.5 - c;
+    const double step = exp(-2 * a); /* a constant: the compiler folds it */
+    double w = exp(-a * x0 * x0), ratio = exp(-a * (2 * x0 + 1)), sum = 0;
     for (int k = 0; k <= 2 * STAR_REACH; k++) {
-        const double x = p0 + k + 0.5 - c;
-        wts[k] = exp(-x * x / (2 * STAR_SIGMA * STAR_SIGMA));
-        sum += wts[k];
+        wts[k] = w;
+        sum += w;
+        w *= ratio;
+        ratio *= step;
     }
     return sum;
 }
@@ -152,8 +317,8 @@ static int misses_the_view(const sr_camera *cam, const double e1[3], const doubl
     return fabs(dot3(cam->forward, n)) > sin_view * len * (1.0 + 1e-9);
 }
 
-sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *cam, const sr_table *t, int threads,
-                        star_field *field, sr_error *err)
+sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *cam, const sr_table *t,
+                        int threads, star_field *field, sr_error *err)
 {
     memset(field, 0, sizeof *field);
     const size_t n_stars = sr_sky_star_count(sky);
@@ -184,16 +349,24 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     for (int k = 0; k < 3; k++)
         e1[k] = cam->position[k] / s->observer.r;
     const double sin_view = view_sine(cam);
+    star_memo *memo = memo_acquire(t, sky, e1, threads);
+    if (!memo) {
+        free(staged);
+        free(used);
+        free(count);
+        stars_free(field);
+        return sr_fail(err, SR_ERR_MEMORY, "sky.kind", "out of memory for the point stars");
+    }
 #pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
     for (size_t i = 0; i < n_stars; i++) {
         double dir[3], T, brightness;
         sr_sky_star_at(sky, i, dir, &T, &brightness);
         if (!cam->moving && misses_the_view(cam, e1, dir, sin_view))
             continue;
-        sr_star_image im[SR_STAR_MAX_IMAGES];
-        const int m = sr_star_images(s, cam, t, dir, im);
-        for (int q = 0; q < m; q++) {
-            const sr_star_image *p = &im[q];
+        for (int q = 0; q < memo->count[i]; q++) {
+            sr_star_image im;
+            star_view(s, cam, &memo->ray[i * SR_STAR_MAX_IMAGES + q], &im);
+            const sr_star_image *p = &im;
             if (!p->in_front || !(p->x > x0 - STAR_REACH - 1 && p->x < x0 + cw + STAR_REACH + 1 &&
                                   p->y > y0 - STAR_REACH - 1 && p->y < y0 + ch + STAR_REACH + 1))
                 continue;
@@ -211,11 +384,12 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
             }
             /* a blackbody at s T, its luminance at rest brightness x gain, times |mu| */
             sr_colour_blackbody(colours, p->shift * T,
-                                gain * brightness * p->magnification / sr_colour_luminance(colours, T), rgb);
+                                gain * brightness * p->magnification / memo->luminance[i], rgb);
             for (int k = 0; k < 3; k++)
                 sp->rgb[k] = (float)rgb[k];
         }
     }
+    memo_release(memo);
     long n = 0;
     for (size_t i = 0; i < n_stars; i++)
         for (int q = 0; q < used[i]; q++) {
@@ -251,7 +425,8 @@ void stars_row_light(const star_field *field, int j, float *light, int *lo, int 
     const int cw = field->cw;
     *lo = cw, *hi = -1;
     for (int r = j - STAR_REACH; r <= j + STAR_REACH; r++) {
-        /* the splats centred on window row r (those above or below the window sort before row 0 and after ch) */
+        /* the splats centred on window row r (those above or below the window sort before row 0 and after ch)
+         */
         long a = r < 0 ? 0 : r >= field->ch ? field->row_start[field->ch] : field->row_start[r];
         long b = r < 0 ? field->row_start[0] : r >= field->ch ? field->n : field->row_start[r + 1];
         for (long q = a; q < b; q++) {

@@ -51,5 +51,8 @@ void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, co
  * the table resolves). */
 int sr_table_swept_slope(const sr_table *t, double beta, double *swept, double *slope);
 int sr_table_beta_for_swept(const sr_table *t, double target, double *beta);
+/* A number no other table this process builds shares (a table's address
+ * can be reused once it is freed: what is cached per table is keyed by this). */
+uint64_t sr_table_serial(const sr_table *t);
 
 #endif

@@ -700,6 +700,8 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
     t->spec = *spec;
     t->r0 = spec->observer_r;
     t->lapse0 = sqrt(1.0 - spec->rg / spec->observer_r);
+    static _Atomic uint64_t made;
+    t->serial = ++made;
     t->info.tolerance = spec->tolerance;
     t->info.bytes = sizeof *t;
     if (spec->rg == 0) { /* model only what the scene needs: no hole, no table */

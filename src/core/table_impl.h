@@ -117,7 +117,8 @@ struct sr_table {
     sr_table_spec spec;
     int flat; /* rg = 0: straight lines, no intervals */
     double r0, sin_bc, cos_bc;
-    double lapse0; /* sqrt(1 - rg / r0): b = r0 n_perp / lapse0 */
+    double lapse0;   /* sqrt(1 - rg / r0): b = r0 n_perp / lapse0 */
+    uint64_t serial; /* sr_table_serial */
     double t_first;   /* tan(eps/2) of the first node; below it (either side of the edge) undecided */
     double t_decided; /* tan(eps/2) of the first node not undecided: the knife edge's half-width */
     double u_lo, inv_cell;

@@ -478,3 +478,5 @@ int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
     *beta = beta_c + 2.0 * atan(exp(u));
     return 0;
 }
+
+uint64_t sr_table_serial(const sr_table *t) { return t->serial; }

@@ -18,7 +18,6 @@
 
 #include "symray_io.h"
 
-#define BSC_MAX_LINES 100000 /* the catalogue has 9102; more is not the catalogue */
 #define BSC_MAX_LINE 1024    /* characters; its lines are ~60 */
 
 #define DEG_TO_RAD 0.017453292519943295
@@ -62,9 +61,9 @@ sr_status sr_bsc_load(const char *path, sr_star **stars, size_t *n, sr_error *er
     char line[BSC_MAX_LINE + 2]; /* the line, its newline and NUL */
     sr_status st = SR_OK;
     while (fgets(line, sizeof line, f)) {
-        if (++line_no > BSC_MAX_LINES) {
+        if (++line_no > SR_BSC_MAX_STARS) {
             st = sr_fail(err, SR_ERR_IO, "sky.kind", "%s has more than %d lines; it is not the star catalogue",
-                              path, BSC_MAX_LINES);
+                              path, SR_BSC_MAX_STARS);
             goto fail;
         }
         size_t len = strlen(line);

@@ -4,6 +4,8 @@
  * that; this only adds them up).
  */
 #include "memory.h"
+#include "symray.h"
+#include "symray_io.h"
 
 /* A render of P pixels holds its 8-bit image (3 P) and its PNG while it is
  * written (the buffer doubles as it grows: at most 2 x ~3 P). */
@@ -37,8 +39,12 @@ double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PAR
         {"films", app->slots * (double)c->film_frame_pixels * PNG_BYTES_PER_PIXEL},
         {"jobs", (double)c->max_jobs * (double)c->max_pixels * RENDER_BYTES_PER_PIXEL},
         {"decoded skies", skies ? skies_in_use * (double)c->sky_max_pixels * SKY_BYTES_PER_PIXEL : 0},
-        {"uploads", skies ? c->uploads * ((double)c->sky_max_bytes + c->sky_max_pixels * SKY_BYTES_PER_PIXEL) : 0},
+        {"uploads",
+         skies ? c->uploads * ((double)c->sky_max_bytes + c->sky_max_pixels * SKY_BYTES_PER_PIXEL) : 0},
         {"requests", (double)c->max_connections * (double)(c->connection_memory + c->max_body)},
+        /* the star rays of the last few eyes, and one more a render (the largest star sky: the catalogue's
+           bound) */
+        {"star rays", sr_star_rays_bound(SR_BSC_MAX_STARS, app->slots)},
         {"replies not yet taken (traces, images)", (double)c->reply_bytes},
         /* an image larger than the whole budget is let through alone, holding it all */
         {"the one image past that", png_max > (double)c->reply_bytes ? png_max - (double)c->reply_bytes : 0},

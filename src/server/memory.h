@@ -17,7 +17,7 @@ typedef struct {
     double bytes;
 } srv_memory_part;
 
-#define SRV_MEMORY_PARTS 11
+#define SRV_MEMORY_PARTS 12
 
 /* Fills parts (SRV_MEMORY_PARTS of them) and returns their sum in bytes. */
 double srv_memory_bound(const srv_app *app, srv_memory_part parts[SRV_MEMORY_PARTS]);

@@ -266,11 +266,60 @@ TEST(a_drawn_point_s_light_summed_over_its_pixels_is_its_flux)
     sr_table_free(t);
 }
 
+/* One frame of scene s drawn through sr_render into a new buffer (the caller frees it). */
+static uint8_t *render_with(const sr_scene *s, const sr_sky *sky, sr_table_cache *cache)
+{
+    uint8_t *rgb = malloc((size_t)s->camera.width * s->camera.height * 3);
+    sr_render_control ctl = {.threads = 2, .tables = cache};
+    sr_error err = {0};
+    CHECK(rgb && sr_render(s, sky, rgb, &ctl, NULL, &err) == SR_OK);
+    return rgb;
+}
+
+/* The star rays an eye's renders share (kept between them, keyed by table,
+ * sky and eye position) draw what they would draw computed afresh: sky b
+ * has the same stars as sky a but has never been drawn, so its renders
+ * compute every star's rays anew. */
+TEST(renders_from_a_kept_eye_draw_what_a_fresh_one_draws)
+{
+    sr_sky *a = sr_sky_new_stars(), *b = sr_sky_new_stars();
+    CHECK(a && b && sr_sky_serial(a) != sr_sky_serial(b));
+    sr_table_cache *cache = sr_table_cache_new(64u << 20);
+    sr_scene s;
+    sr_scene_defaults(&s);
+    s.camera.width = 160;
+    s.camera.height = 90;
+    free(render_with(&s, a, cache)); /* keeps a's rays from this eye */
+    /* a new camera at the kept eye, zoomed, then turned; then another eye
+     * position of the same table (same r, another direction): not a's kept rays */
+    for (int k = 0; k < 3; k++) {
+        sr_scene v = s;
+        v.camera.fov = k < 2 ? 20 : 60;
+        if (k == 1) {
+            const double forward[3] = {-1, 0.4, 0.1};
+            memcpy(v.camera.forward, forward, sizeof forward);
+            v.camera.forward_set = 1;
+        }
+        if (k == 2)
+            v.observer.phi = 40;
+        uint8_t *kept = render_with(&v, a, cache), *fresh = render_with(&v, b, cache);
+        CHECK(memcmp(kept, fresh, (size_t)v.camera.width * v.camera.height * 3) == 0);
+        free(kept);
+        free(fresh);
+        sr_sky_free(b);
+        b = sr_sky_new_stars(); /* never drawn: the next view's fresh one */
+    }
+    sr_table_cache_free(cache);
+    sr_sky_free(a);
+    sr_sky_free(b);
+}
+
 int main(void)
 {
     RUN(the_summed_flux_of_a_star_s_images_matches_exact_s_magnification);
     RUN(the_table_inverted_sweeps_every_angle_asked);
     RUN(without_a_hole_a_star_is_seen_once_unmagnified);
     RUN(a_drawn_point_s_light_summed_over_its_pixels_is_its_flux);
+    RUN(renders_from_a_kept_eye_draw_what_a_fresh_one_draws);
     return CHECK_EXIT();
 }

@@ -648,6 +648,9 @@ void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3])
  * i: its unit direction, its blackbody temperature (K) and its brightness at
  * rest (the display peak its magnitude gives, 1.2 at magnitude 1). */
 size_t sr_sky_star_count(const sr_sky *sky);
+/* A number no other sky this process builds shares (what a cache of a sky's
+ * star images is keyed by: an address can be reused once a sky is freed). */
+uint64_t sr_sky_serial(const sr_sky *sky);
 void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperature, double *brightness);
 
 /* ------------------------------------------------------------ point stars
@@ -678,6 +681,12 @@ typedef struct {
 struct sr_table;
 int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_table *t, const double star[3],
                    sr_star_image out[SR_STAR_MAX_IMAGES]);
+/* A render keeps the star rays of the eye positions it drew from (every
+ * star's images found through the table, which no camera changes), for the
+ * next renders from there: at most this many bytes for skies of at most
+ * n_stars stars with `renders` renders in flight (each may still hold rays
+ * no longer kept). */
+double sr_star_rays_bound(size_t n_stars, int renders);
 
 /* ---------------------------------------------------------------- render */
 

@@ -139,6 +139,8 @@ sr_status sr_png_read_file(const char *path, int max_side, long max_pixels,
 
 /* Where Debian's xplanet ships the Yale Bright Star Catalogue. */
 #define SR_BSC_DEFAULT_PATH "/usr/share/xplanet/stars/BSC"
+/* Lines read at most: the catalogue has 9102; more is not the catalogue. */
+#define SR_BSC_MAX_STARS 100000
 
 /* Loads xplanet's stars/BSC (Dec, RA, magnitude per line; theta = 90 - Dec,
  * phi = RA). malloc'd array into *stars. SR_EIO with a message naming the
