@@ -4,8 +4,9 @@
  * coloured (the sky, light at its shift s for the uniform sky and the disk,
  * or the order map and its legend; or, traced per pixel, a diagnostic:
  * steps, max |H|, error against `exact` or status, on a fixed scale with its
- * legend bar); a star sky's stars are points drawn over each finished row
- * (stars.c). OpenMP over rows; a
+ * legend bar); a line sky (four-color, grid) is read with each sample's
+ * footprint on it (sr_sky_footprint), from the table's stretch of the sky;
+ * a star sky's stars are points drawn over each finished row (stars.c). OpenMP over rows; a
  * pixel depends only on the scene and the pixel, and the counters are integer
  * sums, so the bytes are the same for any thread count. Progress is reported
  * from one thread; a cancel flag is polled per row (per pixel where pixels
@@ -197,6 +198,13 @@ typedef struct {
      * over each row; the per-sample pass reads only its diffuse part. */
     int point_stars;
     star_field stars;
+    /* A sky that draws lines (sr_sky_draws_lines) in output image: each
+     * sample's footprint on it (sr_sky_footprint), from the stretch of the
+     * sky in a table (mode table: the scene's; direct: `exact`'s, as for
+     * point stars) and the pixel's span, pixel_span (rad, at the centre). */
+    int lines;
+    const sr_table *line_table;
+    double pixel_span;
 } render_ctx;
 
 /* The static-frame direction d of the sample the eye sees along d_cam, as
@@ -210,6 +218,46 @@ static double traced_direction(const render_ctx *c, const double d_cam[3], doubl
     return sr_observer_frame_direction(&c->frame, d_cam, d);
 }
 
+/* The footprint on a line sky of the sample the camera sees along d_cam,
+ * whose static-frame direction d lands at sky point S, the sky stretched
+ * there by st (sr_table_sample_batch's stretch: m_r along the ray's plane,
+ * m_t across it). The pixel spans pixel_span (d_cam . forward) of camera
+ * angle (its tangential size off the axis; a moving eye's aberration is not
+ * counted); across a parallel (along theta-hat) and a meridian (phi-hat)
+ * the sky then spans p |(m_r n_r, m_t n_t)|, n_t = theta-hat . t-hat =
+ * -t_z / sin theta with t-hat = e1 x d / |e1 x d| the plane's normal. */
+static void footprint_of(const render_ctx *c, const double d_cam[3], const double d[3], const double S[3],
+                         const double st[2], sr_sky_footprint *fp)
+{
+    const double *e1 = c->e1, *f = c->cam.forward;
+    double tx = e1[1] * d[2] - e1[2] * d[1], ty = e1[2] * d[0] - e1[0] * d[2], tz = e1[0] * d[1] - e1[1] * d[0];
+    double q = (tx * tx + ty * ty + tz * tz) * (S[0] * S[0] + S[1] * S[1]); /* |e1 x d|^2 sin^2 theta */
+    double c2 = q > 0 ? tz * tz / q : 1.0;                                     /* n_t^2: its sign is not needed */
+    c2 = c2 < 1 ? c2 : 1;
+    const double p = c->pixel_span * (d_cam[0] * f[0] + d_cam[1] * f[1] + d_cam[2] * f[2]);
+    const double r2 = st[0] * st[0], t2 = st[1] * st[1];
+    fp->theta = p * sqrt((1 - c2) * r2 + c2 * t2);
+    fp->phi = p * sqrt(c2 * r2 + (1 - c2) * t2);
+    fp->n = c->scene->camera.samples;
+}
+
+/* A traced sample's footprint (mode direct): the stretch from line_table
+ * at its static-frame direction d; NULL (sr_sky_sample's point footprint)
+ * where that table has no escaping ray there. */
+static const sr_sky_footprint *traced_footprint(const render_ctx *c, const double d_cam[3], const double d[3],
+                                                const sr_ray_result *res, sr_sky_footprint *fp)
+{
+    if (!c->lines || !c->line_table || res->status != SR_RAY_ESCAPED)
+        return NULL;
+    double sky[1][3], swept[1], st[1][2], worst = -1;
+    sr_ray_status fate[1];
+    sr_table_sample_batch(c->line_table, c->e1, 1, (const double (*)[3])d, sky, swept, fate, &worst, st);
+    if (fate[0] != SR_RAY_ESCAPED)
+        return NULL;
+    footprint_of(c, d_cam, d, res->sky, st[0], fp);
+    return fp;
+}
+
 /* Traced rows poll the cancel flag per pixel too: one pixel of a slow scene
  * can take tens of ms, a row of them tens of seconds past a deadline. */
 static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
@@ -219,7 +267,7 @@ static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; 
  * for the hole (captured, and undecided rays hugging the photon sphere),
  * magenta where the method broke down, so an error is never passed off as sky. */
 static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], double swept, double doppler,
-                  float rgb[3])
+                  const sr_sky_footprint *fp, float rgb[3])
 {
     switch (st) {
     case SR_RAY_ESCAPED:
@@ -239,7 +287,7 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
             if (c->point_stars) /* the stars are drawn as points over the row, at their exposure (stars.c) */
                 sr_sky_sample_diffuse(c->sky, sky, rgb);
             else
-                sr_sky_sample(c->sky, sky, rgb);
+                sr_sky_sample_footprint(c->sky, sky, fp, rgb);
             if (c->sky_gain != 1.0f) /* exposure 0 leaves every sky's pixels as they were */
                 for (int k = 0; k < 3; k++)
                     rgb[k] = fminf(1.0f, rgb[k] * c->sky_gain);
@@ -304,7 +352,7 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 /* A sample with a disk: the disk's crossings over what lies behind them
  * (the sky, or the shadow), which is not looked at where the disk hides it. */
 static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
-                            float rgb[3])
+                            const sr_sky_footprint *fp, float rgb[3])
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
@@ -313,7 +361,7 @@ static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};
     if (!hidden) {
-        shade(c, res->status, res->sky, res->swept, doppler, under);
+        shade(c, res->status, res->sky, res->swept, doppler, fp, under);
         if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
             for (int ch = 0; ch < 3; ch++)
                 under[ch] = REDSHIFT_SKY[ch];
@@ -638,10 +686,12 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 note_estimate(t, res.error_estimate);
                 float rgb[3];
+                sr_sky_footprint fps;
+                const sr_sky_footprint *fp = traced_footprint(c, d_cam, su.direction, &res, &fps);
                 if (c->disk)
-                    shade_with_disk(c, su.direction, &res, D, rgb);
+                    shade_with_disk(c, su.direction, &res, D, fp, rgb);
                 else
-                    shade(c, res.status, res.sky, res.swept, D, rgb);
+                    shade(c, res.status, res.sky, res.swept, D, fp, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
                 count(c, t, res.status, res.swept);
@@ -741,7 +791,7 @@ static void next_sample(int n, int *i, int *a, int *b)
  * (counted in the tally). */
 static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
                              const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
-                             float rgb[3])
+                             const sr_sky_footprint *fp, float rgb[3])
 {
     sr_ray_result res;
     if (n < 0) {
@@ -759,7 +809,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], double dopp
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, doppler, rgb);
+    shade_with_disk(c, d, &res, doppler, fp, rgb);
 }
 
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
@@ -773,6 +823,7 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
     for (long q0 = 0; q0 < total; q0 += SR_TABLE_BATCH) {
         int m = total - q0 < SR_TABLE_BATCH ? (int)(total - q0) : SR_TABLE_BATCH;
         double d[SR_TABLE_BATCH][3], sky[SR_TABLE_BATCH][3], swept[SR_TABLE_BATCH], D[SR_TABLE_BATCH];
+        double d_cam[SR_TABLE_BATCH][3], stretch[SR_TABLE_BATCH][2]; /* line skies only */
         sr_ray_status fate[SR_TABLE_BATCH];
         sr_table_disk_batch disk;
         const double *rows[SR_TABLE_BATCH];
@@ -783,29 +834,38 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             next_sample(n, &gi, &ga, &gb);
         }
         sample_directions(&c->cam, m, rows, xs, d);
+        if (c->lines)
+            memcpy(d_cam, d, (size_t)m * sizeof d[0]);
         for (int k = 0; k < m; k++) {
             D[k] = 1.0;
             if (c->cam.moving) { /* the table's way: aberration per sample */
-                double d_cam[3] = {d[k][0], d[k][1], d[k][2]};
-                D[k] = sr_aberrate(c->cam.velocity, d_cam, d[k]);
+                double dc[3] = {d[k][0], d[k][1], d[k][2]};
+                D[k] = sr_aberrate(c->cam.velocity, dc, d[k]);
             }
         }
+        double (*st)[2] = c->lines ? stretch : NULL;
         if (c->table && c->disk) {
             sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst,
-                                       &disk);
+                                       &disk, st);
         } else if (c->table) {
-            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst);
+            sr_table_sample_batch(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst, st);
         } else { /* the whole frame is shadow */
             for (int k = 0; k < m; k++)
                 fate[k] = SR_RAY_CAPTURED;
         }
         for (int k = 0; k < m; k++) {
             float rgb[3];
+            sr_sky_footprint fps;
+            const sr_sky_footprint *fp = NULL;
+            if (st && fate[k] == SR_RAY_ESCAPED) {
+                footprint_of(c, d_cam[k], d[k], sky[k], st[k], &fps);
+                fp = &fps;
+            }
             if (c->disk)
                 shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t,
-                                 rgb);
+                                 fp, rgb);
             else
-                shade(c, fate[k], sky[k], swept[k], D[k], rgb);
+                shade(c, fate[k], sky[k], swept[k], D[k], fp, rgb);
             for (int ch = 0; ch < 3; ch++)
                 acc[ch] += rgb[ch];
             count(c, t, fate[k], swept[k]);
@@ -901,22 +961,26 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
     }
 
     /* Point stars: found in the observer's table (mode direct: a table of
-     * `exact`'s rays, as a point has no pixel of its own to trace). */
-    const sr_table *star_table = c.table;
-    sr_table_spec star_spec;
+     * `exact`'s rays, as a point has no pixel of its own to trace); a line
+     * sky's footprints read the same table's stretch. */
+    const sr_table *sky_table = c.table;
+    sr_table_spec sky_spec;
     c.point_stars = scene->output == SR_OUTPUT_IMAGE && sr_sky_star_count(sky) > 0;
-    if (c.point_stars && c.mode == SR_MODE_DIRECT) {
-        sr_table_spec_from_scene(scene, &star_spec);
-        star_spec.integrator.method = sr_method_find("exact");
-        star_spec.integrator.frame = SR_FRAME_PLANAR;
-        if ((st = sr_table_acquire(cache, &star_spec, threads, &star_table, NULL, err)) != SR_OK) {
+    c.lines = scene->output == SR_OUTPUT_IMAGE && !c.uniform_sky && sr_sky_draws_lines(sky);
+    c.pixel_span = 2.0 * c.cam.tan_half_fov / c.cam.width;
+    if ((c.point_stars || c.lines) && c.mode == SR_MODE_DIRECT) {
+        sr_table_spec_from_scene(scene, &sky_spec);
+        sky_spec.integrator.method = sr_method_find("exact");
+        sky_spec.integrator.frame = SR_FRAME_PLANAR;
+        if ((st = sr_table_acquire(cache, &sky_spec, threads, &sky_table, NULL, err)) != SR_OK) {
             sr_table_release(cache, c.table);
             return st;
         }
     }
-    if (c.point_stars && (st = stars_prepare(scene, sky, &c.cam, star_table, threads, &c.stars, err)) != SR_OK) {
-        if (star_table != c.table)
-            sr_table_release(cache, star_table);
+    c.line_table = sky_table;
+    if (c.point_stars && (st = stars_prepare(scene, sky, &c.cam, sky_table, threads, &c.stars, err)) != SR_OK) {
+        if (sky_table != c.table)
+            sr_table_release(cache, sky_table);
         sr_table_release(cache, c.table);
         return st;
     }
@@ -993,11 +1057,10 @@ sr_status sr_render(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb8, con
         stats->reasons = reasons;
         stats->error_estimate = worst >= 0 ? worst : NAN;
     }
-    if (c.point_stars) {
+    if (c.point_stars)
         stars_free(&c.stars);
-        if (star_table != c.table)
-            sr_table_release(cache, star_table);
-    }
+    if (sky_table != c.table)
+        sr_table_release(cache, sky_table);
     sr_table_release(cache, c.table);
     if (cancelled || (ctl && ctl->cancel && *ctl->cancel))
         return sr_fail(err, SR_ERR_CANCELLED, "", "the render was cancelled");

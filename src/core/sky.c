@@ -8,6 +8,10 @@
  * not: read files, print, keep mutable globals, or allocate in sr_sky_sample
  * (every render thread samples one shared sky).
  *
+ * The four-colour and grid skies' lines are drawn for the footprint of the
+ * sample that reads them (sr_sky_footprint): one pixel wide at any zoom,
+ * the ink each sample's box holds (the rule: "four-color and grid" below).
+ *
  * Directions are unit vectors in the hole's axes: theta = acos(z) in [0, pi]
  * (computed as atan2(rho, z), the same angle, accurate near the poles),
  * phi = atan2(y, x) wrapped to [0, 2 pi). Colours are display RGB in [0, 1].
@@ -144,7 +148,7 @@ static void sincos_basic(double x, double *s, double *c) {
     *c = cc;
 }
 
-/* The line and star profile: (1 - t^2)^2 for t < 1, else 0; smooth (C1) at
+/* The star (and glow) profile: (1 - t^2)^2 for t < 1, else 0; smooth (C1) at
  * both ends, half maximum at t = 0.541. */
 static double bump(double t2) {
     if (t2 >= 1.0) return 0.0;
@@ -616,12 +620,94 @@ static float *glow_build(void) {
 
 /* ------------------------------------------------------ four-color and grid */
 
-/* Angular distance (rad) from (theta, phi) to the nearest line of a
- * latitude-longitude net with spacing s: along theta, and across meridians
- * (a meridian offset dphi is an arc of dphi sin(theta)). */
-static double net_dtheta(double theta, double s) { return fabs(theta - s * floor(theta / s + 0.5)); }
-static double net_dphi(double phi, double sin_theta, double s) {
-    return fabs(phi - s * floor(phi / s + 0.5)) * sin_theta;
+/* Their lines are ideal circles of a latitude-longitude net drawn one pixel
+ * wide (sr_sky_footprint in symray.h has the rule): a line's half-width on
+ * the sky is half its pixel's span across it, at most LINE_MAX_FRACTION of
+ * the spacing, and a sample is the ink its own box holds. A fixed width on
+ * the sky broke a line into dots where lensing squeezes the sky (0.3 deg
+ * point-sampled at a few degrees a pixel near the shadow) and, zoomed in,
+ * filled whole frames: a deep rung's view spans less latitude than the
+ * equator's 0.3 deg, so its bands were all line (0.7 of their colour). */
+#define LINE_MAX_FRACTION 0.05
+
+/* The ink of one band [-h, h] over the box [d - w/2, d + w/2], as a fraction. */
+static double single_cover(double d, double h, double w)
+{
+    double lo = d - 0.5 * w, hi = d + 0.5 * w;
+    lo = lo > -h ? lo : -h;
+    hi = hi < h ? hi : h;
+    return hi > lo ? (hi - lo) / w : 0.0;
+}
+
+/* The ink of the bands [k sp - h, k sp + h] (k integer) in [-h, y]. */
+static double ink_below(double y, double sp, double h)
+{
+    double u = y + h, k = floor(u / sp), r = u - k * sp;
+    return 2.0 * h * k + (r < 2.0 * h ? r : 2.0 * h);
+}
+
+/* The ink of the bands [k sp - h, k sp + h] over the box [x - w/2, x + w/2]:
+ * from the nearest band where box and band fit in one spacing (precise for
+ * the tiny boxes of a deep zoom), else from the bands' running total. */
+static double band_cover(double x, double sp, double h, double w)
+{
+    if (!(2.0 * h < sp)) /* bands that touch (meridians at a pole): all ink */
+        return 1.0;
+    if (w + 2.0 * h < sp)
+        return single_cover(fabs(x - sp * floor(x / sp + 0.5)), h, w);
+    double c = (ink_below(x + 0.5 * w, sp, h) - ink_below(x - 0.5 * w, sp, h)) / w;
+    return c < 1.0 ? c : 1.0;
+}
+
+/* A footprint's span made safe to divide by: NaN or none is the point
+ * footprint's, and beyond a turn the net is its mean anyway. */
+static inline double span_of(double span)
+{
+    if (!(span > 1e-300))
+        return span == 0.0 ? 1e-300 : SR_SKY_POINT_FOOTPRINT;
+    return span < 4.0 * PI ? span : 4.0 * PI;
+}
+
+/* A sample's place in a net of spacing sp and what its lines give it, in
+ * arcs of sky (rad): across the parallels (theta) and across the meridians
+ * (phi; phi's own units are the arc over sin theta). Most samples lie
+ * farther from both than a line's half-width and half their box: no ink,
+ * found without a divide. */
+typedef struct {
+    double h_theta, w_theta, h_phi, w_phi; /* half-widths and boxes, arcs */
+    double d_theta, d_phi;                 /* arcs to the nearest parallel and meridian */
+} net_place;
+
+/* The arc from x to the nearest multiple of sp. */
+static double to_nearest(double x, double sp, double inv_sp) { return fabs(x - sp * floor(x * inv_sp + 0.5)); }
+
+static inline net_place net_of(const sr_sky_footprint *fp, double sp, double theta, double phi, double sin_theta)
+{
+    const sr_sky_footprint point = {SR_SKY_POINT_FOOTPRINT, SR_SKY_POINT_FOOTPRINT, 1};
+    if (!fp)
+        fp = &point;
+    const double st = span_of(fp->theta), sf = span_of(fp->phi), inv_n = fp->n > 1 ? 1.0 / fp->n : 1.0;
+    const double cap = LINE_MAX_FRACTION * sp, inv_sp = 1.0 / sp;
+    return (net_place){.h_theta = 0.5 * st < cap ? 0.5 * st : cap, .w_theta = st * inv_n,
+                       .h_phi = 0.5 * sf < cap ? 0.5 * sf : cap, .w_phi = sf * inv_n,
+                       .d_theta = to_nearest(theta, sp, inv_sp), .d_phi = to_nearest(phi, sp, inv_sp) * sin_theta};
+}
+
+/* The ink of the net's parallels and of its meridians, joined. */
+static inline double net_ink(const net_place *np, double theta, double phi, double sp, double sin_theta)
+{
+    double a = 0.0, b = 0.0;
+    if (np->d_theta < np->h_theta + 0.5 * np->w_theta)
+        a = band_cover(theta, sp, np->h_theta, np->w_theta);
+    if (np->d_phi < np->h_phi + 0.5 * np->w_phi) /* at a pole too (d_phi 0): the meridians meet there */
+        b = band_cover(phi, sp, np->h_phi / sin_theta, np->w_phi / sin_theta);
+    return a + b - a * b;
+}
+
+/* One line's ink (the grid's equator and prime meridian), at arc d from it. */
+static double line_ink(double d, double h, double w)
+{
+    return d < h + 0.5 * w ? single_cover(d, h, w) : 0.0;
 }
 
 /* Fig. 7 of Satoh et al. (2001): one plain colour per phi quadrant. */
@@ -633,20 +719,51 @@ static const float QUADRANT[4][3] = {
 };
 
 #define FOUR_COLOR_NET (30.0 * DEG)
-#define FOUR_COLOR_LINE (0.30 * DEG) /* profile radius: half maximum at 0.16 deg */
+#define FOUR_COLOR_INK 0.30 /* a line darkens its quadrant's colour by this */
 
-static void four_color_sample(double theta, double phi, double sin_theta, float out[3]) {
-    int q = (int)(phi / (PI / 2.0));
-    if (q > 3) q = 3;
-    double a = net_dtheta(theta, FOUR_COLOR_NET) / FOUR_COLOR_LINE;
-    double b = net_dphi(phi, sin_theta, FOUR_COLOR_NET) / FOUR_COLOR_LINE;
-    double line = fmax(bump(a * a), bump(b * b));
-    double shade = 1.0 - 0.30 * line;
-    for (int k = 0; k < 3; k++) out[k] = (float)(QUADRANT[q][k] * shade);
+/* The quadrants' colour averaged over the box [phi - w/2, phi + w/2] (a
+ * box that crosses a quadrant's edge: near a meridian of the net), each
+ * quadrant by its share. */
+static void quadrant_average(double phi, double w, double out[3])
+{
+    const double q = PI / 2.0;
+    if (!(w < TWO_PI)) {
+        for (int k = 0; k < 3; k++)
+            out[k] = 0.25 * (QUADRANT[0][k] + QUADRANT[1][k] + QUADRANT[2][k] + QUADRANT[3][k]);
+        return;
+    }
+    const double a = phi - 0.5 * w, b = phi + 0.5 * w;
+    out[0] = out[1] = out[2] = 0.0;
+    for (double x = a, qi = floor(a / q); x < b; qi += 1.0) {
+        double next = (qi + 1.0) * q < b ? (qi + 1.0) * q : b;
+        int i = (((int)qi % 4) + 4) % 4;
+        for (int k = 0; k < 3; k++)
+            out[k] += (next - x) * QUADRANT[i][k];
+        x = next;
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] /= w;
+}
+
+static void four_color_sample(double theta, double phi, double sin_theta, const sr_sky_footprint *fp, float out[3])
+{
+    const net_place np = net_of(fp, FOUR_COLOR_NET, theta, phi, sin_theta);
+    double c[3];
+    if (np.d_phi < 0.5 * np.w_phi) { /* the box reaches a meridian, which may be a quadrant's edge */
+        quadrant_average(phi, np.w_phi / sin_theta, c);
+    } else {
+        int q = (int)(phi / (PI / 2.0));
+        if (q > 3)
+            q = 3;
+        for (int k = 0; k < 3; k++)
+            c[k] = QUADRANT[q][k];
+    }
+    double shade = 1.0 - FOUR_COLOR_INK * net_ink(&np, theta, phi, FOUR_COLOR_NET, sin_theta);
+    for (int k = 0; k < 3; k++)
+        out[k] = (float)(c[k] * shade);
 }
 
 #define GRID_NET (15.0 * DEG)
-#define GRID_LINE (0.28 * DEG) /* profile radius: full width at half maximum 0.30 deg */
 
 static const float GRID_BACK[3] = {0.020f, 0.024f, 0.045f};
 static const float GRID_INK[3] = {0.80f, 0.82f, 0.86f};
@@ -657,15 +774,13 @@ static void mix3(double c[3], const float ink[3], double f) {
     for (int k = 0; k < 3; k++) c[k] += (ink[k] - c[k]) * f;
 }
 
-static void grid_sample(double theta, double phi, double sin_theta, float out[3]) {
+static void grid_sample(double theta, double phi, double sin_theta, const sr_sky_footprint *fp, float out[3])
+{
+    const net_place np = net_of(fp, GRID_NET, theta, phi, sin_theta);
     double c[3] = {GRID_BACK[0], GRID_BACK[1], GRID_BACK[2]};
-    double a = net_dtheta(theta, GRID_NET) / GRID_LINE;
-    double b = net_dphi(phi, sin_theta, GRID_NET) / GRID_LINE;
-    mix3(c, GRID_INK, fmax(bump(a * a), bump(b * b)));
-    double e = (theta - PI / 2.0) / GRID_LINE;
-    mix3(c, GRID_EQUATOR, bump(e * e));
-    double p = (phi > PI ? TWO_PI - phi : phi) * sin_theta / GRID_LINE;
-    mix3(c, GRID_MERIDIAN, bump(p * p));
+    mix3(c, GRID_INK, net_ink(&np, theta, phi, GRID_NET, sin_theta));
+    mix3(c, GRID_EQUATOR, line_ink(fabs(theta - PI / 2.0), np.h_theta, np.w_theta));
+    mix3(c, GRID_MERIDIAN, line_ink((phi > PI ? TWO_PI - phi : phi) * sin_theta, np.h_phi, np.w_phi));
     for (int k = 0; k < 3; k++) out[k] = (float)c[k];
 }
 
@@ -787,6 +902,14 @@ void sr_sky_star_at(const sr_sky *sky, size_t i, double dir[3], double *temperat
 }
 
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]) {
+    sr_sky_sample_footprint(sky, dir, NULL, rgb);
+}
+
+int sr_sky_draws_lines(const sr_sky *sky) {
+    return sky && (sky->type == SKY_FOUR_COLOR || sky->type == SKY_GRID);
+}
+
+void sr_sky_sample_footprint(const sr_sky *sky, const double dir[3], const sr_sky_footprint *fp, float rgb[3]) {
     rgb[0] = rgb[1] = rgb[2] = 0.0f;
     if (!sky || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2])) return;
     if (sky->type == SKY_STARS || sky->type == SKY_CATALOGUE) {
@@ -809,10 +932,10 @@ void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]) {
     dir_angles(dir, &theta, &phi, &sin_theta);
     switch (sky->type) {
     case SKY_FOUR_COLOR:
-        four_color_sample(theta, phi, sin_theta, rgb);
+        four_color_sample(theta, phi, sin_theta, fp, rgb);
         break;
     case SKY_GRID:
-        grid_sample(theta, phi, sin_theta, rgb);
+        grid_sample(theta, phi, sin_theta, fp, rgb);
         break;
     case SKY_IMAGE:
         image_sample(&sky->image, theta, phi, rgb);

@@ -17,10 +17,16 @@ sr_ray_status sr_table_sample(const sr_table *t, const double e1[3], const doubl
 /* The same for n <= SR_TABLE_BATCH samples at once (faster: their
  * dependency chains overlap), bit for bit: fates into status, sky points
  * filled where escaped, swept angles where escaped (0 elsewhere). *worst
- * rises to the largest error estimate of the escaped samples' intervals. */
+ * rises to the largest error estimate of the escaped samples' intervals.
+ * stretch (NULL: not wanted) gets how the sky point moves as d does, what
+ * a sample's footprint on a line sky needs (render.c): [0] = |dswept/dbeta|
+ * (d turning in its ray's plane; 1 for straight lines, exact with the sky
+ * at infinity), [1] = |sin swept| / sin beta (the plane turning about e1);
+ * 0 where not escaped. */
 #define SR_TABLE_BATCH 64
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst);
+                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
+                           double (*stretch)[2]);
 
 /* With a disk (the table's spec.disk): the crossings of z = 0 of the ray
  * along unit direction d whose fate and swept angle the table gave (status,
@@ -41,7 +47,7 @@ typedef struct {
 
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
                                 double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
-                                sr_table_disk_batch *disk);
+                                sr_table_disk_batch *disk, double (*stretch)[2]);
 
 /* Point stars (stars.c): the swept angle of the escaping ray at beta (rad,
  * from the direction to the hole) and its slope dswept/dbeta, from the

@@ -167,4 +167,13 @@ static inline double poly_eval(const interval *iv, double x)
     return (p01 + p23 * x2) + (p45 + p67 * x2) * x4;
 }
 
+/* d(poly_eval)/dx: the polynomial's slope (per unit of x), Horner's. */
+static inline double poly_slope(const interval *iv, double x)
+{
+    double d = 0;
+    for (int k = STENCIL - 1; k >= 1; k--)
+        d = d * x + k * iv->c[k];
+    return d;
+}
+
 #endif

@@ -174,7 +174,8 @@ static int stays_on_eyes_side(double e1z, double end_z, double swept)
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
  * the geometry and edge tangents, already at hand). */
 static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
-                         double *swept, sr_ray_status *status, double *worst, sr_table_disk_batch *disk)
+                         double *swept, sr_ray_status *status, double *worst, sr_table_disk_batch *disk,
+                         double (*stretch)[2])
 {
     double n_r[SR_TABLE_BATCH], n_perp[SR_TABLE_BATCH], e2[SR_TABLE_BATCH][3], u[SR_TABLE_BATCH];
     double tt[SR_TABLE_BATCH];
@@ -191,6 +192,8 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
         for (int k = 0; k < n; k++) {
             swept[k] = flat_swept(t, n_r[k], n_perp[k]);
             status[k] = SR_RAY_ESCAPED;
+            if (stretch) /* exact for a sky at infinity; a near sky's is taken as the same */
+                stretch[k][0] = 1.0;
         }
         if (n > 0 && !(*worst >= 0))
             *worst = 0; /* straight lines are exact */
@@ -211,21 +214,28 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
                 const interval *iv = &t->iv[ivk[k]];
                 status[k] = iv->status;
                 if (iv->status == SR_RAY_ESCAPED) {
-                    swept[k] = poly_eval(iv, (u[k] - iv->u0) * iv->inv_w);
+                    const double x = (u[k] - iv->u0) * iv->inv_w;
+                    swept[k] = poly_eval(iv, x);
                     if (iv->estimate > *worst)
                         *worst = iv->estimate;
+                    if (stretch) /* |dswept/dbeta| = |dswept/du| / sin eps, sin eps = 2 tt / (1 + tt^2) */
+                        stretch[k][0] = fabs(poly_slope(iv, x) * iv->inv_w * (1.0 + tt[k] * tt[k]) / (2.0 * tt[k]));
                 }
             }
     }
     for (int k = 0; k < n; k++)
         if (status[k] != SR_RAY_ESCAPED) {
             swept[k] = 0; /* defined, though nothing reads it */
+            if (stretch)
+                stretch[k][0] = stretch[k][1] = 0.0;
         } else {
             double c, s;
             sincos_swept(swept[k], &s, &c);
             s = n_perp[k] > 0 ? s / n_perp[k] : 0.0;
             for (int i = 0; i < 3; i++)
                 sky[k][i] = c * e1[i] + s * e2[k][i];
+            if (stretch) /* turning the plane about e1 moves d by sin beta, the sky point by |sin swept| */
+                stretch[k][1] = fabs(s);
         }
     if (!disk)
         return;
@@ -298,16 +308,17 @@ static double impact_of(const sr_table *t, double n_perp)
 }
 
 void sr_table_sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3],
-                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst)
+                           double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
+                           double (*stretch)[2])
 {
-    sample_batch(t, e1, n, d, sky, swept, status, worst, NULL);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, NULL, stretch);
 }
 
 void sr_table_sample_batch_disk(const sr_table *t, const double e1[3], int n, const double (*d)[3],
                                 double (*sky)[3], double *swept, sr_ray_status *status, double *worst,
-                                sr_table_disk_batch *disk)
+                                sr_table_disk_batch *disk, double (*stretch)[2])
 {
-    sample_batch(t, e1, n, d, sky, swept, status, worst, disk);
+    sample_batch(t, e1, n, d, sky, swept, status, worst, disk, stretch);
 }
 
 int sr_table_crossings(const sr_table *t, const double e1[3], const double d[3], sr_ray_status status,
@@ -394,10 +405,7 @@ static int swept_at_u(const sr_table *t, double u, double *swept, double *dswept
         return -1;
     const double x = (u - iv->u0) * iv->inv_w;
     *swept = poly_eval(iv, x);
-    double d = 0;
-    for (int k = STENCIL - 1; k >= 1; k--)
-        d = d * x + k * iv->c[k];
-    *dswept_du = d * iv->inv_w;
+    *dswept_du = poly_slope(iv, x) * iv->inv_w;
     return 0;
 }
 

@@ -130,25 +130,125 @@ TEST(grid_dark_mid_cell) {
     sr_sky_free(s);
 }
 
-/* Lines are ~0.3 deg wide at any latitude: bright within 0.05 deg of a line,
- * dark 0.3 deg away, across parallels and (as an arc) across meridians. */
-TEST(grid_lines_have_a_fixed_angular_width) {
+/* A line's ink at a sample, from the grid's colours: 0 on the background,
+ * 1 on a plain line (not the equator or the prime meridian). */
+static double grid_ink(const float c[3]) { return (lum(c) - 0.0297) / (0.8267 - 0.0297); }
+
+static void sample_fp_deg(const sr_sky *s, double theta, double phi, double span, int n, float c[3]) {
+    double d[3];
+    dir_deg(theta, phi, d);
+    const sr_sky_footprint fp = {span, span, n};
+    sr_sky_sample_footprint(s, d, &fp, c);
+}
+
+/* The footprint rule (sr_sky_footprint): a line is one pixel wide, so a
+ * sample whose pixel spans sigma of sky is all ink on the line, 3/4 ink a
+ * quarter of a pixel off it and none a pixel away, whatever sigma (a deep
+ * zoom's 1e-9 rad to a squeezed sky's 0.02 rad) and across parallels and
+ * meridians (as arcs) alike. */
+TEST(a_line_is_one_pixel_wide_whatever_the_pixel_spans_on_the_sky) {
     sr_sky *s = sr_sky_new_grid();
+    const double spans[] = {1e-9, 1e-5, 2e-2}, thetas[] = {20, 52.5, 80};
     float c[3];
-    sample_deg(s, 45.05, 37.5, c);
-    CHECK(lum(c) > 0.5);
-    sample_deg(s, 45.3, 37.5, c);
-    CHECK(lum(c) < 0.06);
-    const double thetas[] = {20, 52.5, 80};
-    float near[3][3], far[3][3];
-    for (int i = 0; i < 3; i++) {
-        double st = sin(thetas[i] * DEG);
-        sample_deg(s, thetas[i], 30 + 0.05 / st, near[i]);
-        sample_deg(s, thetas[i], 30 + 0.30 / st, far[i]);
-        CHECK(lum(near[i]) > 0.5);
-        CHECK(lum(far[i]) < 0.06);
+    for (int k = 0; k < 3; k++) {
+        const double sg = spans[k] / DEG; /* in degrees */
+        sample_fp_deg(s, 52.5, 37.5, spans[k], 1, c);
+        CHECK_NEAR(grid_ink(c), 0.0, 1e-3); /* mid-cell */
+        for (int i = 0; i < 3; i++) {
+            const double st = sin(thetas[i] * DEG);
+            const double off[3] = {0, 0.25, 1.0}, want[3] = {1, 0.75, 0};
+            for (int j = 0; j < 3; j++) {
+                sample_fp_deg(s, 45 + off[j] * sg, 37.5, spans[k], 1, c); /* across the theta = 45 parallel */
+                CHECK_NEAR(grid_ink(c), want[j], 2e-3);
+                sample_fp_deg(s, thetas[i], 30 + off[j] * sg / st, spans[k], 1, c); /* across the phi = 30 meridian */
+                CHECK_NEAR(grid_ink(c), want[j], 2e-3);
+            }
+        }
     }
-    CHECK_NEAR(lum(near[0]), lum(near[2]), 0.01);
+    sr_sky_free(s);
+}
+
+/* Pixels a span apart across a line hold one pixel of ink between them,
+ * wherever the line falls among them: never a gap (a dot) and never a
+ * smear, at samples = 1 and 3. */
+TEST(pixels_across_a_line_hold_one_pixel_of_ink_wherever_it_falls) {
+    sr_sky *s = sr_sky_new_grid();
+    const double span = 1e-3, sg = span / DEG;
+    const int ns[] = {1, 3};
+    for (int m = 0; m < 2; m++) {
+        const int n = ns[m];
+        for (double phase = 0; phase < 1; phase += 0.15) {
+            double sum = 0, most = 0;
+            for (int k = -3; k <= 3; k++) { /* pixel k: its n samples across the line */
+                double pixel = 0;
+                for (int a = 0; a < n; a++) {
+                    float c[3];
+                    sample_fp_deg(s, 45 + (k + phase + (a + 0.5) / n - 0.5) * sg, 37.5, span, n, c);
+                    pixel += grid_ink(c) / n;
+                }
+                sum += pixel;
+                most = pixel > most ? pixel : most;
+            }
+            CHECK_NEAR(sum, 1.0, 3e-3);
+            CHECK(most >= 0.5 - 1e-3);
+        }
+    }
+    sr_sky_free(s);
+}
+
+/* Zoomed in, a line stays a pixel wide: a sample a few pixels off the
+ * equator is the plain background, however close to it on the sky (a
+ * fixed 0.3 deg line filled a deep rung's whole view). */
+TEST(a_line_never_inks_a_sample_it_does_not_cross) {
+    sr_sky *s = sr_sky_new_grid(), *f = sr_sky_new_four_color();
+    float c[3], plain[3];
+    sample_fp_deg(s, 90 + 3e-9 / DEG, 37.5, 1e-9, 1, c);
+    CHECK_NEAR(lum(c), 0.0297, 1e-4);
+    sample_fp_deg(f, 75, 315, 1e-9, 1, plain);
+    sample_fp_deg(f, 90 + 3e-9 / DEG, 315, 1e-9, 1, c);
+    CHECK(dist(c, plain) < 1e-6); /* the yellow quadrant's own colour */
+    sr_sky_free(s);
+    sr_sky_free(f);
+}
+
+/* Where a pixel spans many cells, a sample is the net's mean ink (the
+ * parallels 2h / spacing, h = spacing / 20: 0.1; the meridians, closer
+ * toward the poles, 0.1 / sin theta; the two joined), not whatever line or
+ * cell a point would have hit; and a four-colour sample the mean of the
+ * quadrants it spans. */
+TEST(a_pixel_spanning_many_cells_sees_their_average) {
+    sr_sky *s = sr_sky_new_grid(), *f = sr_sky_new_four_color();
+    const double thetas[] = {50, 62, 71.3}, phis[] = {37.5, 100, 211};
+    for (int i = 0; i < 3; i++) {
+        float c[3];
+        sample_fp_deg(s, thetas[i], phis[i], 20 * 15 * DEG, 1, c);
+        const double a = 0.1, b = 0.1 / sin(thetas[i] * DEG);
+        CHECK_NEAR(grid_ink(c), a + b - a * b, 0.015);
+    }
+    float mean[3], half[3], red[3], green[3];
+    sample_fp_deg(f, 75, 45, 1e-6, 1, red);
+    sample_fp_deg(f, 75, 135, 1e-6, 1, green);
+    sample_fp_deg(f, 75, 90 + 1e-7, 1e-6 * 0.9, 1, half); /* a box across the red-green edge, off the 75 parallel */
+    for (int k = 0; k < 3; k++) /* nearly half each, less the meridian's own ink */
+        CHECK(half[k] > 0.5 * (red[k] + green[k]) * 0.6 && half[k] < 0.5 * (red[k] + green[k]) + 1e-6);
+    sample_fp_deg(f, 75, 10, 4 * PI, 1, mean);
+    CHECK_NEAR(mean[0], 0.25 * (0.86 + 0.16 + 0.17 + 0.96) * (1 - 0.30 * (0.1 + 0.1 / sin(75 * DEG) - 0.01 / sin(75 * DEG))), 0.01); /* the quadrants' mean, inked */
+    sr_sky_free(s);
+    sr_sky_free(f);
+}
+
+/* sr_sky_sample draws a line sky as a pixel of SR_SKY_POINT_FOOTPRINT sees it. */
+TEST(sr_sky_sample_is_the_point_footprint) {
+    sr_sky *s = sr_sky_new_grid();
+    for (double th = 44.9; th < 45.1; th += 0.013) {
+        float a[3], b[3], c[3];
+        double d[3];
+        dir_deg(th, 37.5, d);
+        sr_sky_sample(s, d, a);
+        sr_sky_sample_footprint(s, d, NULL, b);
+        sample_fp_deg(s, th, 37.5, SR_SKY_POINT_FOOTPRINT, 1, c);
+        CHECK(memcmp(a, b, sizeof a) == 0 && memcmp(a, c, sizeof a) == 0);
+    }
     sr_sky_free(s);
 }
 
@@ -441,7 +541,11 @@ int main(void) {
     RUN(four_color_net_is_faint_and_keeps_the_hue);
     RUN(grid_line_at_theta45_phi30);
     RUN(grid_dark_mid_cell);
-    RUN(grid_lines_have_a_fixed_angular_width);
+    RUN(a_line_is_one_pixel_wide_whatever_the_pixel_spans_on_the_sky);
+    RUN(pixels_across_a_line_hold_one_pixel_of_ink_wherever_it_falls);
+    RUN(a_line_never_inks_a_sample_it_does_not_cross);
+    RUN(a_pixel_spanning_many_cells_sees_their_average);
+    RUN(sr_sky_sample_is_the_point_footprint);
     RUN(grid_equator_and_prime_meridian_have_their_own_colours);
     RUN(image_phi90_samples_u075_and_theta0_the_top_row);
     RUN(image_bilinear_midpoint_is_the_mean);

@@ -16,6 +16,7 @@
 #include "check.h"
 #include "rays.h"
 #include "symray_io.h"
+#include "table.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -655,8 +656,61 @@ TEST(trace_with_states_traces_the_pixel_and_says_why)
     json_decref(root);
 }
 
+/* A line sky's footprint (render.c) reads how far the sky point moves as a
+ * sample's direction does: |dswept/dbeta| when d turns in its ray's plane
+ * and |sin swept| / sin beta when the plane turns about the eye's axis.
+ * Both against the table's own sky points a small turn apart (central
+ * differences), from far out to 1e-6 rad of the shadow's edge. */
+TEST(the_tables_stretch_is_how_far_its_sky_point_moves)
+{
+    sr_scene s = scene_of(16, 9);
+    sr_table_spec spec;
+    sr_table_spec_from_scene(&s, &spec);
+    sr_table *t = NULL;
+    CHECK(sr_table_build(&spec, 2, &t, NULL) == SR_OK);
+    const double e1[3] = {1, 0, 0}, bc = sr_critical_angle(s.rg, s.observer.r);
+    const double eps[] = {1.0, 0.3, 1e-2, 1e-4, 1e-6};
+    double worst = 0;
+    for (int k = 0; k < 5; k++) {
+        const double beta = bc + eps[k], tilt = 0.4; /* a plane tilted 0.4 rad about e1 */
+        /* d at beta from the hole (-e1); r_hat turns it in its plane, t_hat across it */
+        const double n[3] = {0, cos(tilt), sin(tilt)};
+        double d[1][3], r_hat[3], t_hat[3] = {0, -sin(tilt), cos(tilt)};
+        for (int i = 0; i < 3; i++) {
+            d[0][i] = -cos(beta) * e1[i] + sin(beta) * n[i];
+            r_hat[i] = sin(beta) * e1[i] + cos(beta) * n[i];
+        }
+        double sky[1][3], swept[1], st[1][2], est = -1;
+        sr_ray_status fate[1];
+        sr_table_sample_batch(t, e1, 1, (const double (*)[3])d, sky, swept, fate, &est, st);
+        CHECK(fate[0] == SR_RAY_ESCAPED);
+        const double h = 1e-3 * eps[k];
+        const double *dir[2] = {r_hat, t_hat};
+        for (int a = 0; a < 2; a++) {
+            double p[3], m[3], sp[3], sm[3], sw;
+            sr_ray_reason why;
+            for (int i = 0; i < 3; i++) {
+                p[i] = cos(h) * d[0][i] + sin(h) * dir[a][i];
+                m[i] = cos(h) * d[0][i] - sin(h) * dir[a][i];
+            }
+            CHECK(sr_table_sample(t, e1, p, sp, &sw, &why) == SR_RAY_ESCAPED);
+            CHECK(sr_table_sample(t, e1, m, sm, &sw, &why) == SR_RAY_ESCAPED);
+            double chord = 0;
+            for (int i = 0; i < 3; i++)
+                chord += (sp[i] - sm[i]) * (sp[i] - sm[i]);
+            const double moved = 2 * asin(0.5 * sqrt(chord)) / (2 * h);
+            const double rel = fabs(st[0][a] / moved - 1);
+            worst = rel > worst ? rel : worst;
+            CHECK(rel < 1e-3);
+        }
+    }
+    fprintf(stderr, "  stretch against differences: worst %.1e relative\n", worst);
+    sr_table_free(t);
+}
+
 int main(void)
 {
+    RUN(the_tables_stretch_is_how_far_its_sky_point_moves);
     RUN(table_mode_meets_the_accuracy_bar_on_every_pixel_of_the_default_scene);
     RUN(the_default_table_meets_its_tolerance_from_2_to_1000_rg);
     RUN(table_mode_meets_the_accuracy_bar_on_every_ladder_rung);

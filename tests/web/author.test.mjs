@@ -518,6 +518,81 @@ test('a status map has a key naming each of its legend\'s numbers: its colour an
   assert.equal(await shown('#status-key'), false);
 });
 
+/* ------------------------------------------------------ 8. picture quality */
+
+/* The image on screen as {w, h, d: RGBA bytes}. */
+const viewPixels = () => page.evaluate(() => {
+  const i = document.querySelector('#view');
+  const c = document.createElement('canvas');
+  c.width = i.naturalWidth; c.height = i.naturalHeight;
+  const g = c.getContext('2d');
+  g.drawImage(i, 0, 0);
+  return { w: c.width, h: c.height, d: Array.from(g.getImageData(0, 0, c.width, c.height).data) };
+});
+
+/* The grid's line pixels (at least 0.4 of the way from its background to
+ * its ink) between 1.02 and 2 shadow radii of the centre, cut into
+ * 8-connected fragments: how many, and how many are dots of <= 3 pixels. */
+function lineFragments({ w, h, d }, shadowDeg, fovDeg) {
+  const lum = k => 0.2126 * d[k] + 0.7152 * d[k + 1] + 0.0722 * d[k + 2];
+  const back = 0.2126 * 5.1 + 0.7152 * 6.12 + 0.0722 * 11.5, ink = 0.2126 * 204 + 0.7152 * 209.1 + 0.0722 * 219.3;
+  const R = Math.tan(shadowDeg * Math.PI / 180) / Math.tan(fovDeg * Math.PI / 360) * w / 2;
+  const on = new Uint8Array(w * h);
+  for (let y = 0; y < h; y++) for (let x = 0; x < w; x++) {
+    const r = Math.hypot(x + 0.5 - w / 2, y + 0.5 - h / 2);
+    on[y * w + x] = r > 1.02 * R && r < 2 * R && (lum(4 * (y * w + x)) - back) / (ink - back) >= 0.4 ? 1 : 0;
+  }
+  let fragments = 0, dots = 0;
+  for (let p = 0; p < w * h; p++) {
+    if (on[p] !== 1) continue;
+    let n = 0;
+    const stack = [p];
+    on[p] = 2;
+    while (stack.length) {
+      const q = stack.pop(), x = q % w, y = (q - x) / w;
+      n++;
+      for (let dy = -1; dy <= 1; dy++) for (let dx = -1; dx <= 1; dx++) {
+        const u = x + dx, v = y + dy, k = v * w + u;
+        if (u >= 0 && u < w && v >= 0 && v < h && on[k] === 1) { on[k] = 2; stack.push(k); }
+      }
+    }
+    fragments++;
+    if (n <= 3) dots++;
+  }
+  return { fragments, dots };
+}
+
+/* The commonest colour of the four-colour sky's yellow quadrant on screen. */
+function commonestYellow({ d }) {
+  const count = new Map();
+  for (let k = 0; k < d.length; k += 4)
+    if (d[k] > 100 && d[k + 1] > 90 && d[k + 2] < 80 && d[k] > 2 * d[k + 2]) {
+      const key = `${d[k]},${d[k + 1]},${d[k + 2]}`;
+      count.set(key, (count.get(key) || 0) + 1);
+    }
+  return [...count].sort((a, b) => b[1] - a[1])[0][0].split(',').map(Number);
+}
+
+test('at samples = 1 the grid\'s lensed lines are unbroken, and deep "Next nested image" frames keep the top level\'s colours', { skip }, async () => {
+  await open('#sky.kind=grid');
+  assert.equal(await sceneValue('camera.samples'), '1');
+  const v = await page.evaluate(() => window.symray.values);
+  const grid = lineFragments(await viewPixels(), await page.evaluate(() => window.symray.shadowRadius(window.symray.values)),
+    Number(v['camera.fov']));
+  console.log(`grid at samples = 1, 1.02-2 shadow radii: ${grid.fragments} line fragments, ${grid.dots} dots (a fixed 0.3° line: 814 and 724)`);
+  assert.ok(grid.fragments <= 150 && grid.dots <= 100, JSON.stringify(grid));
+  await open('#sky.kind=four-color');
+  const top = commonestYellow(await viewPixels());
+  let shown = await preset('nested');
+  for (let k = 0; k < 2; k++) { /* rungs 2 and 3: the view 23 and 535 times closer than the preset's */
+    await page.click('#nested-next');
+    shown = await nextImage(shown.src);
+  }
+  const deep = commonestYellow(await viewPixels());
+  console.log(`yellow band: top level (${top}), two "Next nested image" deeper (${deep}) (a fixed 0.3° line: 171, 150, 29)`);
+  for (let c = 0; c < 3; c++) assert.ok(Math.abs(deep[c] - top[c]) <= 0.03 * top[c] + 1, `${deep} against ${top}`);
+});
+
 /* ---------------------------------------------------------------- films */
 
 test('the Film panel\'s presets play as <img>s of the service\'s WebP, each with its own <img> snippet', { skip }, async () => {

@@ -635,8 +635,31 @@ sr_sky *sr_sky_new_catalogue(const sr_star *stars, size_t n);
 sr_sky *sr_sky_new_image(const float *rgb, int w, int h);
 void sr_sky_free(sr_sky *sky); /* NULL is a no-op */
 /* Colour (display RGB in [0,1]) seen along unit direction dir, the sky as
- * a map (stars as small discs). Thread-safe. */
+ * a map (stars as small discs). Thread-safe. A sky that draws lines
+ * (sr_sky_draws_lines) draws them as a pixel of SR_SKY_POINT_FOOTPRINT
+ * would see them (sr_sky_sample_footprint). */
 void sr_sky_sample(const sr_sky *sky, const double dir[3], float rgb[3]);
+
+/* A sample's footprint on the sky, for the skies that draw lines: the sky
+ * angle (rad) its pixel spans across a line of latitude (theta, along
+ * theta-hat) and across a meridian (phi, along phi-hat, an arc), and the
+ * pixel's samples per edge n (each sample covers 1/n of the pixel's span).
+ * The rule (docs/physics.md, the sky): a line is an ideal great or small
+ * circle drawn 1 pixel wide, half-width h = min(span / 2, spacing / 20)
+ * on the sky, and each sample is the line's coverage of its own box
+ * (span / n wide) across it, as is a colour edge (the four-colour sky's
+ * quadrants); so a line is one pixel wide and unbroken at any zoom, never
+ * darkens the cells it does not cross, and where a pixel spans many cells
+ * the net averages to its mean ink 2h / spacing instead of aliasing. */
+typedef struct {
+    double theta, phi; /* rad of sky a pixel spans across a parallel / a meridian; > 0 */
+    int n;             /* samples per pixel edge, >= 1 */
+} sr_sky_footprint;
+#define SR_SKY_POINT_FOOTPRINT 1.6e-3 /* rad: sr_sky_sample's pixel, 0.094 deg (640 px over 60 deg) */
+int sr_sky_draws_lines(const sr_sky *sky);
+/* sr_sky_sample for a sample of footprint fp (NULL: SR_SKY_POINT_FOOTPRINT);
+ * skies without lines ignore it. */
+void sr_sky_sample_footprint(const sr_sky *sky, const double dir[3], const sr_sky_footprint *fp, float rgb[3]);
 /* What a render draws under its point stars: a star sky's diffuse part
  * alone (the embedded field's Milky Way glow, a painted texture; black for
  * a catalogue); any other sky, sr_sky_sample. */
