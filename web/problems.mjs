@@ -19,14 +19,12 @@ export async function problemOf(res) {
   }
 }
 
-/* A problem's words as a sentence: the service's detail (the rule and the
- * values it got), its allowed range when the detail does not say it, each
- * ending in a full stop. */
+/* A problem's words: the service's detail, a sentence that says the rule
+ * with its values and what it got (the service words it, error.c), shown as
+ * it comes; a title alone gets its full stop. */
 const sentence = t => (/[.!?]$/.test(t.trim()) ? t.trim() : t.trim() + '.');
 export function problemText(p) {
-  let text = sentence(p.detail || p.title || 'The service refused the request');
-  if (p.allowed && !text.includes(p.allowed)) text += ` Allowed: ${sentence(p.allowed)}`;
-  return text;
+  return sentence(p.detail || p.title || 'The service refused the request');
 }
 
 /* The .field a problem's field belongs to (forward/up: the view). */

@@ -64,8 +64,11 @@ static sr_status parse_number(const cli_option *opt, const char *text, double *o
     if (!is_number)
         return sr_fail(err, SR_ERR_TYPE, opt->name, "expected %s (got \"%.40s\")", rule, text);
     /* the bounds as data (an open upper end is in the message only) */
-    return sr_fail_range(err, opt->name, opt->range.min, opt->range.max, opt->range.min_open,
-                         "expected %s (got \"%.40s\")", rule, text);
+    char expected[128];
+    snprintf(expected, sizeof expected, "expected %s", rule);
+    sr_fail_rule(err, SR_ERR_RANGE, opt->name, expected, "\"%.40s\"", text);
+    sr_error_bounds(err, opt->range.min, opt->range.max, opt->range.min_open);
+    return SR_EINVAL;
 }
 
 static sr_status apply_row(const cli_option *opt, const char *value, void *target, sr_error *err)

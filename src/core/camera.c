@@ -51,7 +51,7 @@ sr_status sr_camera_from_scene(const sr_scene *s, sr_camera *cam, sr_error *err)
         cam->right[i] = right[i] / rn;
     cross(cam->right, cam->forward, cam->up);
     if (!(s->camera.fov > 0 && s->camera.fov < 180))
-        return sr_fail_range(err, "camera.fov", 0, 180, 1, "camera.fov must be in (0, 180) (got %g)", s->camera.fov);
+        return sr_fail_range(err, "camera.fov", 0, 180, 1, "degrees", "%g", s->camera.fov);
     cam->tan_half_fov = tan(0.5 * s->camera.fov * DEG);
     cam->width = s->camera.width;
     cam->height = s->camera.height;

@@ -7,6 +7,7 @@
  * allocate (src/io/webp_io.c encodes, render.c draws).
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "symray.h"
@@ -39,7 +40,7 @@ sr_status sr_film_validate(const sr_scene *film, sr_error *err)
             return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
                                 "animation.path orbit moves the eye on its orbit: observer.motion must be orbit (or "
                                 "left static)",
-                                " (got %s)", sr_motion_name(m));
+                                "%s", sr_motion_name(m));
         if (!(film->observer.r > SR_PHOTON_SPHERE * film->rg) || film->observer.theta == 0.0 ||
             film->observer.theta == 180.0) { /* the orbit's own rules, named as the moving eye names them */
             sr_scene orbiting = *film;
@@ -50,7 +51,7 @@ sr_status sr_film_validate(const sr_scene *film, sr_error *err)
             return sr_fail_rule(err, SR_ERR_RULE, "animation.path",
                                 "an orbit crosses the plane z = 0 at its radius: with a disk, observer.r must lie "
                                 "outside [disk.inner, disk.outer]",
-                                " (got observer.r = %.15g in [%.15g, %.15g])", film->observer.r, film->disk.inner,
+                                "observer.r = %.15g in [%.15g, %.15g]", film->observer.r, film->disk.inner,
                                 film->disk.outer);
         break;
     case SR_FILM_INFALL:
@@ -58,39 +59,41 @@ sr_status sr_film_validate(const sr_scene *film, sr_error *err)
             return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
                                 "animation.path infall lets the eye fall: observer.motion must be infall (or left "
                                 "static)",
-                                " (got %s)", sr_motion_name(m));
+                                "%s", sr_motion_name(m));
         if (!(film->rg > 0))
             return sr_fail_rule(err, SR_ERR_RULE, "rg", "a fall needs a hole: rg must be > 0", "%s", "");
         if (!(film->animation.to_r > film->rg && film->animation.to_r < film->observer.r))
-            return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r",
-                                "animation.to_r must be greater than rg and less than observer.r",
-                                " (got animation.to_r = %.15g, rg = %.15g, observer.r = %.15g)",
-                                film->animation.to_r, film->rg, film->observer.r);
+        {
+            char rule[160];
+            snprintf(rule, sizeof rule, "animation.to_r must be greater than rg = %.15g and less than observer.r = "
+                     "%.15g", film->rg, film->observer.r);
+            return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r", rule, "%.15g", film->animation.to_r);
+        }
         if (thin && film->observer.theta == 90.0 && film->animation.to_r <= film->disk.outer &&
             film->observer.r >= film->disk.inner)
             return sr_fail_rule(err, SR_ERR_RULE, "animation.to_r",
                                 "a fall in the plane z = 0 must not enter the disk: [animation.to_r, observer.r] "
                                 "must miss [disk.inner, disk.outer]",
-                                " (got [%.15g, %.15g] and [%.15g, %.15g])", film->animation.to_r, film->observer.r,
+                                "[%.15g, %.15g] and [%.15g, %.15g]", film->animation.to_r, film->observer.r,
                                 film->disk.inner, film->disk.outer);
         break;
     case SR_FILM_ZOOM:
         if (m != SR_MOTION_STATIC)
             return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
                                 "animation.path zoom is a static eye's: observer.motion must be static",
-                                " (got %s)", sr_motion_name(m));
+                                "%s", sr_motion_name(m));
         if (!(film->rg > 0))
             return sr_fail_rule(err, SR_ERR_RULE, "rg", "a zoom film zooms toward the shadow's edge: rg must be > 0",
                                 "%s", "");
         if (from + rungs > SR_LADDER_MAX_RUNG)
             return sr_fail_rule(err, SR_ERR_RULE, "animation.rungs",
                                 "animation.from_rung + animation.rungs must be at most the ladder's deepest rung",
-                                " (got %d + %d > %d)", from, rungs, SR_LADDER_MAX_RUNG);
+                                "%d + %d > %d", from, rungs, SR_LADDER_MAX_RUNG);
         if (rungs % 2 != 0)
             return sr_fail_rule(err, SR_ERR_RULE, "animation.rungs",
                                 "animation.rungs must be even: the same stars come back every second rung, so only "
                                 "an even count loops without a jump",
-                                " (got %d)", rungs);
+                                "%d", rungs);
         break;
     case SR_FILM_TURN:
         break;
@@ -181,7 +184,7 @@ sr_status sr_film_frame(const sr_scene *film, int k, sr_scene *frame, sr_error *
         return st;
     const int n = film->animation.frames;
     if (k < 0 || k >= n)
-        return sr_fail_range(err, "frame", 0, n - 1, 0, "a frame must be in [0, %d] (got %d)", n - 1, k);
+        return sr_fail_range(err, "frame", 0, n - 1, 0, "", "%d", k);
     sr_scene still = *film;
     sr_scene defaults;
     sr_scene_defaults(&defaults);

@@ -80,22 +80,16 @@ sr_status sr_integration_validate(const sr_integration *in, sr_error *err)
         return sr_fail_rule(err, SR_ERR_RULE, "integrator.frame", rule, "%s", "");
     }
     if (!(in->tau > 0 && in->tau <= SR_MAX_TAU))
-        return sr_fail_range(err, "integrator.tau", 0, SR_MAX_TAU, 1, "integrator.tau must be in (0, %g] (got %g)",
-                             SR_MAX_TAU, in->tau);
+        return sr_fail_range(err, "integrator.tau", 0, SR_MAX_TAU, 1, "", "%g", in->tau);
     if (!(in->tolerance >= SR_TOLERANCE_MIN && in->tolerance <= SR_TOLERANCE_MAX))
-        return sr_fail_range(err, "integrator.tolerance", SR_TOLERANCE_MIN, SR_TOLERANCE_MAX, 0,
-                             "integrator.tolerance must be in [%g, %g] (got %g)", SR_TOLERANCE_MIN, SR_TOLERANCE_MAX,
+        return sr_fail_range(err, "integrator.tolerance", SR_TOLERANCE_MIN, SR_TOLERANCE_MAX, 0, "", "%g",
                              in->tolerance);
     if (!(in->iteration_tolerance >= SR_ITERATION_TOLERANCE_MIN && in->iteration_tolerance <= SR_ITERATION_TOLERANCE_MAX))
         return sr_fail_range(err, "integrator.iteration_tolerance", SR_ITERATION_TOLERANCE_MIN,
-                             SR_ITERATION_TOLERANCE_MAX, 0, "integrator.iteration_tolerance must be in [%g, %g] (got %g)",
-                             SR_ITERATION_TOLERANCE_MIN, SR_ITERATION_TOLERANCE_MAX, in->iteration_tolerance);
+                             SR_ITERATION_TOLERANCE_MAX, 0, "", "%g", in->iteration_tolerance);
     if (in->max_iterations < 1 || in->max_iterations > SR_MAX_ITERATIONS)
-        return sr_fail_range(err, "integrator.max_iterations", 1, SR_MAX_ITERATIONS, 0,
-                             "integrator.max_iterations must be in [1, %d] (got %d)", SR_MAX_ITERATIONS,
-                             in->max_iterations);
+        return sr_fail_range(err, "integrator.max_iterations", 1, SR_MAX_ITERATIONS, 0, "", "%d", in->max_iterations);
     if (in->max_steps < 1 || in->max_steps > SR_MAX_STEPS)
-        return sr_fail_range(err, "integrator.max_steps", 1, (double)SR_MAX_STEPS, 0,
-                             "integrator.max_steps must be in [1, %ld] (got %ld)", SR_MAX_STEPS, in->max_steps);
+        return sr_fail_range(err, "integrator.max_steps", 1, (double)SR_MAX_STEPS, 0, "steps", "%ld", in->max_steps);
     return SR_OK;
 }

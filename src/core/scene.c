@@ -80,31 +80,34 @@ int sr_output_is_diagnostic(sr_output o) { return o >= SR_OUTPUT_STEPS && o <= S
  * inside the disk, a disk inside the sky. */
 static sr_status validate_disk(const sr_scene *s, sr_error *err)
 {
-    char rule[160];
+    char rule[224];
     if (s->disk.kind == SR_DISK_NONE)
         return SR_OK;
     if (!(s->rg > 0))
         return sr_fail_rule(err, SR_ERR_RULE, "disk.kind", "a disk orbits a hole: disk.kind thin needs rg > 0",
-                            " (got rg = %.15g)", s->rg);
-    if (!(s->disk.inner < s->disk.outer))
-        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", "disk.inner must be less than disk.outer",
-                            " (got %.15g and %.15g)", s->disk.inner, s->disk.outer);
-    snprintf(rule, sizeof rule, "disk.inner must be greater than 1.5 rg = %.15g (no circular orbit inside the "
-                                "photon sphere)", SR_PHOTON_SPHERE * s->rg);
+                            "rg = %.15g", s->rg);
+    if (!(s->disk.inner < s->disk.outer)) {
+        snprintf(rule, sizeof rule, "disk.inner must be less than disk.outer = %.15g", s->disk.outer);
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, "%.15g", s->disk.inner);
+    }
+    snprintf(rule, sizeof rule, "disk.inner must be greater than 1.5 rg = %.15g, outside the photon sphere (no "
+                                "circular orbit inside it)", SR_PHOTON_SPHERE * s->rg);
     if (!(s->disk.inner > SR_PHOTON_SPHERE * s->rg))
-        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, " (got %.15g)", s->disk.inner);
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, "%.15g", s->disk.inner);
     snprintf(rule, sizeof rule, "disk.emission page-thorne starts at the ISCO: disk.inner must be at least "
                                 "3 rg = %.15g", SR_DISK_INNER_RG * s->rg);
     if (s->disk.emission == SR_EMISSION_PAGE_THORNE && !(s->disk.inner >= SR_DISK_INNER_RG * s->rg * (1 - 1e-12)))
-        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, " (got %.15g)", s->disk.inner);
-    if (!(s->disk.outer < s->sky.radius))
-        return sr_fail_rule(err, SR_ERR_RULE, "disk.outer", "disk.outer must be less than sky.radius",
-                            " (got %.15g and %.15g)", s->disk.outer, s->sky.radius);
-    if (s->observer.theta == 90.0 && s->observer.r >= s->disk.inner && s->observer.r <= s->disk.outer)
-        return sr_fail_rule(err, SR_ERR_RULE, "observer.r",
-                            "an eye in the disk's plane must be outside the annulus [disk.inner, disk.outer]",
-                            " (got observer.r = %.15g in [%.15g, %.15g])", s->observer.r, s->disk.inner,
-                            s->disk.outer);
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.inner", rule, "%.15g", s->disk.inner);
+    if (!(s->disk.outer < s->sky.radius)) {
+        snprintf(rule, sizeof rule, "disk.outer must be less than sky.radius = %.15g", s->sky.radius);
+        return sr_fail_rule(err, SR_ERR_RULE, "disk.outer", rule, "%.15g", s->disk.outer);
+    }
+    if (s->observer.theta == 90.0 && s->observer.r >= s->disk.inner && s->observer.r <= s->disk.outer) {
+        snprintf(rule, sizeof rule, "an eye in the disk's plane must be outside the annulus: observer.r must be "
+                                    "less than disk.inner = %.15g or greater than disk.outer = %.15g",
+                 s->disk.inner, s->disk.outer);
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", rule, "%.15g", s->observer.r);
+    }
     return SR_OK;
 }
 
@@ -119,28 +122,28 @@ static sr_status validate_motion(const sr_scene *s, sr_error *err)
         return sr_fail(err, SR_ERR_TYPE, "observer.motion", "observer.motion must be static, orbit, infall or velocity");
     if (m == SR_MOTION_ORBIT) {
         char rule[160];
-        snprintf(rule, sizeof rule, "observer.motion orbit needs observer.r greater than 1.5 rg = %.15g (no "
-                                    "circular orbit at or inside the photon sphere)", SR_PHOTON_SPHERE * s->rg);
+        snprintf(rule, sizeof rule, "observer.motion orbit needs observer.r greater than 1.5 rg = %.15g, outside "
+                                    "the photon sphere (no circular orbit at or inside it)", SR_PHOTON_SPHERE * s->rg);
         if (!(s->observer.r > SR_PHOTON_SPHERE * s->rg))
-            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion", rule, " (got observer.r = %.15g)", s->observer.r);
+            return sr_fail_rule(err, SR_ERR_RULE, "observer.motion", rule, "observer.r = %.15g", s->observer.r);
         if (s->observer.theta == 0.0 || s->observer.theta == 180.0)
             return sr_fail_rule(err, SR_ERR_RULE, "observer.motion",
                                 "observer.motion orbit moves along z x r-hat, which vanishes at a pole: "
-                                "observer.theta must not be 0 or 180", " (got %.15g)", s->observer.theta);
+                                "observer.theta must not be 0 or 180", "%.15g", s->observer.theta);
     }
     if (m == SR_MOTION_VELOCITY && !s->observer.velocity_set)
         return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
                             "observer.motion velocity needs observer.velocity [vx, vy, vz]", "%s", "");
     if (m != SR_MOTION_VELOCITY && s->observer.velocity_set)
         return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
-                            "observer.velocity is only for observer.motion velocity", " (got motion %s)",
+                            "observer.velocity is only for observer.motion velocity", "observer.motion %s",
                             sr_motion_name(m));
     if (m == SR_MOTION_VELOCITY) {
         const double *v = s->observer.velocity;
         const double speed = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
         if (!(speed < 1.0))
             return sr_fail_rule(err, SR_ERR_RULE, "observer.velocity",
-                                "observer.velocity must be slower than light: |v| < 1", " (got |v| = %.15g)", speed);
+                                "observer.velocity must be slower than light: |v| < 1", "|v| = %.15g", speed);
     }
     return SR_OK;
 }
@@ -193,61 +196,62 @@ static void quotable(char *out, size_t cap, const char *in, size_t in_cap)
 sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
 {
     if (!(s->rg >= 0.0 && isfinite(s->rg)))
-        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be a finite number >= 0 (got %.15g)", s->rg);
-    if (!(s->observer.r > s->rg))
-        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be greater than rg",
-                            " (got observer.r = %.15g, rg = %.15g)", s->observer.r, s->rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "and finite", "%.15g", s->rg);
+    char rel[160];
+    if (!(s->observer.r > s->rg)) {
+        snprintf(rel, sizeof rel, "observer.r must be greater than rg = %.15g", s->rg);
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", rel, "%.15g", s->observer.r);
+    }
     if (!isfinite(s->observer.r))
-        return sr_fail_range(err, "observer.r", s->rg, INFINITY, 1, "observer.r must be finite");
-    if (!(s->sky.radius > s->observer.r))
-        return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must be greater than observer.r, or infinite",
-                            " (got sky.radius = %.15g, observer.r = %.15g)", s->sky.radius, s->observer.r);
+        return sr_fail_range(err, "observer.r", s->rg, INFINITY, 1, "", "%.15g", s->observer.r);
+    if (!(s->sky.radius > s->observer.r)) {
+        snprintf(rel, sizeof rel, "sky.radius must be greater than observer.r = %.15g, or infinite", s->observer.r);
+        return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", rel, "%.15g", s->sky.radius);
+    }
     if (s->camera.forward_set && !is_direction(s->camera.forward))
         return sr_fail_rule(err, SR_ERR_RULE, "camera.forward",
                             "camera.forward must be a finite non-zero vector, or null to look at the hole", "%s", "");
     if (!is_direction(s->camera.up))
         return sr_fail_rule(err, SR_ERR_RULE, "camera.up", "camera.up must be a finite non-zero vector", "%s", "");
     if (s->camera.width < 1 || s->camera.height < 1)
-        return sr_fail_range(err, s->camera.width < 1 ? "camera.width" : "camera.height", 1, INFINITY, 0,
-                             "camera.width and camera.height must be at least 1 (got %d x %d)", s->camera.width,
-                             s->camera.height);
+        return sr_fail_range(err, s->camera.width < 1 ? "camera.width" : "camera.height", 1, INFINITY, 0, "pixels",
+                             "%d", s->camera.width < 1 ? s->camera.width : s->camera.height);
     if (s->camera.samples < 1 || s->camera.samples > SR_MAX_SAMPLES) /* the render loop's bound */
-        return sr_fail_range(err, "camera.samples", 1, SR_MAX_SAMPLES, 0, "camera.samples must be in [1, %d] (got %d)",
-                             SR_MAX_SAMPLES, s->camera.samples);
+        return sr_fail_range(err, "camera.samples", 1, SR_MAX_SAMPLES, 0, "", "%d", s->camera.samples);
     if (s->crop.width != 0 || s->crop.height != 0) {
         const int W = s->camera.width, H = s->camera.height;
         if (s->crop.width < 1 || s->crop.height < 1)
             return sr_fail_rule(err, SR_ERR_RULE, s->crop.width < 1 ? "crop.width" : "crop.height",
                                 "crop.width and crop.height must both be at least 1, or both 0 for no crop",
-                                " (got %d x %d)", s->crop.width, s->crop.height);
+                                "%d x %d", s->crop.width, s->crop.height);
         char rule[96];
         if (s->crop.x < 0 || s->crop.x > W - 1) {
             snprintf(rule, sizeof rule, "crop.x must be in [0, camera.width - 1 = %d]", W - 1);
-            sr_fail_rule(err, SR_ERR_RANGE, "crop.x", rule, " (got %d)", s->crop.x);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.x", rule, "%d", s->crop.x);
             sr_error_bounds(err, 0, W - 1, 0);
             return SR_EINVAL;
         }
         if (s->crop.y < 0 || s->crop.y > H - 1) {
             snprintf(rule, sizeof rule, "crop.y must be in [0, camera.height - 1 = %d]", H - 1);
-            sr_fail_rule(err, SR_ERR_RANGE, "crop.y", rule, " (got %d)", s->crop.y);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.y", rule, "%d", s->crop.y);
             sr_error_bounds(err, 0, H - 1, 0);
             return SR_EINVAL;
         }
         if (s->crop.width > W - s->crop.x) {
             snprintf(rule, sizeof rule, "crop.x + crop.width must be at most camera.width = %d", W);
-            sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, " (got %d + %d)", s->crop.x, s->crop.width);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, "%d + %d", s->crop.x, s->crop.width);
             sr_error_bounds(err, 1, W - s->crop.x, 0);
             return SR_EINVAL;
         }
         if (s->crop.height > H - s->crop.y) {
             snprintf(rule, sizeof rule, "crop.y + crop.height must be at most camera.height = %d", H);
-            sr_fail_rule(err, SR_ERR_RANGE, "crop.height", rule, " (got %d + %d)", s->crop.y, s->crop.height);
+            sr_fail_rule(err, SR_ERR_RANGE, "crop.height", rule, "%d + %d", s->crop.y, s->crop.height);
             sr_error_bounds(err, 1, H - s->crop.y, 0);
             return SR_EINVAL;
         }
         if ((long long)s->crop.width * s->crop.height > SR_MAX_PIXELS) {
             snprintf(rule, sizeof rule, "crop.width x crop.height must be at most %ld pixels", SR_MAX_PIXELS);
-            return sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, " (got %d x %d)", s->crop.width,
+            return sr_fail_rule(err, SR_ERR_RANGE, "crop.width", rule, "%d x %d", s->crop.width,
                                 s->crop.height);
         }
     } else if (s->crop.x != 0 || s->crop.y != 0) {
@@ -257,7 +261,7 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
         char rule[96];
         snprintf(rule, sizeof rule, "camera.width x camera.height must be at most %ld pixels", SR_MAX_PIXELS);
         return sr_fail_rule(err, SR_ERR_RANGE, "camera.width", rule,
-                            " (got %d x %d); render a larger image in tiles with crop", s->camera.width,
+                            "%d x %d; render a larger image in tiles with crop", s->camera.width,
                             s->camera.height);
     }
     if (s->sky.kind == SR_SKY_IMAGE && s->sky.image[0] == '\0')
@@ -268,7 +272,7 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
         quotable(shown, sizeof shown, s->sky.image, sizeof s->sky.image);
         return sr_fail_rule(err, SR_ERR_RULE, "sky.image",
                             "sky.image must match ^[A-Za-z0-9][A-Za-z0-9_.-]{0,62}$ and contain no \"..\"",
-                            " (got \"%s\")", shown);
+                            "\"%s\"", shown);
     }
     if (s->mode != SR_MODE_TABLE && s->mode != SR_MODE_DIRECT)
         return sr_fail(err, SR_ERR_TYPE, "mode", "mode must be table or direct");
@@ -284,12 +288,9 @@ sr_status sr_scene_validate(const sr_scene *s, sr_error *err)
     if ((dst = validate_motion(s, err)) != SR_OK)
         return dst;
     if (s->sky.kind == SR_SKY_UNIFORM && !(s->sky.temperature >= SR_SKY_T_MIN && s->sky.temperature <= SR_SKY_T_MAX))
-        return sr_fail_range(err, "sky.temperature", SR_SKY_T_MIN, SR_SKY_T_MAX, 0,
-                             "sky.temperature must be in [%g, %g] K (got %.15g)", SR_SKY_T_MIN, SR_SKY_T_MAX,
-                             s->sky.temperature);
+        return sr_fail_range(err, "sky.temperature", SR_SKY_T_MIN, SR_SKY_T_MAX, 0, "K", "%.15g", s->sky.temperature);
     if (!(s->table_tolerance > 0 && isfinite(s->table_tolerance)))
-        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1,
-                             "table_tolerance must be a positive number of radians (got %.15g)", s->table_tolerance);
+        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1, "rad", "%.15g", s->table_tolerance);
     return sr_integration_validate(&s->integrator, err);
 }
 
@@ -374,9 +375,7 @@ sr_status sr_ladder_scene(const sr_scene *base, int k, sr_scene *out, sr_ladder_
 {
     if (k < 0 || k > SR_LADDER_MAX_RUNG)
         return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
-                             "a ladder rung must be in [0, %d] (got %d): deeper "
-                             "images are thinner than double precision resolves",
-                             SR_LADDER_MAX_RUNG, k);
+                             "(deeper images are thinner than double precision resolves)", "%d", k);
     return sr_ladder_scene_at(base, k, out, rung, err);
 }
 
@@ -449,9 +448,7 @@ sr_status sr_ladder_scene_at(const sr_scene *base, double k, sr_scene *out, sr_l
         return st;
     if (!(k >= 0 && k <= SR_LADDER_MAX_RUNG))
         return sr_fail_range(err, "rungs", 0, SR_LADDER_MAX_RUNG, 0,
-                             "a ladder rung must be in [0, %d] (got %g): deeper "
-                             "images are thinner than double precision resolves",
-                             SR_LADDER_MAX_RUNG, k);
+                             "(deeper images are thinner than double precision resolves)", "%g", k);
     ladder_eye e = eye_of(base);
     /* epsilon_0 from where the exact swept angle is (anchor + 1/2) pi */
     double anchor = eps_for_swept(&e, (LADDER_ANCHOR + 0.5) * LADDER_PI);

@@ -346,14 +346,13 @@ static double first_epsilon(double beta_c)
 static sr_status check_spec(const sr_table_spec *spec, sr_error *err)
 {
     if (!(spec->rg >= 0 && isfinite(spec->rg)))
-        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be a finite number >= 0 (got %g)", spec->rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "and finite", "%g", spec->rg);
     if (!(spec->observer_r > spec->rg && isfinite(spec->observer_r)))
         return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be finite and greater than rg", "%s", "");
     if (!(spec->sky_radius > spec->observer_r))
         return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must be greater than observer.r", "%s", "");
     if (!(spec->tolerance > 0 && isfinite(spec->tolerance)))
-        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1, "table_tolerance must be a positive number (got %g)",
-                             spec->tolerance);
+        return sr_fail_range(err, "table_tolerance", 0, INFINITY, 1, "rad", "%g", spec->tolerance);
     sr_status st = sr_integration_validate(&spec->integrator, err);
     if (st != SR_OK)
         return st;

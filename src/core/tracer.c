@@ -10,6 +10,7 @@
  * Never allocates, never prints.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "integrator.h"
@@ -285,10 +286,13 @@ static sr_status validate(const sr_integration *in, const sr_ray_setup *setup, s
     if (!in->method)
         return sr_fail_rule(err, SR_ERR_RULE, "integrator.method", "integrator.method is not set", "%s", "");
     if (!(rg >= 0 && isfinite(rg)))
-        return sr_fail_range(err, "rg", 0, INFINITY, 0, "rg must be finite and >= 0 (got %g)", rg);
+        return sr_fail_range(err, "rg", 0, INFINITY, 0, "and finite", "%g", rg);
     if (!(r0 > rg && isfinite(r0)))
-        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", "observer.r must be greater than rg", " (%g <= %g)", r0,
-                            rg);
+    {
+        char rule[96];
+        snprintf(rule, sizeof rule, "observer.r must be greater than rg = %g", rg);
+        return sr_fail_rule(err, SR_ERR_RULE, "observer.r", rule, "%g", r0);
+    }
     if (!(R > r0))
         return sr_fail_rule(err, SR_ERR_RULE, "sky.radius", "sky.radius must exceed observer.r", " (%g <= %g)", R, r0);
     if (!(in->method->frames & (1u << in->frame)))

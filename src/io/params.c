@@ -518,16 +518,29 @@ static int in_range(const sr_param *p, double x)
     return x <= p->max;
 }
 
+/* A row's unit as a sentence says it after a number ("" for lengths: they
+ * are in the scene's own unit). */
+static const char *unit_words(const char *unit)
+{
+    static const struct {
+        const char *unit, *words;
+    } WORDS[] = {{"deg", "degrees"}, {"px", "pixels"}, {"length", ""}, {"1/s", "per second"}};
+    for (size_t i = 0; i < sizeof WORDS / sizeof WORDS[0]; i++)
+        if (strcmp(unit, WORDS[i].unit) == 0)
+            return WORDS[i].words;
+    return unit;
+}
+
+/* "camera.fov must be greater than 0 and at most 179.9 degrees (got 500)."
+ * (error.c words the bounds); a vector's bounds are each component's. */
 static sr_status range_error(const sr_param *p, double x, sr_error *err)
 {
-    char range[64], got[32];
-    sr_param_range_text(p, range, sizeof range);
+    char got[32], tail[64];
     format_number(got, sizeof got, x);
-    if (p->type == SR_PARAM_VEC3)
-        return sr_fail_range(err, p->path, p->min, p->max, p->min_exclusive, "%s components must be in %s (got %s)",
-                             p->path, range, got);
-    return sr_fail_range(err, p->path, p->min, p->max, p->min_exclusive, "%s must be in %s%s (got %s)", p->path, range,
-                         p->nullable ? ", or null for infinity" : "", got);
+    const char *unit = unit_words(p->unit);
+    snprintf(tail, sizeof tail, "%s%s%s%s", unit, unit[0] && (p->type == SR_PARAM_VEC3 || p->nullable) ? " " : "",
+             p->type == SR_PARAM_VEC3 ? "in each component" : "", p->nullable ? "(or null for infinity)" : "");
+    return sr_fail_range(err, p->path, p->min, p->max, p->min_exclusive, tail, "%s", got);
 }
 
 static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s, sr_error *err);
@@ -592,8 +605,7 @@ static sr_status check_and_store_value(const row *r, const value *v, sr_scene *s
 
     case SR_PARAM_STRING:
         if (v->len > (size_t)p->max || v->len >= r->size || memchr(v->str, '\0', v->len))
-            return sr_fail_range(err, p->path, 0, p->max, 0, "%s must be at most %.0f characters (got %zu)", p->path,
-                                 p->max, v->len);
+            return sr_fail_range(err, p->path, 0, p->max, 0, "characters long", "%zu", v->len);
         memset(slot(r, s), 0, r->size);
         memcpy(slot(r, s), v->str, v->len);
         return SR_OK;

@@ -119,7 +119,7 @@ sr_status sr_scene_check_still(const sr_scene *scene, sr_error *err)
     return sr_fail_rule(err, SR_ERR_RULE, field,
                         "animation fields describe a film: GET /v1/animation.webp, or symray animate; a still takes "
                         "none",
-                        " (got %s)", field);
+                        "%s", field);
 }
 
 sr_status sr_render_png(const sr_scene *scene, const sr_sky *sky, const sr_render_control *ctl,
@@ -401,8 +401,7 @@ sr_status sr_trace_pixel_json_ctl(const sr_scene *scene, int i, int j, sr_trace_
     const int max_states = ctl->max_states;
     ctl->steps = 0;
     if (max_states < 0 || max_states > TRACE_MAX_STATES)
-        return sr_fail_range(err, "states", 0, TRACE_MAX_STATES, 0, "states must be in [0, %d] (got %d)",
-                             TRACE_MAX_STATES, max_states);
+        return sr_fail_range(err, "states", 0, TRACE_MAX_STATES, 0, "", "%d", max_states);
     sr_status st = sr_scene_validate(scene, err);
     if (st != SR_OK)
         return st;

@@ -40,9 +40,14 @@ static sr_status parse_line(char *line, long no, const char *path, size_t index,
     const char *label = n == 2 ? fields[0] : NULL, *token = fields[n - 1];
     size_t len = strlen(token);
     if (len < SRV_TOKEN_MIN || len > SRV_TOKEN_MAX)
-        return sr_fail_range(err, "--admin-token-file", SRV_TOKEN_MIN, SRV_TOKEN_MAX, 0,
-                             "%s:%ld: a token must be %d to %d characters long (got %zu)", path, no, SRV_TOKEN_MIN,
-                             SRV_TOKEN_MAX, len);
+    {
+        char rule[224];
+        snprintf(rule, sizeof rule, "%.100s:%ld: a token must be %d to %d characters long", path, no, SRV_TOKEN_MIN,
+                 SRV_TOKEN_MAX);
+        sr_fail_rule(err, SR_ERR_RANGE, "--admin-token-file", rule, "%zu", len);
+        sr_error_bounds(err, SRV_TOKEN_MIN, SRV_TOKEN_MAX, 0);
+        return SR_EINVAL;
+    }
     for (size_t i = 0; i < len; i++)
         if (!token_char((unsigned char)token[i]))
             return sr_fail(err, SR_ERR_RULE, "--admin-token-file", "%s:%ld: a token is visible ASCII characters",

@@ -203,7 +203,7 @@ TEST(the_window_must_lie_inside_the_image)
                   "crop.y", "49");
     check_rejects("{\"crop\":{\"width\":20}}", "crop.height", "both");
     check_rejects("{\"crop\":{\"x\":3}}", "crop.x", "without a crop");
-    check_rejects("{\"crop\":{\"width\":-1}}", "crop.width", "[0, 16384]");
+    check_rejects("{\"crop\":{\"width\":-1}}", "crop.width", "between 0 and 16384 pixels");
     check_rejects("{\"crop\":[1,2,3,4]}", "crop", "object");
     check_rejects("{\"camera\":{\"width\":16384,\"height\":16384},\"crop\":{\"width\":16384,\"height\":1025}}",
                   "crop.width", "16777216");

@@ -221,12 +221,12 @@ TEST(null_is_only_allowed_where_the_table_says)
 
 TEST(out_of_range_names_the_field_and_the_limit)
 {
-    CHECK_REJECTS("{\"camera\": {\"fov\": 200}}", "camera.fov", "camera.fov must be in (0, 179.9]",
-                  "(got 200)");
-    CHECK_REJECTS("{\"observer\": {\"theta\": -1}}", "observer.theta", "[0, 180]", "-1");
-    CHECK_REJECTS("{\"camera\": {\"samples\": 17}}", "camera.samples", "[1, 16]", "17");
-    CHECK_REJECTS("{\"integrator\": {\"max_steps\": 0}}", "integrator.max_steps", "[1, 100000000]");
-    CHECK_REJECTS("{\"integrator\": {\"tolerance\": 1}}", "integrator.tolerance", "[1e-14, 0.1]");
+    CHECK_REJECTS("{\"camera\": {\"fov\": 200}}", "camera.fov",
+                  "camera.fov must be greater than 0 and at most 179.9 degrees (got 200).");
+    CHECK_REJECTS("{\"observer\": {\"theta\": -1}}", "observer.theta", "must be between 0 and 180 degrees", "(got -1).");
+    CHECK_REJECTS("{\"camera\": {\"samples\": 17}}", "camera.samples", "must be between 1 and 16 (got 17).");
+    CHECK_REJECTS("{\"integrator\": {\"max_steps\": 0}}", "integrator.max_steps", "must be between 1 and 1e+08 steps");
+    CHECK_REJECTS("{\"integrator\": {\"tolerance\": 1}}", "integrator.tolerance", "must be between 1e-14 and 0.1");
 }
 
 TEST(fov_is_exclusive_at_zero_and_accepts_tiny_angles)
@@ -236,16 +236,17 @@ TEST(fov_is_exclusive_at_zero_and_accepts_tiny_angles)
     CHECK(parse("{\"camera\": {\"fov\": 1e-12}}", &s, &e) == SR_OK);
     CHECK(s.camera.fov == 1e-12);
     CHECK(parse("{\"camera\": {\"fov\": 179.9}}", &s, &e) == SR_OK);
-    CHECK_REJECTS("{\"camera\": {\"fov\": 0}}", "camera.fov", "(0, 179.9]");
+    CHECK_REJECTS("{\"camera\": {\"fov\": 0}}", "camera.fov", "greater than 0 and at most 179.9");
 }
 
 TEST(huge_numbers_are_range_errors)
 {
-    CHECK_REJECTS("{\"camera\": {\"fov\": 1e308}}", "camera.fov", "(0, 179.9]", "1e+308");
-    CHECK_REJECTS("{\"camera\": {\"width\": 1e308}}", "camera.width", "[1, 16384]");
-    CHECK_REJECTS("{\"camera\": {\"width\": 9223372036854775807}}", "camera.width", "[1, 16384]");
-    CHECK_REJECTS("{\"camera\": {\"up\": [0, 0, -1e308]}}", "camera.up", "components must be in");
-    CHECK_REJECTS("{\"sky\": {\"radius\": 1e308}}", "sky.radius", "sky.radius must be in (0, 1e+12]");
+    CHECK_REJECTS("{\"camera\": {\"fov\": 1e308}}", "camera.fov", "greater than 0 and at most 179.9", "1e+308");
+    CHECK_REJECTS("{\"camera\": {\"width\": 1e308}}", "camera.width", "between 1 and 16384 pixels");
+    CHECK_REJECTS("{\"camera\": {\"width\": 9223372036854775807}}", "camera.width", "between 1 and 16384 pixels");
+    CHECK_REJECTS("{\"camera\": {\"up\": [0, 0, -1e308]}}", "camera.up", "between -1e+06 and 1e+06 in each component");
+    CHECK_REJECTS("{\"sky\": {\"radius\": 1e308}}", "sky.radius",
+                  "sky.radius must be greater than 0 and at most 1e+12 (or null for infinity)");
 }
 
 TEST(numbers_beyond_double_are_malformed_json)
@@ -279,7 +280,7 @@ TEST(flat_space_allows_any_positive_observer_radius)
     sr_scene s;
     sr_error e;
     CHECK(parse("{\"rg\": 0, \"observer\": {\"r\": 0.5}}", &s, &e) == SR_OK);
-    CHECK_REJECTS("{\"rg\": -1}", "rg", "[0, 1e+06]");
+    CHECK_REJECTS("{\"rg\": -1}", "rg", "between 0 and 1e+06");
 }
 
 TEST(sky_must_be_outside_the_observer)
@@ -378,7 +379,7 @@ TEST(sky_image_name_is_bounded)
     memset(name, 'a', 64);
     name[64] = '\0';
     snprintf(doc, sizeof doc, "{\"sky\": {\"kind\": \"image\", \"image\": \"%s\"}}", name);
-    CHECK_REJECTS(doc, "sky.image", "at most 63 characters");
+    CHECK_REJECTS(doc, "sky.image", "between 0 and 63 characters long");
     name[63] = '\0';
     snprintf(doc, sizeof doc, "{\"sky\": {\"kind\": \"image\", \"image\": \"%s\"}}", name);
     sr_scene s;

@@ -115,13 +115,14 @@ TEST(a_broken_rule_is_answered_with_the_rule_not_the_fields_range)
     sr_error err;
     sr_status st = sr_scene_validate(&s, &err);
     CHECK(err.kind == SR_ERR_RULE && strcmp(err.field, "observer.r") == 0);
-    CHECK(strcmp(err.rule, "observer.r must be greater than rg") == 0);
+    CHECK(strcmp(err.rule, "observer.r must be greater than rg = 1") == 0); /* the rule with its values */
+    CHECK(strcmp(err.message, "observer.r must be greater than rg = 1 (got 0.5).") == 0);
     CHECK(strncmp(err.message, err.rule, strlen(err.rule)) == 0); /* the message states the rule, then the values */
     srv_problem pb;
     problem_from_sr(&pb, st, &err);
     json_t *j = problem_body(&pb);
     CHECK(strcmp(json_string_value(json_object_get(j, "type")), "urn:symray:problem:invalid-scene") == 0);
-    CHECK(strcmp(json_string_value(json_object_get(j, "allowed")), "observer.r must be greater than rg") == 0);
+    CHECK(strcmp(json_string_value(json_object_get(j, "allowed")), "observer.r must be greater than rg = 1") == 0);
     CHECK(json_object_get(j, "maximum") == NULL); /* the row's own range is not the rule that broke */
     json_decref(j);
 }

@@ -274,15 +274,25 @@ test('typing "abc" in a number box is an error under it, and the image stays', {
   assert.equal(await page.textContent('#f-camera-fov-error'), '');
 });
 
-test('a rule between fields is said with its values, as a sentence', { skip }, async () => {
-  await page.fill('#f-observer-r', '0.5');
-  await page.waitForFunction(() => document.querySelector('#f-observer-r-error').textContent !== '', null, { timeout: 15000 });
-  const text = await page.textContent('#f-observer-r-error');
-  assert.match(text, /observer\.r must be greater than rg.*0\.5.*rg = 1.*\.$/);
-  assert.doesNotMatch(text, /Allowed: \(/);
-  const before = await imageState();
+test('a rule between fields is said with its values, and a range in words, each as a sentence', { skip }, async () => {
+  const errorOf = async (id, text) => {
+    await page.fill(id, text);
+    await page.waitForFunction(sel => document.querySelector(sel).textContent !== '', id + '-error', { timeout: 15000 });
+    return page.textContent(id + '-error');
+  };
+  await open();
+  const rule = await errorOf('#f-observer-r', '0.5');
+  assert.match(rule, /observer\.r must be greater than rg = 1 \(got 0\.5\)\.$/);
+  assert.doesNotMatch(rule, /Allowed:/);
+  let before = await imageState();
   await page.fill('#f-observer-r', '20');
   await nextImage(before.src);
+  const range = await errorOf('#f-camera-fov', '500');
+  assert.match(range, /camera\.fov must be greater than 0 and at most 179\.9 degrees \(got 500\)\.$/);
+  assert.doesNotMatch(range, /Allowed:|\(0, 179\.9\]/);
+  before = await imageState();
+  await page.fill('#f-camera-fov', '60');
+  await nextImage(before.src).catch(() => {});
 });
 
 test('number boxes show rounded values while the scene keeps every digit', { skip }, async () => {

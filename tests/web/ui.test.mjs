@@ -93,7 +93,7 @@ test('an invalid value shows the service\'s error, naming the field, next to its
   await page.fill('#f-camera-fov', '500');
   await page.waitForFunction(() => document.querySelector('#f-camera-fov-error').textContent.includes('camera.fov'), null, { timeout: 15000 });
   const text = await page.textContent('#f-camera-fov-error');
-  assert.match(text, /camera\.fov must be in \(0, 179\.9\] \(got 500\)/);
+  assert.match(text, /camera\.fov must be greater than 0 and at most 179\.9 degrees \(got 500\)\./);
   assert.equal(await page.getAttribute('#f-camera-fov', 'aria-invalid'), 'true');
   assert.match(await page.textContent('#message'), /camera\.fov/);
   const before = await imageState();

@@ -60,16 +60,22 @@ typedef struct {
 
 /* Each fills err (if not NULL) and returns the status its kind implies:
  * SR_ENOMEM for memory, SR_EIO for I/O, SR_ECANCELLED for cancelled, else
- * SR_EINVAL. printf-style messages. */
+ * SR_EINVAL. The message is made in one place (error.c) from the data: the
+ * rule, then " (got ...)" from the printf-style rest when it is not empty,
+ * then a full stop. sr_fail's text is the whole message. */
 sr_status sr_fail(sr_error *err, sr_error_kind kind, const char *field, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));
-/* A value outside [min, max] (or (min, max]): kind RANGE with the bounds. */
+/* A value outside [min, max] (or (min, max]; max INFINITY: no upper bound):
+ * kind RANGE with the bounds, the rule said in words from them and unit
+ * ("camera.fov must be greater than 0 and at most 179.9 degrees (got 500).");
+ * the rest is what was got. */
 sr_status sr_fail_range(sr_error *err, const char *field, double min, double max, int min_exclusive,
-                        const char *fmt, ...) __attribute__((format(printf, 6, 7)));
-/* A broken rule, stated in words: the message is rule followed by the
- * formatted rest (" (got 10 x 0)"), and rule is kept as data. kind is
- * usually SR_ERR_RULE; SR_ERR_RANGE for a bound that depends on other fields
- * ("crop.x must be in [0, camera.width - 1 = 63]": sr_error_bounds adds it). */
+                        const char *unit, const char *fmt, ...) __attribute__((format(printf, 7, 8)));
+/* A broken rule, stated in words with the values it depends on
+ * ("observer.r must be greater than rg = 1"), kept as data; the rest is
+ * what was got ("0.5"). kind is usually SR_ERR_RULE; SR_ERR_RANGE for a
+ * bound that depends on other fields ("crop.x must be in [0, camera.width
+ * - 1 = 63]": sr_error_bounds adds it). */
 sr_status sr_fail_rule(sr_error *err, sr_error_kind kind, const char *field, const char *rule, const char *fmt,
                        ...) __attribute__((format(printf, 5, 6)));
 /* Adds bounds to an error already filled. */
