@@ -25,8 +25,11 @@ export let skyNamePattern = null;
 export const limits = new Map();
 
 /* Why a ray ends (x-symray-ray-reasons): [{code, name, text, colour}], the
- * status map's legend (its numbers are the codes). */
+ * status map's legend (its names, or on a narrow image its codes). */
 export const rayReasons = [];
+
+/* What each output's legend says it shows (x-symray-legends): output -> words. */
+export const legends = new Map();
 
 /* A field from its query parameter. The service writes one shape: `type` a
  * string or [type, "null"], numbers with minimum or a numeric
@@ -78,6 +81,8 @@ export function loadParams(doc, pageFields = []) {
   limits.clear();
   for (const l of doc['x-symray-limits'] || []) if ('value' in l) limits.set(l.name, l.value);
   rayReasons.splice(0, rayReasons.length, ...(doc['x-symray-ray-reasons'] || []));
+  legends.clear();
+  for (const [output, words] of Object.entries(doc['x-symray-legends'] || {})) legends.set(output, words);
 }
 
 /* Fills `integrators` from GET /v1/integrators: {"integrators": [...], "default": {...}}. */

@@ -8,7 +8,7 @@
  * Must not: estimate a cost or know a limit (the service answers both).
  */
 import { $, el } from './dom.mjs';
-import { params, integrators, rayReasons } from './params.mjs';
+import { params, integrators, rayReasons, legends } from './params.mjs';
 import { setValue, values } from './controls.mjs';
 import { DERIVED, cameraOf, dot, queryOf, sceneJson } from './view.mjs';
 import { clearErrors, problemOf, problemText, showMessage, showProblem } from './problems.mjs';
@@ -276,17 +276,22 @@ const fmtCount = n => (n >= 1e6 ? `${(n / 1e6).toFixed(n >= 1e7 ? 0 : 1)} M` : n
 const fmtSeconds = s => (s < 1 ? `${Math.round(s * 1000)} ms` : s < 90 ? `${s.toFixed(s < 10 ? 2 : 1)} s`
   : `${Math.floor(s / 60)} min ${Math.round(s % 60)} s`);
 
-/* A status map's key: each number on its legend, its colour and why such
- * rays ended, in words (the service's list). Other images have none. */
+/* An image's key: what its legend (at the image's foot) shows, in the
+ * service's words; a status map's also names each colour and says why such
+ * rays ended (its code is what a narrow image's legend shows instead). The
+ * plain image has none. */
 function showKey(v) {
   const key = $('#status-key');
   key.replaceChildren();
-  key.hidden = v.output !== 'status' || !rayReasons.length;
+  const words = legends.get(v.output);
+  key.hidden = !words;
   if (key.hidden) return;
-  key.append(el('p', { class: 'hint', text: 'The numbers on the map\'s legend: why the rays of each colour ended.' }));
+  key.append(el('p', { class: 'hint', text: `The legend at the image's foot: ${words}.` }));
+  if (v.output !== 'status' || !rayReasons.length) return;
   const list = el('ul', {});
   for (const r of rayReasons)
-    list.append(el('li', {}, el('span', { class: 'swatch', style: `background:${r.colour}` }), el('b', { text: ` ${r.code} ` }), r.text));
+    list.append(el('li', { title: `code ${r.code}` }, el('span', { class: 'swatch', style: `background:${r.colour}` }),
+      el('b', { text: ` ${r.name.replace(/_/g, ' ')} ` }), r.text));
   key.append(list);
 }
 

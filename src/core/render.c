@@ -475,16 +475,46 @@ static void fill_rect(const canvas *cv, int x0, int y0, int w, int h, const uint
             memcpy(cv->rgb8 + 3 * ((size_t)(y - cv->oy) * cv->cw + (x - cv->ox)), c, 3);
 }
 
-/* Glyphs of the legends: the digits, then '-'. */
-static const uint8_t MINUS[5] = {0, 0, 7, 0, 0};
-static const uint8_t DOT[5] = {0, 0, 0, 0, 2};
+/* Capitals, 3x5 like the digits (a lower-case letter is drawn as its capital). */
+static const uint8_t LETTERS[26][5] = {
+    {2, 5, 7, 5, 5}, {6, 5, 6, 5, 6}, {3, 4, 4, 4, 3}, {6, 5, 5, 5, 6}, {7, 4, 6, 4, 7}, {7, 4, 6, 4, 4},
+    {3, 4, 5, 5, 3}, {5, 5, 7, 5, 5}, {7, 2, 2, 2, 7}, {1, 1, 1, 5, 2}, {5, 5, 6, 5, 5}, {4, 4, 4, 4, 7},
+    {5, 7, 7, 5, 5}, {6, 5, 5, 5, 5}, {2, 5, 5, 5, 2}, {6, 5, 6, 4, 4}, {2, 5, 5, 6, 3}, {6, 5, 6, 5, 5},
+    {3, 4, 2, 1, 6}, {7, 2, 2, 2, 2}, {5, 5, 5, 5, 7}, {5, 5, 5, 5, 2}, {5, 5, 7, 7, 5}, {5, 5, 2, 5, 5},
+    {5, 5, 2, 2, 2}, {7, 1, 2, 4, 7},
+};
+
+/* The glyph of one character: digits, letters, and - . | / = ( ) ; anything
+ * else (a space, '_') is blank. */
+static const uint8_t *glyph_of(char ch)
+{
+    static const uint8_t blank[5] = {0}, minus[5] = {0, 0, 7, 0, 0}, dot[5] = {0, 0, 0, 0, 2},
+                         bar[5] = {2, 2, 2, 2, 2}, slash[5] = {1, 1, 2, 4, 4}, equals[5] = {0, 7, 0, 7, 0},
+                         open[5] = {1, 2, 2, 2, 1}, close[5] = {4, 2, 2, 2, 4};
+    if (ch >= '0' && ch <= '9')
+        return DIGITS[ch - '0'];
+    if (ch >= 'A' && ch <= 'Z')
+        return LETTERS[ch - 'A'];
+    if (ch >= 'a' && ch <= 'z')
+        return LETTERS[ch - 'a'];
+    switch (ch) {
+    case '-': return minus;
+    case '.': return dot;
+    case '|': return bar;
+    case '/': return slash;
+    case '=': return equals;
+    case '(': return open;
+    case ')': return close;
+    default: return blank;
+    }
+}
 
 /* Text in the 3x5 font at (x, y), s pixels per font pixel, each glyph 4
- * font pixels wide: digits, '-' and '.'. */
+ * font pixels wide (glyph_of). */
 static void draw_text(const canvas *cv, int x, int y, int s, const char *text, const uint8_t ink[3])
 {
     for (int g = 0; text[g]; g++) {
-        const uint8_t *glyph = text[g] == '-' ? MINUS : text[g] == '.' ? DOT : DIGITS[(text[g] - '0') % 10];
+        const uint8_t *glyph = glyph_of(text[g]);
         for (int row = 0; row < 5; row++)
             for (int col = 0; col < 3; col++)
                 if (glyph[row] >> (2 - col) & 1)
@@ -492,40 +522,77 @@ static void draw_text(const canvas *cv, int x, int y, int s, const char *text, c
     }
 }
 
-/* A legend entry: a colour and up to three characters (digits or '-'). */
+const char *sr_output_legend(sr_output o)
+{
+    switch (o) {
+    case SR_OUTPUT_ORDER: return "order";
+    case SR_OUTPUT_STEPS: return "log10 steps";
+    case SR_OUTPUT_HAMILTONIAN: return "log10 |H|";
+    case SR_OUTPUT_ERROR: return "log10 error (rad)";
+    case SR_OUTPUT_STATUS: return "why rays ended";
+    case SR_OUTPUT_REDSHIFT: return "redshift g";
+    case SR_OUTPUT_IMAGE: break;
+    }
+    return NULL;
+}
+
+/* Pixels per font pixel of a legend: H / 72 in [1, 4], smaller while the
+ * legend (width font pixels, and its title unless that does not fit at 1)
+ * is wider than the image. *title_w: the title's font pixels, 0 if dropped. */
+static int legend_scale(const canvas *cv, int width, const char *title, int *title_w)
+{
+    int s = cv->H / 72 < 1 ? 1 : cv->H / 72 > 4 ? 4 : cv->H / 72;
+    int t = title ? 4 * (int)strlen(title) + 2 : 0;
+    if ((width + t + 3) > cv->W)
+        t = 0; /* no room for words even at one pixel a font pixel */
+    while (s > 1 && (width + t + 3) * s > cv->W)
+        s--;
+    *title_w = t;
+    return s;
+}
+
+/* The legend's strip (box_h high from y, font pixels w wide from x0 plus
+ * the title's t before it) with the title written at its start. Returns
+ * the x where the legend's own cells begin. */
+static int draw_strip(const canvas *cv, int x0, int y, int s, int w, const char *title, int t, const uint8_t strip[3],
+                      const uint8_t ink[3])
+{
+    fill_rect(cv, x0 - s, y - s, (w + t) * s + 2 * s, 9 * s + 2 * s, strip);
+    if (t > 0)
+        draw_text(cv, x0 + s, y + 2 * s, s, title, ink);
+    return x0 + t * s;
+}
+
+/* Black or white ink, whichever reads on c. */
+static const uint8_t *ink_on(const uint8_t c[3])
+{
+    static const uint8_t black[3] = {0, 0, 0}, white[3] = {255, 255, 255};
+    return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2] > 140 ? black : white;
+}
+
+/* A legend entry: a colour and its words (or digits). */
 typedef struct {
     uint8_t c[3];
-    char text[4];
+    char text[24];
 } swatch;
 
-/* The swatches left to right from the bottom-left corner, each in its colour
- * with its text written on it (black or white ink, whichever reads), on a
- * strip of colour strip. Font pixels are s image pixels: H / 72 in [1, 4],
- * smaller if that is needed to fit the width (fit_width). */
-static void draw_swatches(const canvas *cv, const swatch *sw, int n, const uint8_t strip[3], int fit_width)
+/* The swatches left to right from the bottom-left corner after the title,
+ * each in its colour with its text written on it, on a strip of colour strip. */
+static void draw_swatches(const canvas *cv, const swatch *sw, int n, const uint8_t strip[3], const char *title)
 {
-    const int W = cv->W, H = cv->H;
-    const uint8_t black[3] = {0, 0, 0}, white[3] = {255, 255, 255};
-    int s = H / 72 < 1 ? 1 : H / 72 > 4 ? 4 : H / 72; /* pixels per font pixel */
-    int chars = 0;
-    for (int k = 0; k < n; k++)
-        chars += (int)strlen(sw[k].text);
-    while (fit_width && s > 1 && (4 * chars + 4 * n) * s + 3 * s > W)
-        s--;
-    int box_h = 9 * s, x = 2 * s, y = H - box_h - 2 * s;
     int width = 0;
     for (int k = 0; k < n; k++)
-        width += (4 * (int)strlen(sw[k].text) + 3) * s + s;
+        width += 4 * (int)strlen(sw[k].text) + 4;
+    int t;
+    const int s = legend_scale(cv, width, title, &t);
+    const int y = cv->H - 9 * s - 2 * s;
     if (n == 0 || y < s)
         return;
-    fill_rect(cv, x - s, y - s, width + s, box_h + 2 * s, strip);
+    int x = draw_strip(cv, 2 * s, y, s, width - 1, title, t, strip, ink_on(strip));
     for (int k = 0; k < n; k++) {
-        int len = (int)strlen(sw[k].text), box_w = (4 * len + 3) * s;
-        const uint8_t *c = sw[k].c;
-        fill_rect(cv, x, y, box_w, box_h, c);
-        double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-        const uint8_t *ink = luma > 140 ? black : white;
-        draw_text(cv, x + 2 * s, y + 2 * s, s, sw[k].text, ink);
+        const int box_w = (4 * (int)strlen(sw[k].text) + 3) * s;
+        fill_rect(cv, x, y, box_w, 9 * s, sw[k].c);
+        draw_text(cv, x + 2 * s, y + 2 * s, s, sw[k].text, ink_on(sw[k].c));
         x += box_w + s;
     }
 }
@@ -542,7 +609,39 @@ static void draw_legend(const canvas *cv, uint64_t present)
             snprintf(sw[n].text, sizeof sw[n].text, "%d", k);
             n++;
         }
-    draw_swatches(cv, sw, n, black, 0);
+    draw_swatches(cv, sw, n, black, sr_output_legend(SR_OUTPUT_ORDER));
+}
+
+/* A legend bar after its title: n bands side by side in cells cell font
+ * pixels wide, coloured by colour(k), every per-th labelled by label(k). */
+static void draw_bar(const canvas *cv, sr_output o, int n, int cell, int per, void (*colour)(int k, int n, uint8_t c[3]),
+                     void (*label)(int k, int per, const void *ctx, char *text, size_t cap), const void *ctx)
+{
+    const uint8_t black[3] = {0, 0, 0};
+    int t;
+    const char *title = sr_output_legend(o);
+    const int s = legend_scale(cv, n * cell, title, &t);
+    const int y = cv->H - 9 * s - 2 * s;
+    if (y < s)
+        return;
+    const int x0 = draw_strip(cv, 2 * s, y, s, n * cell, title, t, black, ink_on(black));
+    for (int k = 0; k < n; k++) {
+        uint8_t c[3];
+        colour(k, n, c);
+        fill_rect(cv, x0 + k * cell * s, y, cell * s, 9 * s, c);
+    }
+    for (int k = 0; k < n; k += per) {
+        char text[16];
+        uint8_t c[3];
+        label(k, per, ctx, text, sizeof text);
+        colour(k, n, c);
+        draw_text(cv, x0 + k * cell * s + s, y + 2 * s, s, text, ink_on(c));
+    }
+}
+
+static void diag_label(int k, int per, const void *ctx, char *text, size_t cap)
+{
+    snprintf(text, cap, "%d", *(const int *)ctx + k / per); /* log10 of the decade's lower edge */
 }
 
 /* A log scale's legend bar: the bands side by side in equal cells, each
@@ -550,75 +649,51 @@ static void draw_legend(const canvas *cv, uint64_t present)
  * over the decade's cells), on a black strip. */
 static void draw_scale_legend(const canvas *cv, sr_output o)
 {
-    const int W = cv->W, H = cv->H;
-    const uint8_t black[3] = {0, 0, 0}, white[3] = {255, 255, 255};
     const diag_scale sc = scale_of(o);
-    int e0 = (int)lround(log10(sc.lo));
-    int cell = (13 + sc.m - 1) / sc.m; /* font pixels per cell: a decade holds "-16" */
-    int s = H / 72 < 1 ? 1 : H / 72 > 4 ? 4 : H / 72;
-    while (s > 1 && (sc.n * cell + 3) * s > W)
-        s--;
-    int box_h = 9 * s, x0 = 2 * s, y = H - box_h - 2 * s;
-    if (y < s)
-        return;
-    fill_rect(cv, x0 - s, y - s, sc.n * cell * s + 2 * s, box_h + 2 * s, black);
-    for (int k = 0; k < sc.n; k++) {
-        uint8_t c[3];
-        sr_diag_band_colour(k, sc.n, c);
-        fill_rect(cv, x0 + k * cell * s, y, cell * s, box_h, c);
-    }
-    for (int k = 0; k < sc.n; k += sc.m) {
-        char text[8];
-        snprintf(text, sizeof text, "%d", e0 + k / sc.m);
-        uint8_t c[3];
-        sr_diag_band_colour(k, sc.n, c);
-        double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-        const uint8_t *ink = luma > 140 ? black : white;
-        draw_text(cv, x0 + k * cell * s + s, y + 2 * s, s, text, ink);
-    }
+    const int e0 = (int)lround(log10(sc.lo));
+    const int cell = (13 + sc.m - 1) / sc.m; /* font pixels per cell: a decade holds "-16" */
+    draw_bar(cv, o, sc.n, cell, sc.m, sr_diag_band_colour, diag_label, &e0);
+}
+
+static void redshift_band_colour(int k, int n, uint8_t c[3])
+{
+    (void)n;
+    redshift_colour(k, c);
+}
+
+static void redshift_label(int k, int per, const void *ctx, char *text, size_t cap)
+{
+    (void)ctx;
+    snprintf(text, cap, "%g", REDSHIFT_LO * ldexp(1.0, k / per));
 }
 
 /* Output redshift's legend bar: its bands side by side, each octave's first
  * cell labelled with its lower edge (0.25, 0.5, 1), on a black strip. */
 static void draw_redshift_legend(const canvas *cv)
 {
-    const int W = cv->W, H = cv->H, cell = 5; /* font pixels per band: an octave holds "0.25" */
-    const uint8_t black[3] = {0, 0, 0}, white[3] = {255, 255, 255};
-    int s = H / 72 < 1 ? 1 : H / 72 > 4 ? 4 : H / 72;
-    while (s > 1 && (REDSHIFT_BANDS * cell + 3) * s > W)
-        s--;
-    int box_h = 9 * s, x0 = 2 * s, y = H - box_h - 2 * s;
-    if (y < s)
-        return;
-    fill_rect(cv, x0 - s, y - s, REDSHIFT_BANDS * cell * s + 2 * s, box_h + 2 * s, black);
-    for (int k = 0; k < REDSHIFT_BANDS; k++) {
-        uint8_t c[3];
-        redshift_colour(k, c);
-        fill_rect(cv, x0 + k * cell * s, y, cell * s, box_h, c);
-    }
-    for (int k = 0; k < REDSHIFT_BANDS; k += REDSHIFT_PER_OCTAVE) {
-        char text[16];
-        snprintf(text, sizeof text, "%g", REDSHIFT_LO * ldexp(1.0, k / REDSHIFT_PER_OCTAVE));
-        uint8_t c[3];
-        redshift_colour(k, c);
-        double luma = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-        draw_text(cv, x0 + k * cell * s + s, y + 2 * s, s, text, luma > 140 ? black : white);
-    }
+    draw_bar(cv, SR_OUTPUT_REDSHIFT, REDSHIFT_BANDS, 5, REDSHIFT_PER_OCTAVE, redshift_band_colour, redshift_label,
+             NULL); /* 5 font pixels a band: an octave holds "0.25" */
 }
 
-/* Output status's legend: a swatch per reason present, its code on it. */
+/* Output status's legend: a swatch per reason present, named on it (its
+ * code where the names do not fit the image's width). */
 static void draw_status_legend(const canvas *cv, uint64_t present)
 {
     const uint8_t strip[3] = {160, 160, 160};
     swatch sw[REASONS];
-    int n = 0;
+    int n = 0, width = 0;
     for (int k = 0; k < REASONS; k++)
         if (present >> k & 1) {
             sr_status_colour((sr_ray_reason)k, sw[n].c);
-            snprintf(sw[n].text, sizeof sw[n].text, "%d", k);
+            snprintf(sw[n].text, sizeof sw[n].text, "%s", sr_ray_reason_name((sr_ray_reason)k)); /* '_' draws blank */
+            width += 4 * (int)strlen(sw[n].text) + 4;
             n++;
         }
-    draw_swatches(cv, sw, n, strip, 1);
+    if (width + 3 > cv->W)
+        for (int k = 0, j = 0; k < REASONS; k++)
+            if (present >> k & 1)
+                snprintf(sw[j++].text, sizeof sw[0].text, "%d", k);
+    draw_swatches(cv, sw, n, strip, sr_output_legend(SR_OUTPUT_STATUS));
 }
 
 /* ------------------------------------------------------------ the loop */

@@ -306,7 +306,7 @@ static void lower(const char *in, char *out, size_t cap)
     out[i] = '\0';
 }
 
-/* Why a ray ends, for the status map's legend (its numbers are these codes):
+/* Why a ray ends, for the status map's legend (its names, or on a narrow image its codes):
  * [{"code": 1, "name": "sky", "text": "it reached the sky sphere", "colour": "#4477aa"}, ...]. */
 static json_t *ray_reasons(void)
 {
@@ -320,6 +320,19 @@ static json_t *ray_reasons(void)
                                               "text", sr_ray_reason_phrase((sr_ray_reason)k), "colour", hex));
     }
     return list;
+}
+
+/* What each output's legend says it shows (sr_output_legend):
+ * {"order": "order", "hamiltonian": "log10 |H|", ...}; an output without one is absent. */
+static json_t *output_legends(void)
+{
+    json_t *map = json_object();
+    for (int o = SR_OUTPUT_IMAGE; o <= SR_OUTPUT_REDSHIFT; o++) {
+        const char *title = sr_output_legend((sr_output)o);
+        if (title)
+            json_object_set_new(map, sr_output_name((sr_output)o), json_string(title));
+    }
+    return map;
 }
 
 char *openapi_build(const srv_app *app)
@@ -355,8 +368,10 @@ char *openapi_build(const srv_app *app)
         "a token of the server's --admin-token-file (Authorization: Bearer TOKEN): storing and deleting skies, "
         "and /metrics unless --metrics-public",
         "x-symray-limits", limits(app));
-    if (doc)
+    if (doc) {
         json_object_set_new(doc, "x-symray-ray-reasons", ray_reasons());
+        json_object_set_new(doc, "x-symray-legends", output_legends());
+    }
     json_t *components = doc ? json_object_get(doc, "components") : NULL;
     if (components)
         json_object_set_new(components, "x-problem-types", problem_types(0));

@@ -70,6 +70,17 @@ static void fill(srv_problem *p, srv_problem_kind kind, const char *field)
     p->retry_after = t->retry_after;
 }
 
+/* Every detail is a sentence: ends with a full stop (the library's
+ * messages already do, error.c; the service's own get theirs here). */
+static void end_sentence(char *detail, size_t cap)
+{
+    size_t n = strlen(detail);
+    if (n > 0 && n + 1 < cap && !strchr(".?!", detail[n - 1])) {
+        detail[n] = '.';
+        detail[n + 1] = '\0';
+    }
+}
+
 int problem_set(srv_problem *p, srv_problem_kind kind, const char *field, const char *fmt, ...)
 {
     fill(p, kind, field);
@@ -77,6 +88,7 @@ int problem_set(srv_problem *p, srv_problem_kind kind, const char *field, const 
     va_start(ap, fmt);
     vsnprintf(p->detail, sizeof p->detail, fmt, ap);
     va_end(ap);
+    end_sentence(p->detail, sizeof p->detail);
     return -1;
 }
 
@@ -90,6 +102,7 @@ int problem_limit(srv_problem *p, srv_problem_kind kind, const char *field, cons
     va_start(ap, fmt);
     vsnprintf(p->detail, sizeof p->detail, fmt, ap);
     va_end(ap);
+    end_sentence(p->detail, sizeof p->detail);
     return -1;
 }
 
@@ -213,8 +226,8 @@ char *problem_json(const srv_problem *p, const char *instance)
             add_allowed(o, prm);
     }
     if (p->limit) {
-        json_object_set_new(o, "limit", json_pack("{s:s, s:o}", "name", p->limit, "value",
-                                                  srv_json_number(p->limit_value)));
+        json_object_set_new(
+            o, "limit", json_pack("{s:s, s:o}", "name", p->limit, "value", srv_json_number(p->limit_value)));
         json_object_set_new(o, "maximum", srv_json_number(p->limit_value));
     }
     if (p->accept)

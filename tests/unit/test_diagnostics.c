@@ -370,7 +370,7 @@ TEST(diagnostic_renders_are_the_same_bytes_on_1_and_4_threads)
     }
 }
 
-/* The legend bar: bottom left, every band of the scale left to right. */
+/* The legend bar: bottom left after its title, every band of the scale left to right. */
 TEST(the_scale_legend_shows_every_band_in_order)
 {
     sr_scene s = scene_of(300, 72, SR_OUTPUT_HAMILTONIAN);
@@ -379,7 +379,8 @@ TEST(the_scale_legend_shows_every_band_in_order)
     scale sc = scale_for(SR_OUTPUT_HAMILTONIAN);
     int last = -1, seen = 0, y = 72 - 3;     /* the cells' bottom row, below the digits (s = 1) */
     CHECK(px && is_black(at(px, &s, 1, y))); /* the strip's left edge */
-    for (int i = 2; px && i < 300 && !is_black(at(px, &s, i, y)); i++) {
+    const int x0 = 2 + 4 * (int)strlen(sr_output_legend(SR_OUTPUT_HAMILTONIAN)) + 2; /* after the title */
+    for (int i = x0; px && i < 300 && !is_black(at(px, &s, i, y)); i++) {
         int k = decode(at(px, &s, i, y), &sc);
         CHECK(k == last || k == last + 1);
         if (k != last)
@@ -387,6 +388,71 @@ TEST(the_scale_legend_shows_every_band_in_order)
         last = k;
     }
     CHECK(seen == sc.n);
+    free(px);
+}
+
+/* The title's columns [x, x + 4 len - 1) of the strip's text rows (s = 1,
+ * the strip's cells from y0): how many of its pixels are ink (not the strip). */
+static int ink_in(const uint8_t *px, const sr_scene *s, int x, int len, int y0, const uint8_t strip[3])
+{
+    int ink = 0;
+    for (int j = y0 + 2; j < y0 + 7; j++)
+        for (int i = x; i < x + 4 * len - 1; i++)
+            ink += memcmp(at(px, s, i, j), strip, 3) != 0;
+    return ink;
+}
+
+/* Each legend begins with what it shows and in what scale, in words
+ * (sr_output_legend: "log10 |H|", "log10 steps", ...), written on its strip
+ * before its cells; the cells begin after the words. */
+TEST(each_legend_begins_with_what_it_shows_in_words)
+{
+    const uint8_t black[3] = {0, 0, 0};
+    for (int d = 0; d < 3; d++) { /* the log scales */
+        sr_scene s = scene_of(400, 72, DIAGS[d]);
+        s.rg = 0;
+        uint8_t *px = render(&s, 2, NULL);
+        const char *words = sr_output_legend(DIAGS[d]);
+        CHECK(px && words && strstr(words, "log10") == words);
+        if (!px || !words)
+            continue;
+        const int len = (int)strlen(words), y0 = 72 - 11, x0 = 2 + 4 * len + 2;
+        const int ink = ink_in(px, &s, 3, len, y0, black);
+        CHECK(ink > 5 * len); /* every capital has several pixels of ink */
+        for (int i = 3; i < x0; i++)
+            CHECK(is_black(at(px, &s, i, y0 + 8))); /* below the words: the strip, not a cell */
+        CHECK(!is_black(at(px, &s, x0, y0 + 8)));  /* the first cell */
+        free(px);
+    }
+    CHECK(sr_output_legend(SR_OUTPUT_IMAGE) == NULL);
+}
+
+/* The status legend names its colours: after its title, a swatch per
+ * reason present, each as wide as the reason's name written on it. */
+TEST(the_status_legend_names_its_colours)
+{
+    const uint8_t grey[3] = {160, 160, 160};
+    sr_scene s = scene_of(480, 72, SR_OUTPUT_STATUS);
+    sr_render_stats st;
+    uint8_t *px = render(&s, 2, &st);
+    CHECK(px != NULL);
+    if (!px)
+        return;
+    const int y0 = 72 - 11, title = 4 * (int)strlen(sr_output_legend(SR_OUTPUT_STATUS)) + 2;
+    CHECK(ink_in(px, &s, 3, (int)strlen(sr_output_legend(SR_OUTPUT_STATUS)), y0, grey) > 20);
+    int x = 2 + title, names = 0;
+    for (int k = 0; k < 64; k++) {
+        if (!(st.reasons >> k & 1))
+            continue;
+        const int w = 4 * (int)strlen(sr_ray_reason_name((sr_ray_reason)k)) + 3;
+        uint8_t c[3];
+        sr_status_colour((sr_ray_reason)k, c);
+        CHECK(memcmp(at(px, &s, x, y0 + 8), c, 3) == 0 && memcmp(at(px, &s, x + w - 1, y0 + 8), c, 3) == 0);
+        CHECK(memcmp(at(px, &s, x + w, y0 + 8), c, 3) != 0); /* the gap after it */
+        x += w + 1;
+        names++;
+    }
+    CHECK(names >= 2);
     free(px);
 }
 
@@ -402,5 +468,7 @@ int main(void)
     RUN(the_status_map_shows_the_worst_sample_of_a_pixel);
     RUN(diagnostic_renders_are_the_same_bytes_on_1_and_4_threads);
     RUN(the_scale_legend_shows_every_band_in_order);
+    RUN(each_legend_begins_with_what_it_shows_in_words);
+    RUN(the_status_legend_names_its_colours);
     return CHECK_EXIT();
 }

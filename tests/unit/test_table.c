@@ -526,12 +526,12 @@ TEST(the_order_map_has_a_legend_swatch_for_each_order_present)
     sr_sky *sky = sr_sky_new_grid();
     uint8_t *rgb = malloc(640 * 360 * 3);
     CHECK(sr_render(&s, sky, rgb, NULL, NULL, NULL) == SR_OK);
-    /* bottom-left, on a black strip: swatches of orders 0, 1, 2, ... each
-     * with its digit, 9 font pixels high; a font pixel is height / 72 image
-     * pixels, at most 4 */
+    /* bottom-left, on a black strip: its title (sr_output_legend), then
+     * swatches of orders 0, 1, 2, ... each with its digit, 9 font pixels
+     * high; a font pixel is height / 72 image pixels, at most 4 */
     const int scale = 4,
               y = 360 - 2 * scale - 9 * scale + scale; /* a row inside the swatches, above the digit */
-    int x = 2 * scale;
+    int x = 2 * scale + (4 * (int)strlen(sr_output_legend(SR_OUTPUT_ORDER)) + 2) * scale;
     for (int order = 0; order < 3; order++) {
         uint8_t c[3];
         sr_order_colour(order, c);

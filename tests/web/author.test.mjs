@@ -510,20 +510,26 @@ test('every method ticked traces one ray, one colour each; the embed panel offer
   await page.locator('#embed').screenshot({ path: path.join(SHOTS, 'embed-panel.png') });
 });
 
-test('a status map has a key naming each of its legend\'s numbers: its colour and why those rays ended', { skip }, async () => {
+test('a status map has a key naming each of its legend\'s colours and why those rays ended; a diagnostic\'s key says what its legend shows and in what scale', { skip }, async () => {
   await open('#output=status&camera.width=160&camera.height=90');
   const doc = await (await fetch(base + 'openapi.json')).json();
   const reasons = doc['x-symray-ray-reasons'];
+  assert.equal(doc['x-symray-legends'].hamiltonian, 'log10 |H|');
+  assert.match(await page.textContent('#status-key .hint'), new RegExp(`legend at the image's foot: ${doc['x-symray-legends'].status}`));
   const tail = reasons.find(r => r.name === 'tail');
   assert.ok(tail && /^#[0-9a-f]{6}$/.test(tail.colour) && !/_/.test(tail.text), JSON.stringify(tail));
   assert.equal(await shown('#status-key'), true);
   const items = await page.$$eval('#status-key li', lis => lis.map(li => [li.querySelector('b').textContent.trim(),
     getComputedStyle(li.querySelector('.swatch')).backgroundColor, li.textContent]));
   assert.equal(items.length, reasons.length);
-  const row = items.find(i => i[0] === String(tail.code));
+  const row = items.find(i => i[0] === 'tail');
   const hex = tail.colour.slice(1).match(/../g).map(h => parseInt(h, 16)).join(', ');
   assert.equal(row[1], `rgb(${hex})`);
   assert.ok(row[2].includes(tail.text));
+  assert.ok(items.some(i => i[0] === 'photon sphere'), 'names are words, not codes');
+  await open('#output=steps&camera.width=64&camera.height=36');
+  assert.equal(await shown('#status-key'), true);
+  assert.match(await page.textContent('#status-key'), /log10 steps/);
   await open();
   assert.equal(await shown('#status-key'), false);
 });

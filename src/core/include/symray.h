@@ -358,6 +358,11 @@ typedef enum {
 
 /* 1 for the outputs that need every ray traced (steps, hamiltonian, error, status). */
 int sr_output_is_diagnostic(sr_output o);
+/* What an output's legend says it shows, and in what scale ("log10 |H|",
+ * "why rays ended", ...): written at the start of the legend drawn in the
+ * image (in capitals), and served beside the output in /openapi.json. NULL
+ * for an output without a legend (image). */
+const char *sr_output_legend(sr_output o);
 
 const char *sr_mode_name(sr_mode m);
 const char *sr_output_name(sr_output o);
