@@ -42,6 +42,7 @@ typedef struct {
     double static_direction[3];
     double mu, swept;
     int order;
+    unsigned char hidden; /* behind an opaque disk (the kept rays' key names the disk) */
 } star_ray;
 
 /* A star's images seen from the unit position e1, through table t. Returns how many. */
@@ -120,6 +121,31 @@ int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_tabl
     return n;
 }
 
+/* Hidden behind the scene's opaque disk: the ray from the eye (unit
+ * position e1) along static direction dir that sweeps swept meets the
+ * annulus before the sky. */
+static int behind_the_disk(const sr_scene *s, const sr_camera *cam, const sr_table *t, const double e1[3],
+                           const double dir[3], double swept)
+{
+    sr_crossing x[SR_MAX_CROSSINGS];
+    double b;
+    int n = sr_table_crossings(t, e1, dir, SR_RAY_ESCAPED, swept, x, &b);
+    if (n < 0) { /* the table cannot say: trace it */
+        sr_ray_setup su;
+        sr_ray_setup_from_scene(s, cam, &su);
+        memcpy(su.direction, dir, sizeof su.direction);
+        sr_ray_result res;
+        if (sr_trace_ray(&s->integrator, &su, &res, NULL, NULL, NULL) != SR_OK)
+            return 0;
+        n = res.n_crossings;
+        memcpy(x, res.crossing, (size_t)n * sizeof *x);
+    }
+    for (int k = 0; k < n; k++)
+        if (x[k].r >= s->disk.inner && x[k].r <= s->disk.outer)
+            return 1;
+    return 0;
+}
+
 /* ------------------------------------------------------------ the eye's star rays, kept */
 
 /* A sky's star rays from one eye position: what every render from there
@@ -128,9 +154,41 @@ int sr_star_images(const sr_scene *s, const sr_camera *cam, const struct sr_tabl
  * render holding it, the last one out frees it. */
 #define STAR_MEMO_SLOTS 2
 
+/* What the kept rays depend on: the table, the sky, the eye's position, and
+ * where an opaque disk hides them (its annulus, and the integration that
+ * traces what the table cannot answer); zeros there without one. */
 typedef struct {
     uint64_t table, sky; /* sr_table_serial, sr_sky_serial */
     double e1[3];
+    int opaque;
+    double inner, outer;
+    sr_integration integration;
+} memo_key;
+
+static memo_key key_of(const sr_scene *s, const sr_table *t, const sr_sky *sky, const double e1[3])
+{
+    memo_key k = {.table = sr_table_serial(t), .sky = sr_sky_serial(sky), .e1 = {e1[0], e1[1], e1[2]}};
+    if (s->disk.kind != SR_DISK_NONE && s->disk.opacity == SR_OPACITY_OPAQUE) {
+        k.opaque = 1;
+        k.inner = s->disk.inner;
+        k.outer = s->disk.outer;
+        k.integration = s->integrator;
+    }
+    return k;
+}
+
+static int same_key(const memo_key *a, const memo_key *b)
+{
+    const sr_integration *p = &a->integration, *q = &b->integration;
+    return a->table == b->table && a->sky == b->sky && a->e1[0] == b->e1[0] && a->e1[1] == b->e1[1] &&
+           a->e1[2] == b->e1[2] && a->opaque == b->opaque && a->inner == b->inner && a->outer == b->outer &&
+           p->method == q->method && p->frame == q->frame && p->step == q->step && p->tau == q->tau &&
+           p->tolerance == q->tolerance && p->iteration_tolerance == q->iteration_tolerance &&
+           p->max_iterations == q->max_iterations && p->max_steps == q->max_steps;
+}
+
+typedef struct {
+    memo_key key;
     size_t n_stars;
     unsigned char *count; /* per star */
     double *luminance;    /* per star: Y(T) of its temperature at rest */
@@ -175,19 +233,20 @@ static void memo_release(star_memo *m)
         memo_free(m);
 }
 
-static int memo_is(const star_memo *m, uint64_t table, uint64_t sky, const double e1[3])
+static int memo_is(const star_memo *m, const memo_key *key)
 {
-    return m && m->table == table && m->sky == sky && m->e1[0] == e1[0] && m->e1[1] == e1[1] &&
-           m->e1[2] == e1[2];
+    return m && same_key(&m->key, key);
 }
 
-/* The slot's memo for (t, sky, e1), or one built now (and kept). NULL: out of memory. */
-static star_memo *memo_acquire(const sr_table *t, const sr_sky *sky, const double e1[3], int threads)
+/* The slot's memo for the scene's eye (cam) seeing sky through t, or one
+ * built now (and kept). NULL: out of memory. */
+static star_memo *memo_acquire(const sr_scene *s, const sr_camera *cam, const sr_table *t, const sr_sky *sky,
+                               const double e1[3], int threads)
 {
-    const uint64_t tid = sr_table_serial(t), sid = sr_sky_serial(sky);
+    const memo_key key = key_of(s, t, sky, e1);
     pthread_mutex_lock(&memo_lock);
     for (int k = 0; k < STAR_MEMO_SLOTS; k++)
-        if (memo_is(memo_slot[k], tid, sid, e1)) {
+        if (memo_is(memo_slot[k], &key)) {
             star_memo *m = memo_slot[k];
             m->refs++;
             m->used = ++memo_clock;
@@ -200,8 +259,8 @@ static star_memo *memo_acquire(const sr_table *t, const sr_sky *sky, const doubl
     star_memo *m = calloc(1, sizeof *m);
     if (!m)
         return NULL;
-    m->table = tid, m->sky = sid, m->n_stars = n;
-    memcpy(m->e1, e1, sizeof m->e1);
+    m->key = key;
+    m->n_stars = n;
     m->count = malloc(n);
     m->luminance = malloc(n * sizeof *m->luminance);
     m->ray = malloc(n * SR_STAR_MAX_IMAGES * sizeof *m->ray);
@@ -214,14 +273,18 @@ static star_memo *memo_acquire(const sr_table *t, const sr_sky *sky, const doubl
     for (size_t i = 0; i < n; i++) {
         double dir[3], T, brightness;
         sr_sky_star_at(sky, i, dir, &T, &brightness);
-        m->count[i] = (unsigned char)star_rays(t, e1, dir, &m->ray[i * SR_STAR_MAX_IMAGES]);
+        star_ray *rays = &m->ray[i * SR_STAR_MAX_IMAGES];
+        m->count[i] = (unsigned char)star_rays(t, e1, dir, rays);
+        for (int q = 0; q < m->count[i]; q++)
+            rays[q].hidden =
+                key.opaque && behind_the_disk(s, cam, t, e1, rays[q].static_direction, rays[q].swept);
         m->luminance[i] = sr_colour_luminance(colours, T);
     }
 
     pthread_mutex_lock(&memo_lock);
     int victim = 0;
     for (int k = 0; k < STAR_MEMO_SLOTS; k++) {
-        if (memo_is(memo_slot[k], tid, sid, e1)) { /* another render built it meanwhile: use that one */
+        if (memo_is(memo_slot[k], &key)) { /* another render built it meanwhile: use that one */
             star_memo *kept = memo_slot[k];
             kept->refs++;
             kept->used = ++memo_clock;
@@ -262,31 +325,6 @@ static double axis_weights(double c, double wts[2 * STAR_REACH + 1])
         ratio *= step;
     }
     return sum;
-}
-
-/* Hidden behind an opaque disk: a crossing inside the annulus before the sky. */
-static int behind_the_disk(const sr_scene *s, const sr_camera *cam, const sr_table *t, const double e1[3],
-                           const sr_star_image *im)
-{
-    if (s->disk.kind == SR_DISK_NONE || s->disk.opacity != SR_OPACITY_OPAQUE)
-        return 0;
-    sr_crossing x[SR_MAX_CROSSINGS];
-    double b;
-    int n = sr_table_crossings(t, e1, im->static_direction, SR_RAY_ESCAPED, im->swept, x, &b);
-    if (n < 0) { /* the table cannot say: trace it */
-        sr_ray_setup su;
-        sr_ray_setup_from_scene(s, cam, &su);
-        memcpy(su.direction, im->static_direction, sizeof su.direction);
-        sr_ray_result res;
-        if (sr_trace_ray(&s->integrator, &su, &res, NULL, NULL, NULL) != SR_OK)
-            return 0;
-        n = res.n_crossings;
-        memcpy(x, res.crossing, (size_t)n * sizeof *x);
-    }
-    for (int k = 0; k < n; k++)
-        if (x[k].r >= s->disk.inner && x[k].r <= s->disk.outer)
-            return 1;
-    return 0;
 }
 
 /* The sine of the widest angle from the camera's forward at which a point
@@ -349,7 +387,7 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     for (int k = 0; k < 3; k++)
         e1[k] = cam->position[k] / s->observer.r;
     const double sin_view = view_sine(cam);
-    star_memo *memo = memo_acquire(t, sky, e1, threads);
+    star_memo *memo = memo_acquire(s, cam, t, sky, e1, threads);
     if (!memo) {
         free(staged);
         free(used);
@@ -364,13 +402,14 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
         if (!cam->moving && misses_the_view(cam, e1, dir, sin_view))
             continue;
         for (int q = 0; q < memo->count[i]; q++) {
+            const star_ray *ray = &memo->ray[i * SR_STAR_MAX_IMAGES + q];
+            if (ray->hidden)
+                continue;
             sr_star_image im;
-            star_view(s, cam, &memo->ray[i * SR_STAR_MAX_IMAGES + q], &im);
+            star_view(s, cam, ray, &im);
             const sr_star_image *p = &im;
             if (!p->in_front || !(p->x > x0 - STAR_REACH - 1 && p->x < x0 + cw + STAR_REACH + 1 &&
                                   p->y > y0 - STAR_REACH - 1 && p->y < y0 + ch + STAR_REACH + 1))
-                continue;
-            if (behind_the_disk(s, cam, t, e1, p))
                 continue;
             star_splat *sp = &staged[i * SR_STAR_MAX_IMAGES + used[i]++];
             sp->col0 = (int)floor(p->x) - STAR_REACH;

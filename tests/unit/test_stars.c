@@ -291,8 +291,10 @@ TEST(renders_from_a_kept_eye_draw_what_a_fresh_one_draws)
     s.camera.height = 90;
     free(render_with(&s, a, cache)); /* keeps a's rays from this eye */
     /* a new camera at the kept eye, zoomed, then turned; then another eye
-     * position of the same table (same r, another direction): not a's kept rays */
-    for (int k = 0; k < 3; k++) {
+     * position of the same table (same r, another direction): not a's kept
+     * rays; then an opaque disk that hides some images, and the same disk
+     * transparent (hiding none) */
+    for (int k = 0; k < 5; k++) {
         sr_scene v = s;
         v.camera.fov = k < 2 ? 20 : 60;
         if (k == 1) {
@@ -302,6 +304,12 @@ TEST(renders_from_a_kept_eye_draw_what_a_fresh_one_draws)
         }
         if (k == 2)
             v.observer.phi = 40;
+        if (k >= 3) {
+            v.observer.theta = 80;
+            v.disk.kind = SR_DISK_THIN;
+            v.disk.opacity = k == 3 ? SR_OPACITY_OPAQUE : SR_OPACITY_TRANSPARENT;
+            sr_scene_sync_follows(&v);
+        }
         uint8_t *kept = render_with(&v, a, cache), *fresh = render_with(&v, b, cache);
         CHECK(memcmp(kept, fresh, (size_t)v.camera.width * v.camera.height * 3) == 0);
         free(kept);
