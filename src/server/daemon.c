@@ -238,24 +238,17 @@ static int check_addresses(const srv_config *cfg)
     return 0;
 }
 
-/* A render's large buffers (its image, its PNG, the star layer's images,
- * ~20 MB at 1080p) come and go with every request, on whichever thread
- * serves it. glibc's defaults (a rising mmap threshold, a heap per thread)
- * let RSS grow with the number of connection threads; mmap for every large
- * block instead (the last fix) returned them to the system but made each
- * request fault its ~20 MB back in (4,832 minor faults a 1080p render).
- * Two heaps for every thread, blocks up to 64 MiB from them, and no trim
- * below 128 MiB: the buffers are reused from request to request, and RSS is
- * bounded by two heaps' peak (the memory bound counts every part). */
-#define ARENAS 2
-#define HEAP_BLOCK_MAX (64 * 1024 * 1024)
-#define TRIM_ABOVE (128 * 1024 * 1024)
+/* A render's large buffers (its image, its PNG, the star layer's images)
+ * come and go with every request, on whichever thread serves it. glibc
+ * raises its mmap threshold each time such a block is freed, so later ones
+ * come from per-thread heaps that keep the memory: RSS then grows with the
+ * number of connection threads. A fixed threshold (which turns the raising
+ * off) sends every block past it to mmap and back to the system on free. */
+#define LARGE_BLOCK_BYTES (256 * 1024)
 
 int symray_serve_main(int argc, char **argv)
 {
-    mallopt(M_ARENA_MAX, ARENAS);
-    mallopt(M_MMAP_THRESHOLD, HEAP_BLOCK_MAX);
-    mallopt(M_TRIM_THRESHOLD, TRIM_ABOVE);
+    mallopt(M_MMAP_THRESHOLD, LARGE_BLOCK_BYTES);
     srv_app *app = calloc(1, sizeof *app);
     if (!app) {
         fprintf(stderr, "symray: out of memory\n");
