@@ -172,3 +172,11 @@ float sr_tone(const sr_colour_table *t, double linear)
     float f = (float)(u - i);
     return t->oetf[i] + f * (t->oetf[i + 1] - t->oetf[i]);
 }
+
+void sr_colour_toned(const sr_colour_table *t, double ln_T, double scale, float rgb[3])
+{
+    double light[3];
+    sr_colour_blackbody_ln(t, ln_T, scale, light);
+    for (int k = 0; k < 3; k++)
+        rgb[k] = sr_tone(t, light[k]);
+}

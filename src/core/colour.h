@@ -35,5 +35,7 @@ double sr_colour_luminance(const sr_colour_table *t, double T);
 /* The one tone curve: linear light to a display value in [0, 1], 1 - e^-x
  * then the sRGB transfer. */
 float sr_tone(const sr_colour_table *t, double linear);
+/* A blackbody's display colour: sr_tone of each channel of sr_colour_blackbody_ln. */
+void sr_colour_toned(const sr_colour_table *t, double ln_T, double scale, float rgb[3]);
 
 #endif

@@ -129,15 +129,6 @@ void sr_disk_light(const disk_shading *ds, double rg, double r, double g, double
 /* A display cell is followed by its line to within this (of white) at its middle. */
 #define DISPLAY_TOLERANCE (0.05f / 255.0f)
 
-/* sr_tone of the blackbody at e^ln_T, scaled: an opaque disk sample's colour the long way. */
-static void toned_blackbody(const sr_colour_table *t, double ln_T, double scale, float rgb[3])
-{
-    double light[3];
-    sr_colour_blackbody_ln(t, ln_T, scale, light);
-    for (int k = 0; k < 3; k++)
-        rgb[k] = sr_tone(t, light[k]);
-}
-
 void sr_disk_display(const disk_shading *ds, double rg, double r, double g, float rgb[3])
 {
     const double ln_gt = ln_shifted_temperature(ds, rg, r, g);
@@ -153,7 +144,7 @@ void sr_disk_display(const disk_shading *ds, double rg, double r, double g, floa
         f = 1;
     }
     if (ds->display_exact[i]) { /* a cell the line between its ends does not follow */
-        toned_blackbody(ds->colours, ln_gt, ds->scale, rgb);
+        sr_colour_toned(ds->colours, ln_gt, ds->scale, rgb);
         return;
     }
     for (int k = 0; k < 3; k++)
@@ -169,6 +160,9 @@ void sr_disk_shading_init(const sr_scene *s, disk_shading *ds)
     ds->scale = exp2(s->camera.exposure) / sr_colour_luminance(t, s->disk.temperature);
     ds->ln_t0 = log(s->disk.temperature);
     ds->page_thorne = s->disk.emission == SR_EMISSION_PAGE_THORNE;
+    /* the tables are the disk's light: a checker, a redshift or an order map shows none */
+    if (s->output != SR_OUTPUT_IMAGE || s->disk.emission == SR_EMISSION_CHECKER)
+        return;
     const double M = 0.5 * s->rg;
     ds->s_lo = sqrt(M / s->disk.outer);
     ds->inv_ds = (SR_DISK_FLUX_ENTRIES - 1) / (sqrt(M / s->disk.inner) - ds->s_lo);
@@ -186,14 +180,14 @@ void sr_disk_shading_init(const sr_scene *s, disk_shading *ds)
     ds->ln_lo = t->log_t0;
     ds->inv_dln = (SR_DISK_DISPLAY_ENTRIES - 1) * t->inv_dlog / (SR_COLOUR_ENTRIES - 1);
     for (int i = 0; i < SR_DISK_DISPLAY_ENTRIES; i++)
-        toned_blackbody(t, ds->ln_lo + i / ds->inv_dln, ds->scale, ds->display[i]);
+        sr_colour_toned(t, ds->ln_lo + i / ds->inv_dln, ds->scale, ds->display[i]);
     /* Where the toned colour bends within a cell more than the line between
      * its ends can follow (a channel of a saturated colour crossing zero, the
      * steep Wien side of a cold disk at a high exposure), the cell's samples
      * take the long way: checked at each cell's middle. */
     for (int i = 0; i + 1 < SR_DISK_DISPLAY_ENTRIES; i++) {
         float mid[3];
-        toned_blackbody(t, ds->ln_lo + (i + 0.5) / ds->inv_dln, ds->scale, mid);
+        sr_colour_toned(t, ds->ln_lo + (i + 0.5) / ds->inv_dln, ds->scale, mid);
         ds->display_exact[i] = 0;
         for (int k = 0; k < 3; k++)
             if (fabsf(mid[k] - 0.5f * (ds->display[i][k] + ds->display[i + 1][k])) > DISPLAY_TOLERANCE)

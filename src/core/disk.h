@@ -46,6 +46,8 @@ typedef struct {
     unsigned char display_exact[SR_DISK_DISPLAY_ENTRIES];
 } disk_shading;
 
+/* The eye's constants always; the two tables only where the render shows
+ * the disk's light (output image, emission page-thorne or uniform). */
 void sr_disk_shading_init(const sr_scene *s, disk_shading *ds);
 
 /* Linear sRGB of the light from the disk at radius r seen with shift g (a

@@ -273,11 +273,8 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
     case SR_RAY_ESCAPED:
         if (c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
             const sr_scene *s = c->scene;
-            double light[3];
-            sr_colour_blackbody(c->colours, sr_sky_shift(s->rg, s->observer.r, s->sky.radius, doppler) *
-                                s->sky.temperature, c->sky_scale, light);
-            for (int k = 0; k < 3; k++)
-                rgb[k] = sr_tone(c->colours, light[k]);
+            const double T = sr_sky_shift(s->rg, s->observer.r, s->sky.radius, doppler) * s->sky.temperature;
+            sr_colour_toned(c->colours, log(T), c->sky_scale, rgb);
         } else if (c->scene->output == SR_OUTPUT_ORDER) {
             int order = order_of(swept);
             const uint8_t *p = ORDER_PALETTE[order < SR_ORDER_COLOURS ? order : SR_ORDER_COLOURS - 1];

@@ -233,33 +233,28 @@ static void memo_release(star_memo *m)
         memo_free(m);
 }
 
-static int memo_is(const star_memo *m, const memo_key *key)
+/* The slot holding key's rays, taken for the caller (one more ref, touched); NULL if none. Lock held. */
+static star_memo *kept_locked(const memo_key *key)
 {
-    return m && same_key(&m->key, key);
-}
-
-/* The slot's memo for the scene's eye (cam) seeing sky through t, or one
- * built now (and kept). NULL: out of memory. */
-static star_memo *memo_acquire(const sr_scene *s, const sr_camera *cam, const sr_table *t, const sr_sky *sky,
-                               const double e1[3], int threads)
-{
-    const memo_key key = key_of(s, t, sky, e1);
-    pthread_mutex_lock(&memo_lock);
     for (int k = 0; k < STAR_MEMO_SLOTS; k++)
-        if (memo_is(memo_slot[k], &key)) {
+        if (memo_slot[k] && same_key(&memo_slot[k]->key, key)) {
             star_memo *m = memo_slot[k];
             m->refs++;
             m->used = ++memo_clock;
-            pthread_mutex_unlock(&memo_lock);
             return m;
         }
-    pthread_mutex_unlock(&memo_lock);
+    return NULL;
+}
 
+/* Every star's rays for key: the scene's eye (cam) seeing sky through t. NULL: out of memory. */
+static star_memo *memo_build(const memo_key *key, const sr_scene *s, const sr_camera *cam, const sr_table *t,
+                             const sr_sky *sky, int threads)
+{
     const size_t n = sr_sky_star_count(sky);
     star_memo *m = calloc(1, sizeof *m);
     if (!m)
         return NULL;
-    m->key = key;
+    m->key = *key;
     m->n_stars = n;
     m->count = malloc(n);
     m->luminance = malloc(n * sizeof *m->luminance);
@@ -274,27 +269,40 @@ static star_memo *memo_acquire(const sr_scene *s, const sr_camera *cam, const sr
         double dir[3], T, brightness;
         sr_sky_star_at(sky, i, dir, &T, &brightness);
         star_ray *rays = &m->ray[i * SR_STAR_MAX_IMAGES];
-        m->count[i] = (unsigned char)star_rays(t, e1, dir, rays);
+        m->count[i] = (unsigned char)star_rays(t, key->e1, dir, rays);
         for (int q = 0; q < m->count[i]; q++)
             rays[q].hidden =
-                key.opaque && behind_the_disk(s, cam, t, e1, rays[q].static_direction, rays[q].swept);
+                key->opaque && behind_the_disk(s, cam, t, key->e1, rays[q].static_direction, rays[q].swept);
         m->luminance[i] = sr_colour_luminance(colours, T);
     }
+    return m;
+}
+
+/* The slot's memo for the scene's eye (cam) seeing sky through t, or one
+ * built now (and kept, the least recently used slot given up). NULL: out of memory. */
+static star_memo *memo_acquire(const sr_scene *s, const sr_camera *cam, const sr_table *t, const sr_sky *sky,
+                               const double e1[3], int threads)
+{
+    const memo_key key = key_of(s, t, sky, e1);
+    pthread_mutex_lock(&memo_lock);
+    star_memo *m = kept_locked(&key);
+    pthread_mutex_unlock(&memo_lock);
+    if (m)
+        return m;
+    if (!(m = memo_build(&key, s, cam, t, sky, threads)))
+        return NULL;
 
     pthread_mutex_lock(&memo_lock);
-    int victim = 0;
-    for (int k = 0; k < STAR_MEMO_SLOTS; k++) {
-        if (memo_is(memo_slot[k], &key)) { /* another render built it meanwhile: use that one */
-            star_memo *kept = memo_slot[k];
-            kept->refs++;
-            kept->used = ++memo_clock;
-            pthread_mutex_unlock(&memo_lock);
-            memo_free(m);
-            return kept;
-        }
-        if (!memo_slot[k] || (memo_slot[victim] && memo_slot[k]->used < memo_slot[victim]->used))
-            victim = k;
+    star_memo *kept = kept_locked(&key); /* another render built it meanwhile: use that one */
+    if (kept) {
+        pthread_mutex_unlock(&memo_lock);
+        memo_free(m);
+        return kept;
     }
+    int victim = 0;
+    for (int k = 1; k < STAR_MEMO_SLOTS; k++)
+        if (memo_slot[victim] && (!memo_slot[k] || memo_slot[k]->used < memo_slot[victim]->used))
+            victim = k;
     star_memo *old = memo_slot[victim];
     const int old_last = old && --old->refs == 0;
     m->refs = 2; /* the slot's and the caller's */
