@@ -154,6 +154,10 @@ add_executable(bench_film bench/bench_film.c)
 target_link_libraries(bench_film PRIVATE symray_io symray_bench)
 add_executable(disk_maps bench/disk_maps.c)
 target_link_libraries(disk_maps PRIVATE symray_io symray_bench)
+# The ray camera's exact sky points, and its direct-mode cost and sky error, for bench/gyoto_ray.sh
+# (issue 16); not a test.
+add_executable(ray_maps bench/ray_maps.c)
+target_link_libraries(ray_maps PRIVATE symray_io symray_bench)
 
 # The reports (issue 5): one function per report in symray_bench, run as
 # `symray bench precision|paper`, and by bench_precision and bench_paper, the
