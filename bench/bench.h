@@ -127,4 +127,10 @@ void bench_machine(char *out, size_t cap);
 void bench_load(char *out, size_t cap);
 void bench_build(char *out, size_t cap);
 
+/* The scene of a bench tool's command line: the defaults, then each
+ * "path=value" of args (n of them; a "--set" before one is skipped), one
+ * sample a pixel, validated. 0 (after saying why on stderr, as tool): not
+ * a valid scene. */
+int bench_scene_from_args(const char *tool, sr_scene *s, char **args, int n);
+
 #endif

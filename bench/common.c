@@ -1,6 +1,7 @@
 /* common.c — what the benchmarks share: the issue's fixed ray set (bench.h
- * documents it), thread CPU time, medians, directories, and running gnuplot.
- * Uses only the public libsymray API. */
+ * documents it), thread CPU time, medians, directories, running gnuplot, and
+ * a bench tool's scene from its command line. Uses only the public libsymray
+ * and io APIs. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <math.h>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include "bench.h"
+#include "symray_io.h"
 
 static const double PI = 3.14159265358979323846;
 static const double DEG = 3.14159265358979323846 / 180;
@@ -335,4 +337,27 @@ void bench_build(char *out, size_t cap)
 #else
     snprintf(out, cap, "%s", opt);
 #endif
+}
+
+int bench_scene_from_args(const char *tool, sr_scene *s, char **args, int n)
+{
+    sr_error err = {0};
+    sr_scene_defaults(s);
+    for (int k = 0; k < n; k++) {
+        char path[128];
+        if (strcmp(args[k], "--set") == 0)
+            continue;
+        const char *eq = strchr(args[k], '=');
+        if (!eq || eq - args[k] >= (long)sizeof path)
+            return fprintf(stderr, "%s: %s: not FIELD=VALUE\n", tool, args[k]), 0;
+        memcpy(path, args[k], (size_t)(eq - args[k]));
+        path[eq - args[k]] = 0;
+        if (sr_scene_set(s, path, eq + 1, &err) != SR_OK)
+            return fprintf(stderr, "%s: %s\n", tool, err.message), 0;
+    }
+    sr_scene_sync_follows(s);
+    s->camera.samples = 1;
+    if (sr_scene_validate(s, &err) != SR_OK)
+        return fprintf(stderr, "%s: %s\n", tool, err.message), 0;
+    return 1;
 }

@@ -38,25 +38,11 @@
 enum { MODE_TABLE, MODE_DIRECT, MODE_EXACT, MODES };
 enum { FIELD_HIT, FIELD_R, FIELD_G, FIELD_ORDER, FIELD_BOLOMETRIC, FIELDS };
 
-/* The defaults, then each "path=value" of args (n of them), validated. */
-static int scene_from_args(sr_scene *s, char **args, int n)
+/* The scene from the assignments, which must give it a disk. */
+static int disk_scene_from_args(sr_scene *s, char **args, int n)
 {
-    sr_error err = {0};
-    sr_scene_defaults(s);
-    for (int k = 0; k < n; k++) {
-        char path[128];
-        const char *eq = strchr(args[k], '=');
-        if (!eq || eq - args[k] >= (long)sizeof path)
-            return fprintf(stderr, "disk_maps: %s: not FIELD=VALUE\n", args[k]), 0;
-        memcpy(path, args[k], (size_t)(eq - args[k]));
-        path[eq - args[k]] = 0;
-        if (sr_scene_set(s, path, eq + 1, &err) != SR_OK)
-            return fprintf(stderr, "disk_maps: %s\n", err.message), 0;
-    }
-    sr_scene_sync_follows(s);
-    s->camera.samples = 1;
-    if (sr_scene_validate(s, &err) != SR_OK)
-        return fprintf(stderr, "disk_maps: %s\n", err.message), 0;
+    if (!bench_scene_from_args("disk_maps", s, args, n))
+        return 0;
     if (s->disk.kind == SR_DISK_NONE)
         return fprintf(stderr, "disk_maps: the scene has no disk (disk.kind=thin)\n"), 0;
     return 1;
@@ -198,12 +184,12 @@ int main(int argc, char **argv)
 {
     sr_scene s;
     if (argc >= 3 && strcmp(argv[1], "maps") == 0)
-        return scene_from_args(&s, argv + 3, argc - 3) ? write_maps(&s, argv[2]) : 2;
+        return disk_scene_from_args(&s, argv + 3, argc - 3) ? write_maps(&s, argv[2]) : 2;
     if (argc >= 5 && strcmp(argv[1], "time") == 0) {
         int threads = atoi(argv[2]), repeat = atoi(argv[3]), all = strcmp(argv[4], "all") == 0;
         if (threads < 1 || repeat < 1 || repeat > 100 || (!all && strcmp(argv[4], "table") != 0))
             return fprintf(stderr, "disk_maps: THREADS >= 1, REPEAT in [1, 100], all or table\n"), 2;
-        return scene_from_args(&s, argv + 5, argc - 5) ? time_frame(&s, threads, repeat, all) : 2;
+        return disk_scene_from_args(&s, argv + 5, argc - 5) ? time_frame(&s, threads, repeat, all) : 2;
     }
     fprintf(stderr, "usage: disk_maps maps OUT [FIELD=VALUE]...\n"
                     "       disk_maps time THREADS REPEAT all|table [FIELD=VALUE]...\n");

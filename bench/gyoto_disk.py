@@ -18,6 +18,7 @@ comparison as markdown and writes the side-by-side PNGs into PNG_DIR. Every
 difference is measured against symray's `exact` (the closed form), never
 against another integrator.
 """
+import os
 import resource
 import subprocess
 import sys
@@ -256,7 +257,7 @@ def run(argv):
     wall = time.monotonic() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
-        sys.exit("gyoto_disk.py: %s failed:\n%s" % (" ".join(argv), done.stderr.decode()[-2000:]))
+        sys.exit("%s: %s failed:\n%s" % (os.path.basename(sys.argv[0]), " ".join(argv), done.stderr.decode()[-2000:]))
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     print("%.3f %.3f" % (cpu, wall))
 

@@ -59,12 +59,12 @@ mirrored or transposed camera would show there as ~0.1 rad, and in the sky
 errors as O(1) instead of ~TOL.
 """
 import math
-import resource
-import subprocess
 import sys
 import time
 
 import numpy as np
+
+from gyoto_disk import run  # one timer of a command, shared with the disk's bench
 
 FIELDS = ("fate", "sx", "sy", "sz", "dx", "dy", "dz", "b", "swept")
 ESCAPED, CAPTURED = 0, 1  # sr_ray_status
@@ -332,20 +332,6 @@ def answer(g, d, key, what):
                  "%.1f us/ray, ratio GYOTO us / symray us = %.2f; " % (tol, lo[2], hit[2], us, us / cost))
     return line + ("the nearest TOL at least as accurate, %g (%.2e rad, %.1f us/ray), gives ratio %.2f "
                    "(target >= 10)." % (hit[2], hit[0], hit[1], hit[1] / cost))
-
-
-def run(argv):
-    """Runs argv; prints the CPU seconds (user + system) it and its children
-    used, and its wall seconds."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = time.monotonic()
-    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    wall = time.monotonic() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if done.returncode != 0:
-        sys.exit("gyoto_ray.py: %s failed:\n%s" % (" ".join(argv), done.stderr.decode()[-2000:]))
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    print("%.3f %.3f" % (cpu, wall))
 
 
 if __name__ == "__main__":

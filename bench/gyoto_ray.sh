@@ -40,7 +40,7 @@ BUILD=${BUILD:-$ROOT/build}
 OUT=${OUT:-$BUILD/gyoto-ray}
 N=${N:-128} R=${R:-20} FOV=${FOV:-30} SKY=${SKY:-1000}
 TOLS=${TOLS:-1e-6 1e-8 1e-10 1e-11 1e-12 1e-13 1e-14 1e-15}
-METHODS=${METHODS:-kahanli8-grouped exact}
+METHODS=${METHODS:-yoshida6-grouped exact}
 REPEAT=${REPEAT:-3} CLI=${CLI:-1} STRIDE=${STRIDE:-1}
 PY=/usr/bin/python3
 

@@ -43,30 +43,6 @@
 
 enum { F_FATE, F_SX, F_SY, F_SZ, F_DX, F_DY, F_DZ, F_B, F_SWEPT, FIELDS };
 
-/* The defaults, then each "path=value" of args (n of them), validated. */
-static int scene_from_args(sr_scene *s, char **args, int n)
-{
-    sr_error err = {0};
-    sr_scene_defaults(s);
-    for (int k = 0; k < n; k++) {
-        char path[128];
-        if (strcmp(args[k], "--set") == 0)
-            continue;
-        const char *eq = strchr(args[k], '=');
-        if (!eq || eq - args[k] >= (long)sizeof path)
-            return fprintf(stderr, "ray_maps: %s: not FIELD=VALUE\n", args[k]), 0;
-        memcpy(path, args[k], (size_t)(eq - args[k]));
-        path[eq - args[k]] = 0;
-        if (sr_scene_set(s, path, eq + 1, &err) != SR_OK)
-            return fprintf(stderr, "ray_maps: %s\n", err.message), 0;
-    }
-    sr_scene_sync_follows(s);
-    s->camera.samples = 1;
-    if (sr_scene_validate(s, &err) != SR_OK)
-        return fprintf(stderr, "ray_maps: %s\n", err.message), 0;
-    return 1;
-}
-
 /* Every pixel's ray, centres only, rows top first: the setup (its direction
  * the static-frame one, as a traced sample starts it) into su[y * w + x]. */
 static sr_ray_setup *pixel_rays(const sr_scene *s)
@@ -209,14 +185,14 @@ int main(int argc, char **argv)
 {
     sr_scene s;
     if (argc >= 3 && strcmp(argv[1], "maps") == 0)
-        return scene_from_args(&s, argv + 3, argc - 3) ? write_maps(&s, argv[2]) : 2;
+        return bench_scene_from_args("ray_maps", &s, argv + 3, argc - 3) ? write_maps(&s, argv[2]) : 2;
     if (argc >= 3 && strcmp(argv[1], "time") == 0) {
         int repeat = atoi(argv[2]), stride = 1, first = 3;
         if (argc >= 5 && strcmp(argv[3], "--stride") == 0)
             stride = atoi(argv[4]), first = 5;
         if (repeat < 1 || repeat > 100 || stride < 1)
             return fprintf(stderr, "ray_maps: REPEAT in [1, 100], STRIDE >= 1\n"), 2;
-        return scene_from_args(&s, argv + first, argc - first) ? time_rays(&s, repeat, stride) : 2;
+        return bench_scene_from_args("ray_maps", &s, argv + first, argc - first) ? time_rays(&s, repeat, stride) : 2;
     }
     fprintf(stderr, "usage: ray_maps maps OUT [FIELD=VALUE]...\n"
                     "       ray_maps time REPEAT [--stride STRIDE] [FIELD=VALUE]...\n");
