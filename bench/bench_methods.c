@@ -197,12 +197,12 @@ int main(int argc, char **argv)
     }
 
     /* ---- the default: largest tau meeting the bar ---- */
-    printf("\n## The default method against the accuracy bar 1e-8 max(1, 1e-5/delta)\n\n");
-    printf("| tau | max error | max error / bar | us/ray | steps/ray | max abs H |\n|---:|---:|---:|---:|---:|---:|\n");
     sr_integration def;
     sr_integration_defaults(&def);
-    const double taus[] = {0.14, 0.1, 0.07, 0.05, 0.04, 0.03, 0.02};
-    for (int k = 0; k < 7; k++) {
+    printf("\n## The default method (%s) against the accuracy bar 1e-8 max(1, 1e-5/delta)\n\n", def.method->name);
+    printf("| tau | max error | max error / bar | us/ray | steps/ray | max abs H |\n|---:|---:|---:|---:|---:|---:|\n");
+    const double taus[] = {0.3, 0.25, 0.2, 0.15, 0.1, 0.07, 0.04};
+    for (int k = 0; k < (int)(sizeof taus / sizeof taus[0]); k++) {
         sr_integration in = def;
         in.tau = taus[k];
         run_stats st = run_median(&in, &set, reps);

@@ -283,9 +283,10 @@ export function buildControls(hooks) {
 /* Sets field `path` to `text` and shows it in its control (unless the
  * change came from that control: from = 'input', 'select' or 'slider'). A
  * field that followed rg by the table's rule (τ, the disk's radii) keeps
- * following it. */
+ * following it; τ follows the method too (each has its own step). */
 export function setValue(path, text, from) {
-  const followed = followers().filter(p => params.get(p).follows.field === path && follows(p, values));
+  const leads = p => params.get(p).follows.field === path || (p === 'integrator.tau' && path === 'integrator.method');
+  const followed = followers().filter(p => leads(p) && follows(p, values));
   values[path] = text === undefined || text === null ? '' : String(text);
   for (const p of followed) if (Number.isFinite(following(p, values))) setValue(p, fmt(following(p, values), 12), path);
   const input = document.getElementById(idOf(path));

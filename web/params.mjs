@@ -102,12 +102,16 @@ export function fitsFrame(name, frame) {
  * publishes on it (x-symray-follows: per_unit x the field it follows, e.g.
  * rg, when_zero without one, at most maximum), applied here so the field can
  * show it the moment rg changes (integrator.tau, disk.inner, disk.outer).
- * NaN when the service publishes no such rule for it. */
+ * integrator.tau's per_unit is the chosen method's own (its tau_rg in GET
+ * /v1/integrators; x-symray-follows holds the default method's). NaN when
+ * the service publishes no such rule for it. */
 export function following(path, v) {
   const f = params.get(path) && params.get(path).follows;
   const x = f && Number(v[f.field]);
   if (!f || !(x >= 0)) return NaN;
-  return x > 0 ? Math.min(f.per_unit * x, f.maximum ?? Infinity) : f.when_zero;
+  const m = path === 'integrator.tau' && integrators.get(v['integrator.method']);
+  const per = m && m.tau_rg > 0 ? m.tau_rg : f.per_unit;
+  return x > 0 ? Math.min(per * x, f.maximum ?? Infinity) : (m && m.tau_rg > 0 ? m.tau_rg : f.when_zero);
 }
 
 /* Does values `v` hold field `path` at the value that follows its rule (so

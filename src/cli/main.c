@@ -593,15 +593,15 @@ static void method_frames(const sr_method *m, char *out, size_t cap)
 
 static int print_methods_table(void)
 {
-    static const char *const header[] = {"NAME", "ORDER", "TYPE", "SYMPLECTIC", "ADAPTIVE", "FRAMES"};
+    static const char *const header[] = {"NAME", "ORDER", "TAU", "TYPE", "SYMPLECTIC", "ADAPTIVE", "FRAMES"};
     int name_width = (int)strlen(header[0]);
     for (size_t k = 0; k < sr_method_count(); k++) {
         int n = (int)strlen(sr_method_at(k)->name);
         if (n > name_width)
             name_width = n;
     }
-    printf("%-*s  %-5s  %-11s  %-10s  %-8s  %-13s  %s\n", name_width, header[0], header[1], header[2],
-           header[3], header[4], header[5], "SUMMARY");
+    printf("%-*s  %-5s  %-4s  %-11s  %-10s  %-8s  %-13s  %s\n", name_width, header[0], header[1], header[2],
+           header[3], header[4], header[5], header[6], "SUMMARY");
     for (size_t k = 0; k < sr_method_count(); k++) {
         const sr_method *m = sr_method_at(k);
         char frames[32], order[16];
@@ -610,14 +610,16 @@ static int print_methods_table(void)
             snprintf(order, sizeof order, "%d", m->order);
         else
             snprintf(order, sizeof order, "-");
-        printf("%-*s  %-5s  %-11s  %-10s  %-8s  %-13s  %s\n", name_width, m->name, order,
+        printf("%-*s  %-5s  %-4g  %-11s  %-10s  %-8s  %-13s  %s\n", name_width, m->name, order, m->tau_rg,
                method_kind(m), yes_no(m->flags, SR_METHOD_SYMPLECTIC),
                yes_no(m->flags, SR_METHOD_ADAPTIVE), frames, m->summary ? m->summary : "");
     }
     sr_integration defaults;
     sr_integration_defaults(&defaults);
-    printf("\ndefault: %s, %s frame, %s step, tau %g rg\n", defaults.method ? defaults.method->name : "-",
-           sr_frame_name(defaults.frame), sr_step_policy_name(defaults.step), defaults.tau);
+    printf("\ndefault: %s, %s frame, %s step, tau %g rg\n"
+           "TAU: each method's step in rg when integrator.tau is not given (it follows rg and the method)\n",
+           defaults.method ? defaults.method->name : "-", sr_frame_name(defaults.frame),
+           sr_step_policy_name(defaults.step), defaults.tau);
     return fflush(stdout) == 0 ? EXIT_SUCCESS : CLI_EXIT_RUNTIME;
 }
 

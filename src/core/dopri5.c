@@ -128,4 +128,5 @@ const sr_method sr_method_dopri5 = {
     .flags = SR_METHOD_EXPLICIT | SR_METHOD_ADAPTIVE,
     .frames = SR_FRAMES_PLANAR | SR_FRAMES_GLOBAL,
     .ops = &dopri5_ops,
+    .tau_rg = SR_TAU_RG_OTHERS,
 };

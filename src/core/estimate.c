@@ -9,14 +9,17 @@
  * 1-3x of the measured cost on 15 scenes.
  *
  * hybrid: the step is tau inside SR_HYBRID_NEAR rg and grows with r outside,
- * so a ray costs about (4 rg / tau) x (HYBRID_NEAR_STEPS + ln(r_in / 4 rg) +
- * ln(r_out / 4 rg)): in from the observer and out to the sky sphere (or to
- * the weak-field tail, SR_TAIL_MIN_R rg, when the sky is at infinity).
- * Measured means: default scene 489 steps (estimate 722), tau 0.004: 4877
- * (7220), tau 0.0004: 49216 (72200), rg 0.5: 496 (792), rg 0.5 with tau 0.01:
- * 992 (1583), sky.radius 1e6: 1390 (1804), observer.r 1e5 at fov 0.02: 1299
- * (1574); one pixel at tau 1e-4: 229978 (288756). Mostly captured views cost
- * less (fov 5: 225).
+ * so a ray costs about (4 rg / tau) x (HYBRID_NEAR_STEPS + u(r_in) +
+ * u(r_out)), u the steps of the growing zone (hybrid_units): in from the
+ * observer and out to the sky sphere (or to the weak-field tail,
+ * SR_TAIL_MIN_R rg, when the sky is at infinity). Measured means (64 x 36,
+ * mode direct, 2026-12-25, the rule whose step outgrows r): default scene
+ * (kahanli8-grouped, tau 0.15) 79 steps (estimate 166), tau 0.015: 781
+ * (1657), rg 0.5: 59 (173), rg 0.5 with tau 0.01: 437 (1295), sky.radius
+ * 1e6: 132 (228), observer.r 1e5 at fov 0.02: 107 (216), yoshida6-grouped at
+ * its 0.04: 294 (622). Mostly captured views cost less (fov 5: 46). Before
+ * that rule (yoshida6-grouped at 0.04, growing like r): default 489 (722),
+ * sky.radius 1e6 1390 (1804).
  *
  * adaptive (dopri5): the first step hardly matters; steps go as tol^(-1/5)
  * above a floor, with a milder growth per e-fold of distance. Measured
@@ -47,12 +50,30 @@
  * to the tables built over tolerance 1e-5..1e-13 x seven methods (orders
  * 2-8, dopri5) x tau 0.01, 0.04, 0.1 rg at the default eye, and checked at
  * eyes 5-1000 rg: 1.05-2.8x the traced cost (tests/api/cost.test.mjs keeps
- * a grid of them within 1-3x). */
-static const double TABLE_RAYS[] = {111, 148, 238, 1120, 2010};
+ * a grid of them within 1-3x). The last two raised 12 % (2026-12-25) when
+ * the hybrid step of orders 6 and up began to outgrow r: yoshida6-grouped's
+ * table at tau 0.1 and 1e-12 then traced 1.09x the old estimate. */
+static const double TABLE_RAYS[] = {111, 148, 238, 1250, 2250};
 #define TABLE_RAYS_N (sizeof TABLE_RAYS / sizeof TABLE_RAYS[0])
 #define TABLE_NOISE_MAX_GROWTH 4.0
 
 static double log_over(double r, double r0) { return r > r0 ? log(r / r0) : 0.0; }
+
+/* Steps from SR_HYBRID_NEAR rg out to r, in units of near / tau: the
+ * integral of dq / g(q), q = r / near, g the hybrid rule's growth
+ * (step_control.h): ln q growing like r; 2 (1 - q^(-1/2)) growing like
+ * r^(3/2), then ln(q / q_far) / sqrt(q_far) beyond q_far. */
+static double hybrid_units(double r, double near, int outgrow)
+{
+    if (!outgrow)
+        return log_over(r, near);
+    const double q = r / near, q_far = SR_HYBRID_FAR / SR_HYBRID_NEAR;
+    if (q <= 1.0)
+        return 0.0;
+    if (q <= q_far)
+        return 2.0 * (1.0 - 1.0 / sqrt(q));
+    return 2.0 * (1.0 - 1.0 / sqrt(q_far)) + log(q / q_far) / sqrt(q_far);
+}
 
 double sr_estimate_ray_steps(const sr_scene *s)
 {
@@ -71,7 +92,9 @@ double sr_estimate_ray_steps(const sr_scene *s)
         double reach = isfinite(s->sky.radius) ? s->sky.radius : 4 * s->observer.r;
         per = 2 * (reach + s->observer.r) / in->tau;
     } else {
-        per = near / in->tau * (HYBRID_NEAR_STEPS + logs);
+        const int outgrow = sr_hybrid_outgrows(in->method);
+        per = near / in->tau *
+              (HYBRID_NEAR_STEPS + hybrid_units(s->observer.r, near, outgrow) + hybrid_units(out, near, outgrow));
     }
     per = ceil(per);
     return per < (double)in->max_steps ? per : (double)in->max_steps;

@@ -107,4 +107,5 @@ const sr_method sr_method_gl4 = {
     .flags = SR_METHOD_IMPLICIT | SR_METHOD_SYMPLECTIC,
     .frames = SR_FRAMES_PLANAR | SR_FRAMES_GLOBAL,
     .ops = &gl4_ops,
+    .tau_rg = SR_TAU_RG_OTHERS,
 };

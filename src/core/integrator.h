@@ -78,6 +78,17 @@ double sr_hamiltonian(const sr_system *sys, const double y[SR_DIM]);
  * Planar: dth = dpth = 0 and the pole terms vanish. Shared by gl4 and dopri5. */
 void sr_hamilton_rhs(const sr_system *sys, const double y[SR_DIM], double dy[SR_DIM]);
 
+/* The default method's default step (sr_method.tau_rg), chosen by
+ * bench/bench_methods (README, "Default method"): the largest base step at
+ * which kahanli8-grouped with the hybrid step meets the accuracy bar
+ * 1e-8 max(1, 1e-5/delta) rad on the ray set and on every test that holds
+ * the default to it, eyes at 1.01 rg included, with a margin. */
+#define SR_TAU_RG_DEFAULT 0.15
+/* The default step (sr_method.tau_rg) of every method but the default:
+ * 0.04 rg, the step chosen for the default before kahanli8-grouped
+ * (yoshida6-grouped), kept so their pictures and accuracy stay as they were. */
+#define SR_TAU_RG_OTHERS 0.04
+
 /* The registry rows, one exported per method (methods.c collects them). */
 extern const sr_method sr_method_s2, sr_method_s4;
 extern const sr_method sr_method_yoshida4_grouped, sr_method_suzuki5_grouped,

@@ -10,14 +10,16 @@
 /* The closed form (exact.c) has no stepper: the ray loop calls
  * sr_exact_swept directly. Order 0: there is no step to converge in. */
 const sr_method sr_method_exact = {"exact", "closed-form swept angle via Carlson's R_F (the reference)", 0,
-                                   SR_METHOD_CLOSED_FORM, SR_FRAMES_PLANAR | SR_FRAMES_GLOBAL, NULL};
+                                   SR_METHOD_CLOSED_FORM, SR_FRAMES_PLANAR | SR_FRAMES_GLOBAL, NULL,
+                                   SR_TAU_RG_OTHERS};
 
+/* The first row is the default method. */
 static const sr_method *const registry[] = {
-    &sr_method_yoshida6_grouped, /* the default */
+    &sr_method_kahanli8_grouped,
+    &sr_method_yoshida6_grouped,
     &sr_method_yoshida4_grouped,
     &sr_method_suzuki5_grouped,
     &sr_method_kahanli6_grouped,
-    &sr_method_kahanli8_grouped,
     &sr_method_s2,
     &sr_method_s4,
     &sr_method_rk4,
@@ -44,24 +46,20 @@ const char *sr_frame_name(sr_frame f) { return f == SR_FRAME_GLOBAL ? "global" :
 
 const char *sr_step_policy_name(sr_step_policy p) { return p == SR_STEP_HYBRID ? "hybrid" : "fixed"; }
 
-/* The default tau, in units of rg, is chosen by bench/bench_methods (README,
- * "Default method"): the largest base step at which yoshida6-grouped with the
- * hybrid step meets the accuracy bar 1e-8 * max(1, 1e-5/delta) rad on the ray
- * set and the test fans, with a margin. */
-#define SR_DEFAULT_TAU 0.04
-
-double sr_default_tau(double rg)
+double sr_method_default_tau(const sr_method *m, double rg)
 {
-    double tau = SR_DEFAULT_TAU * (rg > 0 ? rg : 1.0);
+    double tau = (m ? m->tau_rg : registry[0]->tau_rg) * (rg > 0 ? rg : 1.0);
     return tau < SR_MAX_TAU ? tau : SR_MAX_TAU;
 }
 
+double sr_default_tau(double rg) { return sr_method_default_tau(registry[0], rg); }
+
 void sr_integration_defaults(sr_integration *in)
 {
-    in->method = &sr_method_yoshida6_grouped;
+    in->method = registry[0];
     in->frame = SR_FRAME_PLANAR;
     in->step = SR_STEP_HYBRID;
-    in->tau = SR_DEFAULT_TAU;
+    in->tau = sr_default_tau(1.0);
     in->tolerance = 1e-10;
     in->iteration_tolerance = 1e-14;
     in->max_iterations = 50;

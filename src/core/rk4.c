@@ -183,4 +183,5 @@ const sr_method sr_method_rk4 = {
     .flags = SR_METHOD_EXPLICIT,
     .frames = SR_FRAMES_PLANAR | SR_FRAMES_GLOBAL,
     .ops = &rk4_ops,
+    .tau_rg = SR_TAU_RG_OTHERS,
 };

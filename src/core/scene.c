@@ -64,7 +64,7 @@ double sr_default_disk_outer(double rg) { return SR_DISK_OUTER_RG * (rg > 0 ? rg
 void sr_scene_sync_follows(sr_scene *s)
 {
     if (!s->tau_given)
-        s->integrator.tau = sr_default_tau(s->rg);
+        s->integrator.tau = sr_method_default_tau(s->integrator.method, s->rg);
     if (!s->disk.inner_given)
         s->disk.inner = sr_default_disk_inner(s->rg);
     if (!s->disk.outer_given)

@@ -28,6 +28,7 @@ typedef struct {
     double tau;            /* the step (fixed), the base step (hybrid) */
     double rg;
     int adaptive;  /* the method sizes its own steps (SR_METHOD_ADAPTIVE) */
+    int outgrow;   /* hybrid: the step outgrows r beyond SR_HYBRID_NEAR (sr_hybrid_outgrows) */
     double h_next; /* adaptive: the next step to try (tau at the start) */
 } sr_step_control;
 
@@ -37,20 +38,26 @@ static inline void sr_control_start(sr_step_control *c, const sr_integration *in
     c->tau = in->tau;
     c->rg = rg;
     c->adaptive = (in->method->flags & SR_METHOD_ADAPTIVE) != 0;
+    c->outgrow = sr_hybrid_outgrows(in->method);
     c->h_next = in->tau;
 }
 
 /* The step the rule gives at radius r. fixed: tau. hybrid: tau inside
- * SR_HYBRID_NEAR rg, growing with r outside (not symplectic where it varies:
- * far out, rays do not wind), shrinking inside the photon sphere with f^2,
- * f = 1 - rg/r: there pr ~ 1/f and the split flows H2, H3 each move r by
- * ~ tau/f while r - rg ~ f, so a step shrinking only with f would still be
- * too coarse (measured: 1e-2 rad errors from r = 1.01 rg). */
-static inline double sr_control_base_step(sr_step_policy policy, double tau, double rg, double r)
+ * SR_HYBRID_NEAR rg; beyond, growing like r, or (outgrow) like r^(3/2) out
+ * to SR_HYBRID_FAR rg and like r from there (policy.h says why); shrinking inside the photon
+ * sphere with f^2, f = 1 - rg/r: there pr ~ 1/f and the split flows H2, H3
+ * each move r by ~ tau/f while r - rg ~ f, so a step shrinking only with f
+ * would still be too coarse (measured: 1e-2 rad errors from r = 1.01 rg).
+ * Not symplectic where it varies: far out, rays do not wind. */
+static inline double sr_control_base_step(sr_step_policy policy, int outgrow, double tau, double rg, double r)
 {
     if (policy == SR_STEP_FIXED)
         return tau;
-    double g = r > SR_HYBRID_NEAR * rg ? r / (SR_HYBRID_NEAR * rg) : 1.0;
+    double q = r / (SR_HYBRID_NEAR * rg), g = q > 1.0 ? q : 1.0;
+    if (q > 1.0 && outgrow) {
+        const double q_far = SR_HYBRID_FAR / SR_HYBRID_NEAR;
+        g = q * sqrt(q < q_far ? q : q_far);
+    }
     double f3 = 3.0 * (1.0 - rg / r); /* 1 on the photon sphere */
     return tau * g * (f3 < 1.0 ? f3 * f3 : 1.0);
 }
@@ -69,7 +76,7 @@ static inline sr_step_status sr_control_step(sr_step_control *c, sr_stepper *s, 
                                              double r, double y[SR_DIM], double *h, sr_step_check too_large,
                                              const void *ctx)
 {
-    double hh = c->adaptive ? c->h_next : sr_control_base_step(c->policy, c->tau, c->rg, r);
+    double hh = c->adaptive ? c->h_next : sr_control_base_step(c->policy, c->outgrow, c->tau, c->rg, r);
     sr_step_status st;
     for (int shrinks = 0;; shrinks++) {
         st = s->ops->step(&s->sys, &s->par, y, &hh, c->adaptive ? &c->h_next : NULL, &s->counts);

@@ -18,12 +18,12 @@ static json_t *frames_json(const sr_method *m)
 
 static json_t *method_json(const sr_method *m, const sr_method *default_method)
 {
-    return json_pack("{s:s, s:s?, s:i, s:b, s:b, s:b, s:b, s:b, s:o, s:b}", "name", m->name, "summary", m->summary,
+    return json_pack("{s:s, s:s?, s:i, s:b, s:b, s:b, s:b, s:b, s:o, s:b, s:f}", "name", m->name, "summary", m->summary,
                      "order", m->order, "explicit", (m->flags & SR_METHOD_EXPLICIT) != 0, "implicit",
                      (m->flags & SR_METHOD_IMPLICIT) != 0, "symplectic", (m->flags & SR_METHOD_SYMPLECTIC) != 0,
                      "adaptive", (m->flags & SR_METHOD_ADAPTIVE) != 0, "closed_form",
                      (m->flags & SR_METHOD_CLOSED_FORM) != 0, "frames", frames_json(m), "default",
-                     m == default_method);
+                     m == default_method, "tau_rg", m->tau_rg);
 }
 
 char *sr_integrators_to_json(void)

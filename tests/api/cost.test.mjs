@@ -40,8 +40,10 @@ async function measured(extra) {
 
 describe('the cost estimate brackets the measured steps per ray', () => {
   const scenes = {
-    'the default scene (hybrid, tau 0.04 rg)': '',
-    'a hybrid step ten times smaller': '&integrator.tau=0.004',
+    'the default scene (kahanli8-grouped, hybrid, tau 0.15 rg)': '',
+    'a hybrid step ten times smaller': '&integrator.tau=0.015',
+    'yoshida6-grouped at its own default step (0.04 rg)': '&integrator.method=yoshida6-grouped',
+    'rk4, whose hybrid step grows only like r': '&integrator.method=rk4',
     'rg = 0.5 (the default step follows rg)': '&rg=0.5',
     'rg = 0.5 with the paper\'s tau = 0.01': '&rg=0.5&integrator.tau=0.01',
     'a sky sphere at 1e6': '&sky.radius=1e6',
@@ -64,10 +66,10 @@ describe('the cost estimate brackets the measured steps per ray', () => {
 // The table's part of the estimate (GET /v1/estimate's table_steps) against
 // what building the table traced (X-Symray-Steps of an 8 x 8 render in mode
 // table: the table's rays, each pixel a lookup), over table_tolerance x
-// methods of orders 2 to 6 and adaptive x tau: at least that and at most 3x.
+// methods of orders 2 to 8 and adaptive x tau: at least that and at most 3x.
 describe('the table\'s cost follows its real size (tolerance, method, tau)', () => {
   const tolerances = [1e-5, 1e-9, 1e-12];
-  const methods = ['yoshida6-grouped', 's2', 'rk4', 'dopri5'];
+  const methods = ['kahanli8-grouped', 'yoshida6-grouped', 's2', 'rk4', 'dopri5'];
   const taus = ['', '&integrator.tau=0.1'];
   test(`${tolerances.length * methods.length * taus.length} tables: estimate / traced in [1, 3]`, async t => {
     if (!direct) { t.skip('no mode table in this build'); return; }

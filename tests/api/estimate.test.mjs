@@ -40,7 +40,7 @@ describe('/v1/estimate', () => {
   });
 
   test('admitted follows the render\'s own limit decision, and names the limit when not', async () => {
-    const cases = ['camera.width=64&camera.height=36', 'camera.width=300&camera.height=300&mode=direct',
+    const cases = ['camera.width=64&camera.height=36', 'camera.width=300&camera.height=300&mode=direct&integrator.tau=0.04',
       'camera.width=600&camera.height=600', 'camera.width=200&camera.height=100&mode=direct&camera.samples=2'];
     for (const q of cases) {
       const e = await estimate(q);
@@ -54,7 +54,7 @@ describe('/v1/estimate', () => {
       }
       await render.arrayBuffer().catch(() => {});
     }
-    const e = await estimate('camera.width=300&camera.height=300&mode=direct');
+    const e = await estimate('camera.width=300&camera.height=300&mode=direct&integrator.tau=0.04');
     assert.deepEqual([e.admitted, e.limit], [false, { name: 'max-cost', value: 5e7, field: '' }]);
     assert.deepEqual(e.job, { admitted: true, limit: null }, 'a job has the larger budget');
     const big = await estimate('camera.width=600&camera.height=600');
@@ -65,7 +65,7 @@ describe('/v1/estimate', () => {
   test('a render that cannot finish before --deadline is refused up front, naming the deadline', async () => {
     const slow = await startDaemon(['--seconds-per-step', '1e-6', '--deadline', '1', '--threads', '2']);
     try {
-      const q = 'camera.width=100&camera.height=100&mode=direct';
+      const q = 'camera.width=100&camera.height=100&mode=direct&integrator.tau=0.04';
       const e = await (await fetch(`${slow.url}/v1/estimate?${q}`)).json();
       assert.ok(Math.abs(e.seconds - e.cost * 1e-6 / 2) < 1e-9 * e.seconds, `seconds ${e.seconds}, cost ${e.cost}`);
       assert.deepEqual(e.limit, { name: 'deadline', value: 1, field: '' });

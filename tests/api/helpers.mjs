@@ -203,8 +203,10 @@ export function exchange(url, bytes, { localAddress, halfClose = false, waitMs =
 // ------------------------------------------------------------------ scenes
 
 // A fast scene (closed-form integrator) and a deliberately slow one (every
-// pixel traced with the default integrator; mode direct where the scene has a
-// mode). sceneHasMode() tells which, from /openapi.json.
+// pixel traced with the default integrator at tau 0.04 rg, the step the
+// default used before kahanli8-grouped at 0.15: the sizes below were chosen
+// for its cost; mode direct where the scene has a mode). sceneHasMode()
+// tells which, from /openapi.json.
 export async function sceneHasMode(url) {
   const { body } = await getJson(url + '/openapi.json');
   return !!body.components.schemas.Scene.properties.mode;
@@ -214,15 +216,18 @@ export function fastQuery(extra = '') {
   return `camera.width=64&camera.height=36&integrator.method=exact${extra}`;
 }
 
+const SLOW_TAU = 0.04;
+
 export function slowScene(hasMode, width, height, extra = {}) {
   const s = { camera: { width, height, ...(extra.camera || {}) }, ...extra };
   s.camera = { width, height, ...(extra.camera || {}) };
+  s.integrator = { tau: SLOW_TAU, ...(extra.integrator || {}) };
   if (hasMode) s.mode = 'direct';
   return s;
 }
 
 export function slowQuery(hasMode, width, height, extra = '') {
-  return `camera.width=${width}&camera.height=${height}${hasMode ? '&mode=direct' : ''}${extra}`;
+  return `camera.width=${width}&camera.height=${height}&integrator.tau=${SLOW_TAU}${hasMode ? '&mode=direct' : ''}${extra}`;
 }
 
 // Decodes an 8-bit RGB (colour type 2), non-interlaced PNG — what symray

@@ -25,7 +25,7 @@ function from(address, url, { method = 'GET', headers = {}, body } = {}) {
 const json = (address, url, obj) => from(address, url, { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(obj) });
 
 // About 5 s of tracing on one thread: long enough to be many pieces.
-const longJob = fov => ({ mode: 'direct', camera: { width: 160, height: 120, fov } });
+const longJob = fov => ({ mode: 'direct', camera: { width: 160, height: 120, fov }, integrator: { tau: 0.04 } });
 
 let d;
 before(async () => {
@@ -77,7 +77,7 @@ describe('jobs yield the slot', () => {
   });
 
   test('and in cost: a client\'s unfinished jobs share one budget', async () => {
-    const big = { mode: 'direct', camera: { width: 500, height: 300 } }; /* about 1.1e8 ray-steps */
+    const big = { mode: 'direct', camera: { width: 500, height: 300 }, integrator: { tau: 0.03 } }; /* about 1.2e8 ray-steps */
     const first = await job('127.0.0.7', big);
     const second = await json('127.0.0.7', `${d.url}/v1/jobs`, { ...big, camera: { ...big.camera, fov: 50 } });
     assert.equal(second.status, 429);

@@ -34,12 +34,13 @@ describe('POST /v1/trace', () => {
     assert.ok(Math.abs(a.theta - b.theta) < 0.1 && Math.abs(a.phi - b.phi) < 0.1);
   });
 
-  test('the default step follows rg (0.04 rg); a given step is kept as an absolute length', async () => {
+  test('the default step follows rg and the method (0.15 rg, rk4 0.04 rg); a given step is kept as an absolute length', async () => {
     const tauOf = async body => (await (await trace({ camera: { width: 64, height: 36 }, pixel: [5, 18], ...body })).json())
-      .results[0].tau;
-    assert.equal(await tauOf({}), 0.04);
-    assert.equal(await tauOf({ rg: 0.5, observer: { r: 10 } }), 0.02);
-    assert.equal(await tauOf({ rg: 0.5, observer: { r: 10 }, integrator: { tau: 0.01 } }), 0.01);
+      .results.map(r => r.tau);
+    assert.deepEqual(await tauOf({}), [0.15]);
+    assert.deepEqual(await tauOf({ rg: 0.5, observer: { r: 10 } }), [0.075]);
+    assert.deepEqual(await tauOf({ rg: 0.5, observer: { r: 10 }, methods: ['kahanli8-grouped', 'rk4'] }), [0.075, 0.02]);
+    assert.deepEqual(await tauOf({ rg: 0.5, observer: { r: 10 }, integrator: { tau: 0.01 }, methods: ['kahanli8-grouped', 'rk4'] }), [0.01, 0.01]);
   });
 
   test('the centre pixel looks at the hole and is captured', async () => {

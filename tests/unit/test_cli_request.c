@@ -105,7 +105,7 @@ TEST(trace_json_of_a_captured_ray_names_every_key_and_has_no_sky)
     CHECK(string_is(root, "reason_text", sr_ray_reason_phrase(SR_REASON_PHOTON_SPHERE)));
     CHECK(json_is_null(json_object_get(root, "sky")));
     CHECK(json_is_null(json_object_get(root, "order")));
-    CHECK(string_is(root, "method", "yoshida6-grouped"));
+    CHECK(string_is(root, "method", "kahanli8-grouped"));
     CHECK(string_is(root, "frame", "planar"));
     CHECK(string_is(root, "step", "hybrid"));
     CHECK_NEAR(number_at(root, "swept"), 2.0 * 180.0 / PI, 1e-12);

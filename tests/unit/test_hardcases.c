@@ -120,6 +120,7 @@ static int all_configs(config *out)
             config *c = &out[n++];
             sr_integration_defaults(&c->in);
             c->in.method = m;
+            c->in.tau = sr_method_default_tau(m, 1.0);
             c->in.frame = (sr_frame)fr;
             snprintf(c->name, sizeof c->name, "%s/%s", m->name, sr_frame_name((sr_frame)fr));
             calibrate(c);
@@ -540,7 +541,7 @@ TEST(no_hole_gives_straight_lines_through_the_camera_for_every_method_and_frame)
 
 /* A nearly flat hole (rg = 1e-6 and 1e-3 against an eye at 20): rays are
  * nearly straight and every method should find them so at a scene's default
- * step, which is in units of rg (sr_default_tau; a fixed absolute 0.04 made
+ * step, which is in units of rg (sr_method_default_tau; a fixed absolute 0.04 made
  * the step at the eye 200 units with rg = 1e-3, and 41 of 45 rays wrong).
  * And the same geometry in another unit (rg = 0.1, eye at 2 = 20 rg) should
  * be as accurate as at rg = 1 (eye at 20). */
@@ -553,7 +554,7 @@ TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
         fan(rgs[k], 20, INFINITY, rays);
         for (int c = 0; c < n_configs; c++) {
             sr_integration in = configs[c].in;
-            in.tau = sr_default_tau(rgs[k]);
+            in.tau = sr_method_default_tau(in.method, rgs[k]);
             int bad = 0;
             for (int i = 0; i < FAN; i++) {
                 sr_ray_result ex = exact_of(&rays[i]), r = trace(&in, &rays[i]);
@@ -575,7 +576,7 @@ TEST(a_nearly_flat_hole_and_a_rescaled_scene_are_traced_as_accurately_as_rg_1)
         sr_scene_defaults(&sc);
         sc.rg = k ? 0.1 : 1;
         sr_scene_sync_follows(&sc);
-        CHECK(fabs(sc.integrator.tau - 0.04 * sc.rg) < 1e-15);
+        CHECK(fabs(sc.integrator.tau - sr_default_tau(1.0) * sc.rg) < 1e-15);
         sr_ray_setup rays[FAN];
         fan(sc.rg, 20 * sc.rg, INFINITY, rays);
         for (int i = 0; i < FAN; i++) {

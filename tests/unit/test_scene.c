@@ -54,7 +54,7 @@ TEST(defaults_are_the_documented_scene)
     CHECK(s.sky.kind == SR_SKY_STARS);
     CHECK(isinf(s.sky.radius) && s.sky.radius > 0);
     CHECK(s.sky.image[0] == '\0');
-    CHECK(s.integrator.method == sr_method_find("yoshida6-grouped"));
+    CHECK(s.integrator.method == sr_method_find("kahanli8-grouped"));
     CHECK(s.integrator.frame == SR_FRAME_PLANAR && s.integrator.step == SR_STEP_HYBRID);
 }
 
@@ -301,26 +301,32 @@ TEST(null_sky_radius_is_infinity)
 }
 
 /* Lengths near the hole scale with rg, so must the default step: a tau not
- * given is 0.04 rg whatever order the fields come in; a given one stays. */
-TEST(tau_follows_rg_until_given_in_any_order)
+ * given is the method's own step (0.15 rg for the default kahanli8-grouped,
+ * 0.04 rg for rk4) whatever order the fields come in; a given one stays. */
+TEST(tau_follows_rg_and_the_method_until_given_in_any_order)
 {
     sr_scene s;
     sr_error e;
     CHECK(parse("{\"rg\": 0.5, \"observer\": {\"r\": 10}}", &s, &e) == SR_OK);
-    CHECK(s.integrator.tau == 0.04 * 0.5 && !s.tau_given);
+    CHECK(s.integrator.tau == 0.15 * 0.5 && !s.tau_given);
     CHECK(sr_scene_set(&s, "rg", "0.001", &e) == SR_OK);
-    CHECK(s.integrator.tau == 0.04 * 0.001);
+    CHECK(s.integrator.tau == 0.15 * 0.001);
+    CHECK(sr_scene_set(&s, "integrator.method", "rk4", &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.04 * 0.001 && !s.tau_given);
+    CHECK(parse("{\"integrator\": {\"method\": \"rk4\"}, \"rg\": 2}", &s, &e) == SR_OK);
+    CHECK(s.integrator.tau == 0.04 * 2);
     CHECK(parse("{\"integrator\": {\"tau\": 0.01}, \"rg\": 0.5, \"observer\": {\"r\": 10}}", &s, &e) == SR_OK);
     CHECK(s.integrator.tau == 0.01 && s.tau_given);
     CHECK(sr_scene_set(&s, "rg", "2", &e) == SR_OK);
+    CHECK(sr_scene_set(&s, "integrator.method", "rk4", &e) == SR_OK);
     CHECK(s.integrator.tau == 0.01);
     CHECK(parse("{\"rg\": 0}", &s, &e) == SR_OK); /* flat space: no steps, a valid tau */
-    CHECK(s.integrator.tau == 0.04);
+    CHECK(s.integrator.tau == 0.15);
     CHECK(parse("{\"rg\": 1e6, \"observer\": {\"r\": 1e7}}", &s, &e) == SR_OK);
-    CHECK(s.integrator.tau == 0.04 * 1e6 && sr_scene_validate(&s, &e) == SR_OK); /* valid at the largest rg */
+    CHECK(s.integrator.tau == 0.15 * 1e6 && sr_scene_validate(&s, &e) == SR_OK); /* valid at the largest rg */
     char *text = sr_scene_to_json(&s); /* the canonical scene says the step it used */
     sr_scene t;
-    CHECK(text && parse(text, &t, &e) == SR_OK && t.integrator.tau == 0.04 * 1e6 && t.tau_given);
+    CHECK(text && parse(text, &t, &e) == SR_OK && t.integrator.tau == 0.15 * 1e6 && t.tau_given);
     free(text);
 }
 
@@ -675,7 +681,7 @@ TEST(canonical_json_is_compact_sorted_and_complete)
     CHECK(json_is_null(json_object_get(json_object_get(doc, "camera"), "forward")));
     CHECK(json_integer_value(json_object_get(json_object_get(doc, "camera"), "width")) == 640);
     CHECK(strcmp(json_string_value(json_object_get(json_object_get(doc, "integrator"), "method")),
-                 "yoshida6-grouped") == 0);
+                 "kahanli8-grouped") == 0);
     json_decref(doc);
     CHECK(strncmp(text, "{\"animation\":{\"fps\":30,\"frames\":120,\"from_rung\":3,\"lossless\":false,", 64) == 0);
     CHECK(strstr(text, ",\"camera\":{\"exposure\":0.0,\"forward\":null,\"fov\":60.0,") != NULL);
@@ -832,7 +838,7 @@ int main(void)
     RUN(flat_space_allows_any_positive_observer_radius);
     RUN(sky_must_be_outside_the_observer);
     RUN(null_sky_radius_is_infinity);
-    RUN(tau_follows_rg_until_given_in_any_order);
+    RUN(tau_follows_rg_and_the_method_until_given_in_any_order);
     RUN(null_forward_looks_at_the_hole);
     RUN(zero_vectors_are_rejected);
     RUN(up_parallel_to_forward_is_not_an_error);

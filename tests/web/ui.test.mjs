@@ -163,7 +163,7 @@ test('clicking a pixel traces its ray with several methods and plots it', { skip
   await page.mouse.click(box.x + box.width * 0.62, box.y + box.height * 0.45);
   await page.waitForFunction(() => document.querySelectorAll('#trace-table tbody tr').length > 5, null, { timeout: 30000 });
   const heads = await page.$$eval('#trace-table thead th', ths => ths.map(t => t.textContent.trim()));
-  for (const m of ['yoshida6-grouped', 's4', 'rk4', 'dopri5', 'exact']) assert.ok(heads.includes(m), `${m} in ${heads}`);
+  for (const m of ['kahanli8-grouped', 's4', 'rk4', 'dopri5', 'exact']) assert.ok(heads.includes(m), `${m} in ${heads}`);
   const rows = await page.$$eval('#trace-table tbody tr', trs => Object.fromEntries(trs.map(tr =>
     [tr.querySelector('th').textContent, [...tr.querySelectorAll('td')].map(td => td.textContent)])));
   assert.ok(rows.Fate.every(f => ['escaped', 'captured'].includes(f)), rows.Fate.join());
@@ -269,14 +269,19 @@ test('at phone width the page fits the screen and keeps every control', { skip }
   await page.setViewportSize({ width: 1366, height: 900 });
 });
 
-test('the step τ follows rg until the user types one, as the service does', { skip }, async () => {
+test('the step τ follows rg and the method until the user types one, as the service does', { skip }, async () => {
   await page.goto(base);
   await nextImage('');
+  assert.equal(Number(await value('#f-integrator-tau')), 0.15);
+  await page.selectOption('#f-integrator-method', 'rk4');
   assert.equal(Number(await value('#f-integrator-tau')), 0.04);
+  assert.doesNotMatch(await value('#embed-url'), /integrator\.tau/);
+  await page.selectOption('#f-integrator-method', 'kahanli8-grouped');
+  assert.equal(Number(await value('#f-integrator-tau')), 0.15);
   const embedHas = text => page.waitForFunction(t => document.querySelector('#embed-url').value.includes(t), text,
     { timeout: 20000 });
   await page.fill('#f-rg', '0.5');
-  assert.equal(Number(await value('#f-integrator-tau')), 0.02);
+  assert.equal(Number(await value('#f-integrator-tau')), 0.075);
   await embedHas('rg=0.5');
   assert.doesNotMatch(await value('#embed-url'), /integrator\.tau/); /* the service's own default */
   await page.fill('#f-integrator-tau', '0.015');

@@ -114,6 +114,10 @@ typedef struct sr_method {
     unsigned flags;  /* SR_METHOD_* */
     unsigned frames; /* SR_FRAMES_* this method supports */
     const struct sr_method_ops *ops;
+    /* The base step (integrator.tau) in units of rg when none is given:
+     * the method's own, since how large a step can be at a given accuracy
+     * depends on its order and error constant (sr_method_default_tau). */
+    double tau_rg;
 } sr_method;
 
 size_t sr_method_count(void);
@@ -169,23 +173,25 @@ typedef struct {
     long max_steps;             /* full steps per ray */
 } sr_integration;
 
-/* Fills the defaults: yoshida6-grouped, planar, hybrid, and the default tau
- * for rg = 1 (sr_default_tau). */
+/* Fills the defaults: the registry's first method (kahanli8-grouped),
+ * planar, hybrid, and its default tau for rg = 1 (sr_default_tau). */
 void sr_integration_defaults(sr_integration *in);
 /* The bounds of the integration settings, declared once: the core checks
  * them (sr_integration_validate) and the io layer's parameter table reads
- * the same constants. The largest tau is 0.1 of the largest rg (1e6), so the
- * default step 0.04 rg is valid at every rg. */
-#define SR_MAX_TAU 1e5                  /* integrator.tau in (0, SR_MAX_TAU] */
+ * the same constants. The largest tau is the largest rg (1e6), so every
+ * method's default step (at most 0.15 rg) is valid at every rg. */
+#define SR_MAX_TAU 1e6                  /* integrator.tau in (0, SR_MAX_TAU] */
 #define SR_TOLERANCE_MIN 1e-14          /* integrator.tolerance in [MIN, MAX] */
 #define SR_TOLERANCE_MAX 0.1
 #define SR_ITERATION_TOLERANCE_MIN 1e-16 /* integrator.iteration_tolerance in [MIN, MAX] */
 #define SR_ITERATION_TOLERANCE_MAX 1e-3
 #define SR_MAX_ITERATIONS 1000          /* integrator.max_iterations in [1, SR_MAX_ITERATIONS] */
 #define SR_MAX_STEPS 100000000L         /* integrator.max_steps in [1, SR_MAX_STEPS] */
-/* The default step for a hole of radius rg: 0.04 rg (0.04 for rg = 0).
- * Every length near the hole scales with rg, so a step in units of rg keeps
- * the accuracy the same at any rg. */
+/* Method m's default step for a hole of radius rg: m->tau_rg x rg (x 1
+ * for rg = 0). Every length near the hole scales with rg, so a step in
+ * units of rg keeps the accuracy the same at any rg. NULL: the default
+ * method's. sr_default_tau: the default method's. */
+double sr_method_default_tau(const sr_method *m, double rg);
 double sr_default_tau(double rg);
 /* Checks ranges and method/frame compatibility. */
 sr_status sr_integration_validate(const sr_integration *in, sr_error *err);
