@@ -353,7 +353,9 @@ test('Esc leaves Zoom-box mode, the Size menu shows the size, and "Copied" reads
   await page.fill('#f-camera-width', '640');
   const copy = page.locator('button.copy[data-copy="embed-url"]');
   await copy.click();
-  assert.equal(await copy.textContent(), 'Copied');
+  /* the label changes once the clipboard has the text (an await): wait for it, not a fixed instant */
+  await page.waitForFunction(() => document.querySelector('button.copy[data-copy="embed-url"]').textContent === 'Copied',
+    null, { timeout: 1000 });
   await page.waitForTimeout(1800);
   assert.equal(await copy.textContent(), 'Copy');
 });
