@@ -18,7 +18,11 @@
 # usage: scripts/load.sh [SERVE_COMMAND...]      (default: build/symray serve)
 # env:   DURATION (per run, default 15s), CONNS (default 16 cached, 8 others),
 #        SERVE_ARGS (extra daemon flags), RSS_BOUND_MB (default 96: start -> end,
-#        with an 8 MB PNG cache), RSS_REPEAT_MB (default 16: growth over the repeated runs)
+#        with an 8 MB PNG cache), RSS_REPEAT_MB (default 16: growth over the repeated runs,
+#        the second round against the first; the overload run's 4x connections, each a thread
+#        with its own malloc arena, count only against RSS_BOUND_MB: the same workload twice
+#        is what shows a leak, and the overload added 6-10 MB of arenas to the old measure, which
+#        the old daemon failed on this machine too, +19.6 MB, on 2026-12-25)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v wrk >/dev/null || { echo "load: wrk is missing (apt-get install -y wrk)" >&2; exit 1; }
@@ -110,6 +114,7 @@ run "POST /v1/trace" "$CONNS_RENDER" /v1/trace trace
 rss_round1=$(rss)
 run "uncached render, again" "$CONNS_RENDER" "$render" vary
 run "POST /v1/trace, again" "$CONNS_RENDER" /v1/trace trace
+rss_round2=$(rss)
 run "overload: uncached, 4x the connections" $((CONNS_RENDER * 4)) "$render" vary overload
 rss_end=$(rss)
 health_ms=$(curl -sf -o /dev/null -w '%{time_total}' "$url/healthz" | awk '{printf "%.1f", $1 * 1000}')
@@ -122,9 +127,10 @@ echo "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---
 printf '%s\n' "${rows[@]}"
 echo
 grow=$(awk -v a="$rss_start" -v b="$rss_end" 'BEGIN {printf "%.1f", b - a}')
-repeat=$(awk -v a="$rss_round1" -v b="$rss_end" 'BEGIN {printf "%.1f", b - a}')
-echo "RSS: $rss_start MB after warm-up, $rss_round1 MB after the first round, $rss_end MB at the end" \
-  "(+$grow MB in all, bound $RSS_BOUND_MB; +$repeat MB over the repeated runs, bound $RSS_REPEAT_MB); /healthz after: $health_ms ms"
+repeat=$(awk -v a="$rss_round1" -v b="$rss_round2" 'BEGIN {printf "%.1f", b - a}')
+echo "RSS: $rss_start MB after warm-up, $rss_round1 MB after the first round, $rss_round2 MB after the" \
+  "second, $rss_end MB at the end (+$grow MB in all, bound $RSS_BOUND_MB; +$repeat MB over the repeated runs," \
+  "bound $RSS_REPEAT_MB); /healthz after: $health_ms ms"
 awk -v g="$grow" -v b="$RSS_BOUND_MB" 'BEGIN {exit !(g < b)}' || { echo "load: RSS grew $grow MB (bound $RSS_BOUND_MB)" >&2; fail=1; }
 awk -v g="$repeat" -v b="$RSS_REPEAT_MB" 'BEGIN {exit !(g < b)}' || { echo "load: RSS grew $repeat MB over the repeated runs (bound $RSS_REPEAT_MB)" >&2; fail=1; }
 # the peak against the bound the daemon prints (src/server/memory.c: its settings' sum)

@@ -184,9 +184,8 @@ static const row rows[] = {
            .min_exclusive = 1, .follows = "rg",
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
                    "step, or an adaptive method's first step. Not given, it is the method's own "
-                   "step times rg (0.15 rg for the default kahanli8-grouped, 0.04 rg for the others: "
-                   "tau_rg in GET /v1/integrators) and follows rg and the method; given, it is an "
-                   "absolute length."},
+                   "step times rg (TAU in `symray integrators`, tau_rg in GET /v1/integrators) and "
+                   "follows rg and the method; given, it is an absolute length."},
      .kind = AT_DOUBLE, .offset = AT(integrator.tau), .given_offset = AT(tau_given), .follow = sr_default_tau},
     {.p = {.path = "integrator.step", .type = SR_PARAM_ENUM, .unit = "", .choices = step_policies, .labels = step_labels,
            .help = "fixed: every step is tau (symplectic); hybrid: tau near the hole, "

@@ -8,15 +8,17 @@
 // their reply, a quarter hang up after 100 ms). The second client asks a
 // small uncached render (64 x 36) and /healthz, unloaded first, then under
 // attack. Passes when every probe is answered 200, /healthz p90 within
-// HEALTH_MS and the render's median within 2x its unloaded median
-// (+ RENDER_SLACK_MS), and the daemon's peak RSS (VmHWM) stays under the
+// HEALTH_MS and the render's median within its unloaded median plus the
+// larger of that median and one job piece (PIECE_MS: a render that arrives
+// waits for the attacker's piece in flight, which aims at PIECE_SECONDS in
+// src/server/render.c, 50 ms), + RENDER_SLACK_MS, and the daemon's peak RSS (VmHWM) stays under the
 // memory bound it prints at start (src/server/memory.c).
 // Default flags but --data-dir and a token file (startDaemon), and the
 // seconds per step measured at start as in production.
 // Not in ctest (about 50 s): scripts/load.sh runs it; or
 //   SYMRAY_SERVE_CMD="build/symray serve" node tests/load/attack.mjs
 // env: ATTACKERS (40), TRACERS (12), ATTACK_SECONDS (25), HEALTH_MS (100),
-//      RENDER_SLACK_MS (10), SERVE_ARGS (extra daemon flags).
+//      RENDER_SLACK_MS (10), PIECE_MS (50), SERVE_ARGS (extra daemon flags).
 import { readFileSync } from 'node:fs';
 import net from 'node:net';
 
@@ -27,6 +29,7 @@ const TRACERS = Number(process.env.TRACERS || 12);
 const SECONDS = Number(process.env.ATTACK_SECONDS || 25);
 const HEALTH_MS = Number(process.env.HEALTH_MS || 100);
 const RENDER_SLACK_MS = Number(process.env.RENDER_SLACK_MS || 10);
+const PIECE_MS = Number(process.env.PIECE_MS || 50);
 const ATTACKER = '127.0.0.3';
 const CLIENT = '127.0.0.2';
 
@@ -152,8 +155,10 @@ try {
     `peak (VmHWM) ${hwm.toFixed(1)} MiB; the memory bound ${bound} MiB`);
   if (Object.keys(statuses).some(s => s !== '200')) fail(`a probe was not answered 200: ${JSON.stringify(statuses)}`);
   if (quantile(health, 0.9) > HEALTH_MS) fail(`/healthz p90 ${quantile(health, 0.9).toFixed(1)} ms > ${HEALTH_MS} ms`);
-  const limit = 2 * quantile(quietRender, 0.5) + RENDER_SLACK_MS;
-  if (quantile(render, 0.5) > limit) fail(`render median ${quantile(render, 0.5).toFixed(1)} ms > 2x unloaded + ${RENDER_SLACK_MS} = ${limit.toFixed(1)} ms`);
+  /* 2x unloaded alone tightened whenever small renders got faster, while the wait for a piece stays */
+  const quiet = quantile(quietRender, 0.5), limit = quiet + Math.max(quiet, PIECE_MS) + RENDER_SLACK_MS;
+  if (quantile(render, 0.5) > limit)
+    fail(`render median ${quantile(render, 0.5).toFixed(1)} ms > unloaded + max(unloaded, a ${PIECE_MS} ms job piece) + ${RENDER_SLACK_MS} = ${limit.toFixed(1)} ms`);
   if (!(hwm < bound)) fail(`peak RSS ${hwm.toFixed(1)} MiB over the bound ${bound} MiB`);
   if (!counts.traces[200]) fail('no attacking trace ran: the flood did not load the daemon');
 } finally {
