@@ -57,6 +57,11 @@ describe('service endpoints', () => {
     assert.equal(rk4.order, 4);
     assert.equal(rk4.symplectic, false);
     assert.deepEqual(rk4.frames, ['planar', 'global']);
+    // each method's own default step, in rg; the default's is the step a scene without tau gets
+    assert.ok(body.integrators.every(m => m.tau_rg > 0), 'every method has its step');
+    const def = body.integrators.find(m => m.default);
+    assert.equal(def.tau_rg * 1, body.default.tau);
+    assert.equal(rk4.tau_rg, 0.04);
   });
 
   test('GET /v1/skies lists the built-in kinds and no stored sky yet', async () => {
