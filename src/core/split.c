@@ -17,8 +17,9 @@
 #include "integrator.h"
 
 /* (1+x)^(1/3) for the H3 flow, whose x is small on all but the coarsest
- * steps. |x| < 0.05 (most steps): the series to x^11 in Estrin's form,
- * its error below 3e-18, no division on the stage's chain.
+ * steps. |x| < 0.02 (most far-out steps): the series to x^8 in Estrin's
+ * form, its error below 7e-18, no division on the stage's chain (to x^11
+ * for |x| < 0.05 measured no faster).
  * |x| < 0.1: a short series plus one Halley step (within 7e-16 of libm).
  * Otherwise libm's cbrt. */
 static inline double cbrt_one_plus(double x)

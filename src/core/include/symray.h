@@ -179,7 +179,7 @@ void sr_integration_defaults(sr_integration *in);
 /* The bounds of the integration settings, declared once: the core checks
  * them (sr_integration_validate) and the io layer's parameter table reads
  * the same constants. The largest tau is the largest rg (1e6), so every
- * method's default step (at most 0.15 rg) is valid at every rg. */
+ * method's default step (sr_method.tau_rg, each below 1) is valid at every rg. */
 #define SR_MAX_TAU 1e6                  /* integrator.tau in (0, SR_MAX_TAU] */
 #define SR_TOLERANCE_MIN 1e-14          /* integrator.tolerance in [MIN, MAX] */
 #define SR_TOLERANCE_MAX 0.1
