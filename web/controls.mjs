@@ -7,7 +7,7 @@
  * hold a range or default of its own (slider spans are page layout).
  */
 import { $, el, idOf } from './dom.mjs';
-import { params, integrators, following, follows, followers, fitsFrame } from './params.mjs';
+import { params, integrators, following, follows, followers, followsField, fitsFrame } from './params.mjs';
 import { DERIVED, fmt, viewDigits, wrap180 } from './view.mjs';
 import { fieldError } from './problems.mjs';
 
@@ -283,10 +283,9 @@ export function buildControls(hooks) {
 /* Sets field `path` to `text` and shows it in its control (unless the
  * change came from that control: from = 'input', 'select' or 'slider'). A
  * field that followed rg by the table's rule (τ, the disk's radii) keeps
- * following it; τ follows the method too (each has its own step). */
+ * following it (τ the method too: each has its own step, the rule says). */
 export function setValue(path, text, from) {
-  const leads = p => params.get(p).follows.field === path || (p === 'integrator.tau' && path === 'integrator.method');
-  const followed = followers().filter(p => leads(p) && follows(p, values));
+  const followed = followers().filter(p => followsField(p, path) && follows(p, values));
   values[path] = text === undefined || text === null ? '' : String(text);
   for (const p of followed) if (Number.isFinite(following(p, values))) setValue(p, fmt(following(p, values), 12), path);
   const input = document.getElementById(idOf(path));

@@ -102,17 +102,25 @@ export function fitsFrame(name, frame) {
  * publishes on it (x-symray-follows: per_unit x the field it follows, e.g.
  * rg, when_zero without one, at most maximum), applied here so the field can
  * show it the moment rg changes (integrator.tau, disk.inner, disk.outer).
- * integrator.tau's per_unit is the chosen method's own (its tau_rg in GET
- * /v1/integrators; x-symray-follows holds the default method's). NaN when
- * the service publishes no such rule for it. */
+ * With per_unit_from {field, key} the per-unit value is the chosen row's
+ * `key` (integrator.tau: the method's tau_rg in GET /v1/integrators, the
+ * registry whose rows integrator.method chooses); per_unit is the default
+ * row's. NaN when the service publishes no such rule for it. */
 export function following(path, v) {
   const f = params.get(path) && params.get(path).follows;
   const x = f && Number(v[f.field]);
   if (!f || !(x >= 0)) return NaN;
-  const m = path === 'integrator.tau' && integrators.get(v['integrator.method']);
-  const per = m && m.tau_rg > 0 ? m.tau_rg : f.per_unit;
-  return x > 0 ? Math.min(per * x, f.maximum ?? Infinity) : (m && m.tau_rg > 0 ? m.tau_rg : f.when_zero);
+  const row = f.per_unit_from && integrators.get(v[f.per_unit_from.field]);
+  const per = row && row[f.per_unit_from.key] > 0 ? row[f.per_unit_from.key] : null;
+  return x > 0 ? Math.min((per ?? f.per_unit) * x, f.maximum ?? Infinity) : per ?? f.when_zero;
 }
+
+/* Does field `p` follow field `path` (the field its rule multiplies, or the
+ * one its per-unit value is chosen by)? */
+export const followsField = (p, path) => {
+  const f = params.get(p).follows;
+  return f.field === path || (f.per_unit_from && f.per_unit_from.field === path);
+};
 
 /* Does values `v` hold field `path` at the value that follows its rule (so
  * it is not sent)? */

@@ -23,7 +23,7 @@ static json_t *method_json(const sr_method *m, const sr_method *default_method)
                      (m->flags & SR_METHOD_IMPLICIT) != 0, "symplectic", (m->flags & SR_METHOD_SYMPLECTIC) != 0,
                      "adaptive", (m->flags & SR_METHOD_ADAPTIVE) != 0, "closed_form",
                      (m->flags & SR_METHOD_CLOSED_FORM) != 0, "frames", frames_json(m), "default",
-                     m == default_method, "tau_rg", m->tau_rg);
+                     m == default_method, SR_INTEGRATOR_TAU_KEY, m->tau_rg);
 }
 
 char *sr_integrators_to_json(void)

@@ -181,7 +181,7 @@ static const row rows[] = {
                    "global: the full spherical chart (has poles)."},
      .kind = AT_ENUM, .offset = AT(integrator.frame)},
     {.p = {.path = "integrator.tau", .type = SR_PARAM_NUMBER, .unit = "length", .min = 0, .max = SR_MAX_TAU,
-           .min_exclusive = 1, .follows = "rg",
+           .min_exclusive = 1, .follows = "rg", .per_unit_from = "integrator.method",
            .help = "Step in the affine parameter: the fixed step, the hybrid policy's base "
                    "step, or an adaptive method's first step. Not given, it is the method's own "
                    "step times rg (TAU in `symray integrators`, tau_rg in GET /v1/integrators) and "

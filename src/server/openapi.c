@@ -64,10 +64,12 @@ static json_t *param_schema(const sr_param *p, const sr_scene *defaults, int in_
         break;
     }
     if (p->follows) { /* the rule a default follows, as data: value = per_unit x the field (when_zero at 0, at most maximum) */
-        json_object_set_new(s, "x-symray-follows",
-                            json_pack("{s:s, s:f, s:f, s:o}", "field", p->follows, "per_unit",
-                                      sr_param_follow_value(p, 1.0), "when_zero", sr_param_follow_value(p, 0.0),
-                                      "maximum", srv_json_number(p->max)));
+        json_t *rule = json_pack("{s:s, s:f, s:f, s:o}", "field", p->follows, "per_unit", sr_param_follow_value(p, 1.0),
+                                 "when_zero", sr_param_follow_value(p, 0.0), "maximum", srv_json_number(p->max));
+        if (rule && p->per_unit_from) /* per_unit and when_zero are then the default choice's */
+            json_object_set_new(rule, "per_unit_from",
+                                json_pack("{s:s, s:s}", "field", p->per_unit_from, "key", SR_INTEGRATOR_TAU_KEY));
+        json_object_set_new(s, "x-symray-follows", rule);
     }
     if (in_query) {
         char text[512];

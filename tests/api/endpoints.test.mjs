@@ -62,6 +62,11 @@ describe('service endpoints', () => {
     const def = body.integrators.find(m => m.default);
     assert.equal(def.tau_rg * 1, body.default.tau);
     assert.equal(rk4.tau_rg, 0.04);
+    // and the scene's rule for tau says where that step is read (the page applies it from there)
+    const { body: doc } = await getJson(d.url + '/openapi.json');
+    const rule = doc.components.schemas.Scene.properties.integrator.properties.tau['x-symray-follows'];
+    assert.deepEqual(rule.per_unit_from, { field: 'integrator.method', key: 'tau_rg' });
+    assert.equal(rule.per_unit, def[rule.per_unit_from.key]);
   });
 
   test('GET /v1/skies lists the built-in kinds and no stored sky yet', async () => {

@@ -38,7 +38,14 @@ typedef struct {
     const char *pattern;  /* STRING: the ECMA-262 pattern a non-empty value matches (the core checks it), or NULL */
     const char *follows;  /* NUMBER: not given, the value follows this field's (integrator.tau follows rg,
                              sr_default_tau); given, it is the user's. NULL: a plain default. */
+    const char *per_unit_from; /* with follows: the per-unit value is not one number but the chosen
+                                  row's of this ENUM field (integrator.tau: integrator.method's
+                                  SR_INTEGRATOR_TAU_KEY in GET /v1/integrators); NULL: one number */
 } sr_param;
+
+/* The key of a method's default step in units of rg (sr_method.tau_rg) in
+ * the integrators JSON, which integrator.tau's per-unit value is read from. */
+#define SR_INTEGRATOR_TAU_KEY "tau_rg"
 
 size_t sr_param_count(void);
 const sr_param *sr_param_at(size_t i);
