@@ -11,6 +11,10 @@ endif()
 set(CMAKE_C_FLAGS_RELEASE "-O2")
 option(SYMRAY_NATIVE "Tune for this CPU (-march=native)" OFF)
 add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter)
+# Nothing reads errno after a math call, and with it set the compiler must
+# keep a branch to libm beside every sqrt (no sqrtpd over a batch). Every
+# result stays the IEEE one, NaNs included.
+add_compile_options(-fno-math-errno)
 if(SYMRAY_NATIVE)
   add_compile_options(-march=native)
 endif()

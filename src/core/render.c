@@ -303,6 +303,32 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
     }
 }
 
+/* shade for a batch of samples with no disk and no footprints: the point
+ * stars' glow under the escaped ones read as one batch (its texels
+ * prefetched together: sr_sky_sample_diffuse_batch), the rest one by one.
+ * The same colours as shade's, bit for bit. */
+static void shade_batch(const render_ctx *c, int m, const sr_ray_status *fate, const double (*sky)[3],
+                        const double *swept, const double *doppler, float (*rgb)[3])
+{
+    int k = 0;
+    if (c->point_stars && !c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
+        unsigned char escaped[SR_TABLE_BATCH];
+        for (k = 0; k < m; k++)
+            escaped[k] = fate[k] == SR_RAY_ESCAPED;
+        sr_sky_sample_diffuse_batch(c->sky, m, sky, escaped, rgb);
+        for (k = 0; k < m; k++) {
+            if (!escaped[k])
+                shade(c, fate[k], sky[k], swept[k], doppler[k], NULL, rgb[k]);
+            else if (c->sky_gain != 1.0f)
+                for (int ch = 0; ch < 3; ch++)
+                    rgb[k][ch] = fminf(1.0f, rgb[k][ch] * c->sky_gain);
+        }
+        return;
+    }
+    for (; k < m; k++)
+        shade(c, fate[k], sky[k], swept[k], doppler[k], NULL, rgb[k]);
+}
+
 /* ------------------------------------------------------------ the disk */
 
 /* What a sample's disk crossings show (rep: the sample's ray along
@@ -435,8 +461,11 @@ static void sample_directions(const sr_camera *cam, int m, const double *const *
     int k = 0;
 #ifdef __SSE2__
     for (; k + 1 < m; k += 2) {
-        double sq[2] = {image_ray(cam, base[k], x[k], d[k]), image_ray(cam, base[k + 1], x[k + 1], d[k + 1])}, inv[2];
-        _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_loadu_pd(sq))));
+        /* built in a register: two scalar stores read back as one 16-byte load
+         * would stall on store forwarding (a sizeable share of the pass) */
+        const double sq0 = image_ray(cam, base[k], x[k], d[k]), sq1 = image_ray(cam, base[k + 1], x[k + 1], d[k + 1]);
+        double inv[2];
+        _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_set_pd(sq1, sq0))));
         for (int j = 0; j < 2; j++)
             for (int i = 0; i < 3; i++)
                 d[k + j][i] *= inv[j];
@@ -711,7 +740,7 @@ static void note_estimate(tally *t, double estimate)
         t->worst = estimate;
 }
 
-static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swept)
+static inline void count(const render_ctx *c, tally *t, sr_ray_status fate, double swept)
 {
     t->escaped += fate == SR_RAY_ESCAPED;
     t->captured += fate == SR_RAY_CAPTURED;
@@ -724,11 +753,30 @@ static void count(const render_ctx *c, tally *t, sr_ray_status fate, double swep
     }
 }
 
+/* count for a batch of m samples: the fates tallied by kind first. */
+static void count_batch(const render_ctx *c, tally *t, int m, const sr_ray_status *fate, const double *swept)
+{
+    long by_fate[SR_RAY_UNDECIDED + 1] = {0};
+    for (int k = 0; k < m; k++)
+        by_fate[fate[k] <= SR_RAY_UNDECIDED ? fate[k] : SR_RAY_FAILED]++;
+    t->escaped += by_fate[SR_RAY_ESCAPED];
+    t->captured += by_fate[SR_RAY_CAPTURED];
+    t->failed += by_fate[SR_RAY_FAILED];
+    t->undecided += by_fate[SR_RAY_UNDECIDED];
+    t->max_steps += by_fate[SR_RAY_MAX_STEPS];
+    if (c->scene->output == SR_OUTPUT_ORDER) /* for the legend */
+        for (int k = 0; k < m; k++)
+            if (fate[k] == SR_RAY_ESCAPED) {
+                int order = order_of(swept[k]);
+                t->orders |= (uint64_t)1 << (order < 63 ? order : 63);
+            }
+}
+
 /* The pixel from the sum of its n x n samples' colours. When n x n is a
  * power of two (n = 1, 2, 4) its reciprocal is exact, so multiplying gives
  * the quotient's very bits without the divides (they were a sizeable share
  * of the 1080p pass). */
-static void put_pixel(uint8_t *px, const double acc[3], int n)
+static inline void put_pixel(uint8_t *px, const double acc[3], int n)
 {
     const int nn = n * n;
     if ((nn & (nn - 1)) == 0) {
@@ -907,13 +955,13 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         sample_directions(&c->cam, m, rows, xs, d);
         if (c->lines)
             memcpy(d_cam, d, (size_t)m * sizeof d[0]);
-        for (int k = 0; k < m; k++) {
+        for (int k = 0; k < m; k++)
             D[k] = 1.0;
-            if (c->cam.moving) { /* the table's way: aberration per sample */
+        if (c->cam.moving) /* the table's way: aberration per sample */
+            for (int k = 0; k < m; k++) {
                 double dc[3] = {d[k][0], d[k][1], d[k][2]};
                 D[k] = sr_aberrate(c->cam.velocity, dc, d[k]);
             }
-        }
         double (*st)[2] = c->lines ? stretch : NULL;
         if (c->table && c->disk) {
             sr_table_sample_batch_disk(c->table, c->e1, m, (const double (*)[3])d, sky, swept, fate, &t->worst,
@@ -924,22 +972,37 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
             for (int k = 0; k < m; k++)
                 fate[k] = SR_RAY_CAPTURED;
         }
-        for (int k = 0; k < m; k++) {
-            float rgb[3];
-            sr_sky_footprint fps;
-            const sr_sky_footprint *fp = NULL;
-            if (st && fate[k] == SR_RAY_ESCAPED) {
-                footprint_of(c, d_cam[k], d[k], sky[k], st[k], &fps);
-                fp = &fps;
+        float rgb[SR_TABLE_BATCH][3];
+        if (!c->disk && !st) { /* the common frame: no disk, no lines */
+            shade_batch(c, m, fate, (const double (*)[3])sky, swept, D, rgb);
+        } else {
+            for (int k = 0; k < m; k++) {
+                sr_sky_footprint fps;
+                const sr_sky_footprint *fp = NULL;
+                if (st && fate[k] == SR_RAY_ESCAPED) {
+                    footprint_of(c, d_cam[k], d[k], sky[k], st[k], &fps);
+                    fp = &fps;
+                }
+                if (c->disk)
+                    shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k],
+                                     disk.b[k], t, fp, rgb[k]);
+                else
+                    shade(c, fate[k], sky[k], swept[k], D[k], fp, rgb[k]);
             }
-            if (c->disk)
-                shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k], disk.b[k], t,
-                                 fp, rgb);
-            else
-                shade(c, fate[k], sky[k], swept[k], D[k], fp, rgb);
+        }
+        count_batch(c, t, m, fate, swept);
+        if (n == 1) { /* a sample a pixel: put_pixel's sum of one and quotient by 1 are exact, left out */
+            uint8_t *px = row + 3 * q0;
+            for (int k = 0; k < m; k++)
+                for (int ch = 0; ch < 3; ch++)
+                    px[3 * k + ch] = to_byte(rgb[k][ch]);
+            continue;
+        }
+        /* summed in a loop of their own: a colour read back right after the
+         * shading's three 4-byte stores would stall on store forwarding */
+        for (int k = 0; k < m; k++) {
             for (int ch = 0; ch < 3; ch++)
-                acc[ch] += rgb[ch];
-            count(c, t, fate[k], swept[k]);
+                acc[ch] += rgb[k][ch];
             if (sa == n - 1 && sb == n - 1) { /* the pixel's last sample */
                 put_pixel(row + 3 * si, acc, n);
                 acc[0] = acc[1] = acc[2] = 0;

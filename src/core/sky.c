@@ -37,6 +37,9 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "symray.h"
 
@@ -606,7 +609,8 @@ static void milky_way(const double d[3], float out[3]) {
  * (cube_dir is valid a little beyond a face). */
 static float *glow_build(void) {
     const int m = GLOW_N + 2;
-    float *rgb = malloc((size_t)6 * m * m * 3 * sizeof *rgb);
+    /* one float more: the batch sampler reads texels four floats at a time */
+    float *rgb = calloc((size_t)6 * m * m * 3 + 1, sizeof *rgb);
     if (!rgb) return NULL;
     float *t = rgb;
     for (int face = 0; face < 6; face++)
@@ -891,6 +895,83 @@ void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3])
     int face = cube_of(dir, &a, &b);
     cube_sample(sky->glow, GLOW_N, face, a, b, rgb);
     for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
+}
+
+/* A batch's glow reads are scattered over a 4.8 MB texture (lensing maps
+ * neighbouring pixels far apart on the sky near the shadow), past the core's
+ * L2: the texels' addresses are found and their lines prefetched for the
+ * whole batch before any is read, so the misses overlap. Same arithmetic as
+ * cube_sample, bit for bit. */
+enum { GLOW_BATCH = 64 };
+
+void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3], const unsigned char *want,
+                                 float (*rgb)[3]) {
+    if (!sky || (sky->type != SKY_STARS && sky->type != SKY_CATALOGUE) || !sky->glow) {
+        for (int k = 0; k < n; k++)
+            if (want[k]) sr_sky_sample_diffuse(sky, dir[k], rgb[k]);
+        return;
+    }
+    const int m = GLOW_N + 2;
+    for (int k0 = 0; k0 < n; k0 += GLOW_BATCH) {
+        const int len = n - k0 < GLOW_BATCH ? n - k0 : GLOW_BATCH;
+        const float *texel[GLOW_BATCH];
+        double tx[GLOW_BATCH], ty[GLOW_BATCH];
+        for (int q = 0; q < len; q++) {
+            const double *d = dir[k0 + q];
+            texel[q] = NULL;
+            if (!want[k0 + q] || !isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2]) ||
+                (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0))
+                continue;
+            double a, b;
+            const int face = cube_of(d, &a, &b);
+            double x = (a + 1.0) * 0.5 * GLOW_N + 0.5, y = (b + 1.0) * 0.5 * GLOW_N + 0.5;
+            x = x < 0.0 ? 0.0 : (x > GLOW_N ? GLOW_N : x);
+            y = y < 0.0 ? 0.0 : (y > GLOW_N ? GLOW_N : y);
+            const int i0 = (int)x, j0 = (int)y;
+            tx[q] = x - i0;
+            ty[q] = y - j0;
+            texel[q] = sky->glow + (size_t)face * m * m * 3 + ((size_t)j0 * m + i0) * 3;
+            __builtin_prefetch(texel[q]);
+            __builtin_prefetch(texel[q] + 5); /* the pair may straddle a line */
+            __builtin_prefetch(texel[q] + (size_t)m * 3);
+            __builtin_prefetch(texel[q] + (size_t)m * 3 + 5);
+        }
+        for (int q = 0; q < len; q++) {
+            float *out = rgb[k0 + q];
+            if (!want[k0 + q]) continue;
+            out[0] = out[1] = out[2] = 0.0f;
+            const float *p00 = texel[q];
+            if (!p00) continue;
+            const float *p01 = p00 + 3, *p10 = p00 + (size_t)m * 3, *p11 = p10 + 3;
+#ifdef __SSE2__
+            /* the three channels side by side, each lane cube_sample's scalar
+             * IEEE steps (float differences, double blends); the fourth lane
+             * (the next texel's red) is read and dropped */
+            const __m128 a00 = _mm_loadu_ps(p00), a10 = _mm_loadu_ps(p10);
+            const __m128 dx0 = _mm_sub_ps(_mm_loadu_ps(p01), a00), dx1 = _mm_sub_ps(_mm_loadu_ps(p11), a10);
+            const __m128d vx = _mm_set1_pd(tx[q]), vy = _mm_set1_pd(ty[q]);
+            const __m128d top_rg = _mm_add_pd(_mm_cvtps_pd(a00), _mm_mul_pd(_mm_cvtps_pd(dx0), vx));
+            const __m128d bot_rg = _mm_add_pd(_mm_cvtps_pd(a10), _mm_mul_pd(_mm_cvtps_pd(dx1), vx));
+            const __m128d top_b = _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a00, a00)),
+                                             _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx0, dx0)), vx));
+            const __m128d bot_b = _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a10, a10)),
+                                             _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx1, dx1)), vx));
+            const __m128 rg = _mm_cvtpd_ps(_mm_add_pd(top_rg, _mm_mul_pd(_mm_sub_pd(bot_rg, top_rg), vy)));
+            const __m128 b = _mm_cvtpd_ps(_mm_add_pd(top_b, _mm_mul_pd(_mm_sub_pd(bot_b, top_b), vy)));
+            /* clamp01: max(0, v), min(1, v) return v itself for a NaN, as the scalar compares do */
+            const __m128 v = _mm_min_ps(_mm_set1_ps(1.0f), _mm_max_ps(_mm_setzero_ps(), _mm_movelh_ps(rg, b)));
+            float lanes[4];
+            _mm_storeu_ps(lanes, v);
+            out[0] = lanes[0], out[1] = lanes[1], out[2] = lanes[2];
+#else
+            for (int k = 0; k < 3; k++) {
+                double top = p00[k] + (p01[k] - p00[k]) * tx[q];
+                double bot = p10[k] + (p11[k] - p10[k]) * tx[q];
+                out[k] = (float)clamp01((float)(top + (bot - top) * ty[q]));
+            }
+#endif
+        }
+    }
 }
 
 uint64_t sr_sky_serial(const sr_sky *sky) { return sky->serial; }

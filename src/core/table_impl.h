@@ -153,11 +153,17 @@ static inline double dot3(const double a[3], const double b[3])
  * perpendicular part n_perp: t = tan(eps/2), eps = beta - beta_c, from
  * sin eps and cos eps by the angle-difference formulas (no atan2; the
  * absolute rounding of n_r, n_perp is the same as in the tracer's b). */
+static inline void edge_tangent_parts(const sr_table *t, double n_r, double n_perp, double *num, double *den)
+{
+    *num = n_perp * t->cos_bc + n_r * t->sin_bc;       /* sin eps (sin beta = n_perp, cos beta = -n_r) */
+    *den = 1.0 + (n_perp * t->sin_bc - n_r * t->cos_bc); /* 1 + cos eps */
+}
+
 static inline double edge_tangent(const sr_table *t, double n_r, double n_perp)
 {
-    double s = n_perp * t->cos_bc + n_r * t->sin_bc; /* sin eps (sin beta = n_perp, cos beta = -n_r) */
-    double c = n_perp * t->sin_bc - n_r * t->cos_bc; /* cos eps */
-    return s / (1.0 + c);
+    double num, den;
+    edge_tangent_parts(t, n_r, n_perp, &num, &den);
+    return num / den;
 }
 
 /* Estrin's scheme: three levels of independent multiply-adds instead of

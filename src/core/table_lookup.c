@@ -7,6 +7,9 @@
  */
 #include <math.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "table_impl.h"
 
@@ -70,7 +73,7 @@ static sr_ray_status table_swept(const sr_table *t, double tt, double *swept, sr
  * __kernel_cos polynomials on |r| <= pi/4. Matches libm to 1.1e-16 over
  * [-50, 50] (measured on 2e7 points) in ~60% of its time: one sincos is a
  * sizeable share of a pixel. */
-static void sincos_swept(double x, double *sin_x, double *cos_x)
+static inline __attribute__((always_inline)) void sincos_swept(double x, double *sin_x, double *cos_x)
 {
     const double two_over_pi = 6.36619772367581382433e-01, shift = 6755399441055744.0; /* 1.5 * 2^52 */
     const double pio2_1 = 1.57079632673412561417e+00, pio2_1t = 6.07710050650619224932e-11;
@@ -171,6 +174,31 @@ static int stays_on_eyes_side(double e1z, double end_z, double swept)
     return swept < 3.0 && ((e1z > clear && end_z > clear) || (e1z < -clear && end_z < -clear));
 }
 
+/* The batch's square roots and divides, two to an instruction where the
+ * CPU has SSE2 (they share the CPU's slowest unit), each lane the scalar
+ * IEEE result: the bytes do not depend on the CPU. */
+static inline void sqrt2(double a0, double a1, double *r0, double *r1)
+{
+#ifdef __SSE2__
+    double r[2];
+    _mm_storeu_pd(r, _mm_sqrt_pd(_mm_set_pd(a1, a0)));
+    *r0 = r[0], *r1 = r[1];
+#else
+    *r0 = sqrt(a0), *r1 = sqrt(a1);
+#endif
+}
+
+static inline void divide2(double a0, double b0, double a1, double b1, double *q0, double *q1)
+{
+#ifdef __SSE2__
+    double q[2];
+    _mm_storeu_pd(q, _mm_div_pd(_mm_set_pd(a1, a0), _mm_set_pd(b1, b0)));
+    *q0 = q[0], *q1 = q[1];
+#else
+    *q0 = a0 / b0, *q1 = a1 / b1;
+#endif
+}
+
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
  * the geometry and edge tangents, already at hand). */
 static void sample_batch(const sr_table *t, const double e1[3], int n, const double (*d)[3], double (*sky)[3],
@@ -184,10 +212,11 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
         n_r[k] = dot3(d[k], e1);
         for (int i = 0; i < 3; i++)
             e2[k][i] = d[k][i] - n_r[k] * e1[i];
-        n_perp[k] = dot3(e2[k], e2[k]);
     }
-    for (int k = 0; k < n; k++)
-        n_perp[k] = sqrt(n_perp[k]);
+    for (int k = 0; k < n; k += 2) {
+        const int j = k + 1 < n ? k + 1 : k; /* an odd batch's last pair: the same sample twice */
+        sqrt2(dot3(e2[k], e2[k]), dot3(e2[j], e2[j]), &n_perp[k], &n_perp[j]);
+    }
     if (t->flat) {
         for (int k = 0; k < n; k++) {
             swept[k] = flat_swept(t, n_r[k], n_perp[k]);
@@ -198,8 +227,14 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
         if (n > 0 && !(*worst >= 0))
             *worst = 0; /* straight lines are exact */
     } else {
+        for (int k = 0; k < n; k += 2) { /* edge_tangent, two at a time */
+            const int j = k + 1 < n ? k + 1 : k;
+            double a0, b0, a1, b1;
+            edge_tangent_parts(t, n_r[k], n_perp[k], &a0, &b0);
+            edge_tangent_parts(t, n_r[j], n_perp[j], &a1, &b1);
+            divide2(a0, b0, a1, b1, &tt[k], &tt[j]);
+        }
         for (int k = 0; k < n; k++) {
-            tt[k] = edge_tangent(t, n_r[k], n_perp[k]);
             status[k] = !(tt[k] > -t->t_decided) ? SR_RAY_CAPTURED
                         : tt[k] < t->t_first     ? SR_RAY_UNDECIDED
                                                  : SR_RAY_ESCAPED;
@@ -223,19 +258,32 @@ static void sample_batch(const sr_table *t, const double e1[3], int n, const dou
                 }
             }
     }
-    for (int k = 0; k < n; k++)
+    double sn[SR_TABLE_BATCH], cs[SR_TABLE_BATCH], np[SR_TABLE_BATCH];
+    for (int k = 0; k < n; k++) {
+        sn[k] = cs[k] = 0;
+        np[k] = 1; /* a lane the rotation ignores */
         if (status[k] != SR_RAY_ESCAPED) {
             swept[k] = 0; /* defined, though nothing reads it */
             if (stretch)
                 stretch[k][0] = stretch[k][1] = 0.0;
         } else {
-            double c, s;
-            sincos_swept(swept[k], &s, &c);
-            s = n_perp[k] > 0 ? s / n_perp[k] : 0.0;
+            sincos_swept(swept[k], &sn[k], &cs[k]);
+            if (n_perp[k] > 0)
+                np[k] = n_perp[k];
+            else
+                sn[k] = 0.0;
+        }
+    }
+    for (int k = 0; k < n; k += 2) { /* s / n_perp, two at a time */
+        const int j = k + 1 < n ? k + 1 : k;
+        divide2(sn[k], np[k], sn[j], np[j], &sn[k], &sn[j]);
+    }
+    for (int k = 0; k < n; k++)
+        if (status[k] == SR_RAY_ESCAPED) {
             for (int i = 0; i < 3; i++)
-                sky[k][i] = c * e1[i] + s * e2[k][i];
+                sky[k][i] = cs[k] * e1[i] + sn[k] * e2[k][i];
             if (stretch) /* turning the plane about e1 moves d by sin beta, the sky point by |sin swept| */
-                stretch[k][1] = fabs(s);
+                stretch[k][1] = fabs(sn[k]);
         }
     if (!disk)
         return;

@@ -1,5 +1,6 @@
 /* rays.h — what the ray tests share: the angle between two directions, a ray
- * from an eye on the x axis, and `exact`'s answer for a ray (the reference).
+ * from an eye on the x axis, `exact`'s answer for a ray (the reference), and
+ * the deflection table of a scene.
  * Header-only (static inline): each test is its own executable. */
 #ifndef SYMRAY_TEST_RAYS_H
 #define SYMRAY_TEST_RAYS_H
@@ -36,6 +37,17 @@ static inline sr_ray_result exact_of(const sr_ray_setup *s)
     sr_ray_result r;
     CHECK(sr_trace_ray(&ex, s, &r, NULL, NULL, NULL) == SR_OK);
     return r;
+}
+
+/* The deflection table scene s asks for, built for the test (NULL, and a
+ * failed check, if it cannot be). */
+static inline sr_table *table_of(const sr_scene *s)
+{
+    sr_table_spec spec;
+    sr_table_spec_from_scene(s, &spec);
+    sr_table *t = NULL;
+    CHECK(sr_table_build(&spec, 0, &t, NULL) == SR_OK);
+    return t;
 }
 
 #endif

@@ -534,6 +534,42 @@ TEST(non_finite_direction_samples_black) {
     }
 }
 
+/* The render reads the glow under point stars a batch at a time; every
+ * colour must be the one-by-one read's, bit for bit: across face edges and
+ * corners, at the texture's borders, for directions it must refuse, and
+ * where want is clear the colour is left alone. */
+TEST(the_glow_read_in_batches_is_the_glow_read_one_by_one) {
+    sr_sky *skies[2] = {sr_sky_new_stars(), sr_sky_new_four_color()};
+    enum { N = 1000 };
+    static double d[N][3];
+    static float one[N][3], batch[N][3];
+    unsigned char want[N];
+    uint64_t st = 11;
+    for (int i = 0; i < N; i++) {
+        lcg_dir(&st, d[i]);
+        want[i] = i % 7 != 3;
+    }
+    const double s = sqrt(1.0 / 3.0), h = sqrt(0.5);
+    const double special[][3] = {{1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {s, s, s}, {-s, s, -s}, {h, h, 0},
+                                 {0, -h, h}, {h, 1e-17, -h}, {NAN, 0, 1}, {INFINITY, 0, 0}, {0, 0, 0}};
+    for (size_t i = 0; i < sizeof special / sizeof *special; i++)
+        memcpy(d[i], special[i], sizeof d[i]);
+    for (int k = 0; k < 2; k++) {
+        int same = 1;
+        for (int i = 0; i < N; i++) {
+            for (int c = 0; c < 3; c++) one[i][c] = batch[i][c] = -7.0f;
+            if (want[i]) sr_sky_sample_diffuse(skies[k], d[i], one[i]);
+        }
+        sr_sky_sample_diffuse_batch(skies[k], 37, d, want, batch); /* a short batch, then the rest */
+        sr_sky_sample_diffuse_batch(skies[k], N - 37, d + 37, want + 37, batch + 37);
+        for (int i = 0; i < N; i++)
+            if (memcmp(one[i], batch[i], sizeof one[i]) != 0) same = 0;
+        CHECK(same);
+        CHECK(batch[3][0] == -7.0f); /* want[3] is clear */
+        sr_sky_free(skies[k]);
+    }
+}
+
 int main(void) {
     RUN(four_color_quadrants_are_red_green_blue_yellow);
     RUN(four_color_quadrants_differ_clearly);
@@ -565,5 +601,6 @@ int main(void) {
     RUN(catalogue_may_be_empty);
     RUN(free_null_is_a_no_op);
     RUN(non_finite_direction_samples_black);
+    RUN(the_glow_read_in_batches_is_the_glow_read_one_by_one);
     return CHECK_EXIT();
 }

@@ -69,16 +69,6 @@ static exact_image exact_image_for(const sr_scene *s, const double e1[3], const 
     return im;
 }
 
-/* The observer's deflection table, built for the test. */
-static sr_table *table_of(const sr_scene *s)
-{
-    sr_table_spec spec;
-    sr_table_spec_from_scene(s, &spec);
-    sr_table *t = NULL;
-    CHECK(sr_table_build(&spec, 0, &t, NULL) == SR_OK);
-    return t;
-}
-
 static sr_scene eye(sr_motion m, double r, double theta, double R)
 {
     sr_scene s;

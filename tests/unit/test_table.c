@@ -664,10 +664,7 @@ TEST(trace_with_states_traces_the_pixel_and_says_why)
 TEST(the_tables_stretch_is_how_far_its_sky_point_moves)
 {
     sr_scene s = scene_of(16, 9);
-    sr_table_spec spec;
-    sr_table_spec_from_scene(&s, &spec);
-    sr_table *t = NULL;
-    CHECK(sr_table_build(&spec, 2, &t, NULL) == SR_OK);
+    sr_table *t = table_of(&s);
     const double e1[3] = {1, 0, 0}, bc = sr_critical_angle(s.rg, s.observer.r);
     const double eps[] = {1.0, 0.3, 1e-2, 1e-4, 1e-6};
     double worst = 0;
@@ -708,8 +705,48 @@ TEST(the_tables_stretch_is_how_far_its_sky_point_moves)
     sr_table_free(t);
 }
 
+/* The render looks samples up a batch at a time (its divides and square
+ * roots paired); each answer must be the single lookup's, bit for bit:
+ * fate, swept angle and sky point, for batches of odd and even length,
+ * over directions that escape, graze the shadow's edge and fall in. */
+TEST(a_batch_of_lookups_gives_the_single_lookups_bits)
+{
+    sr_scene s = scene_of(16, 9);
+    sr_table *t = table_of(&s);
+    const double e1[3] = {1, 0, 0}, bc = sr_critical_angle(s.rg, s.observer.r);
+    enum { N = SR_TABLE_BATCH };
+    double d[N][3], sky[N][3], swept[N];
+    sr_ray_status fate[N];
+    const int lengths[] = {1, 2, 3, 17, N - 1, N};
+    int same = 1, kinds[SR_RAY_UNDECIDED + 1] = {0};
+    for (int r = 0; r < 6; r++) {
+        const int n = lengths[r];
+        for (int k = 0; k < N; k++) { /* beta from well inside the shadow to far outside it */
+            const double beta = bc + (k % 2 ? 1 : -1) * pow(10.0, -12.0 + 12.0 * k / N), tilt = 0.3 * k + r;
+            d[k][0] = -cos(beta);
+            d[k][1] = sin(beta) * cos(tilt);
+            d[k][2] = sin(beta) * sin(tilt);
+        }
+        double worst = -1;
+        sr_table_sample_batch(t, e1, n, (const double (*)[3])d, sky, swept, fate, &worst, NULL);
+        for (int k = 0; k < n; k++) {
+            double one[3], sw;
+            sr_ray_reason why;
+            sr_ray_status st = sr_table_sample(t, e1, d[k], one, &sw, &why);
+            kinds[st]++;
+            if (st != fate[k] || (st == SR_RAY_ESCAPED && (memcmp(&sw, &swept[k], sizeof sw) != 0 ||
+                                                           memcmp(one, sky[k], sizeof one) != 0)))
+                same = 0;
+        }
+    }
+    CHECK(same);
+    CHECK(kinds[SR_RAY_ESCAPED] > 0 && kinds[SR_RAY_CAPTURED] > 0);
+    sr_table_free(t);
+}
+
 int main(void)
 {
+    RUN(a_batch_of_lookups_gives_the_single_lookups_bits);
     RUN(the_tables_stretch_is_how_far_its_sky_point_moves);
     RUN(table_mode_meets_the_accuracy_bar_on_every_pixel_of_the_default_scene);
     RUN(the_default_table_meets_its_tolerance_from_2_to_1000_rg);

@@ -681,6 +681,10 @@ void sr_sky_sample_footprint(const sr_sky *sky, const double dir[3], const sr_sk
  * alone (the embedded field's Milky Way glow, a painted texture; black for
  * a catalogue); any other sky, sr_sky_sample. */
 void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]);
+/* sr_sky_sample_diffuse for the n directions dir[k] whose want[k] is set
+ * (rgb[k] of the others left as they are), bit for bit, faster. */
+void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3], const unsigned char *want,
+                                 float (*rgb)[3]);
 /* Catalogue stars carry no colour: as light they are blackbodies at this
  * temperature (K), whose colour is near the sRGB white (D65, 6504 K). */
 #define SR_CATALOGUE_STAR_T 6500.0
