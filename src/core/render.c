@@ -455,9 +455,12 @@ static inline void sample_direction(const sr_camera *cam, const double base[3], 
  * sample_direction gives them, two at a time where the CPU has SSE2 (one
  * sqrtpd and one divpd for two samples: each lane is the scalar IEEE
  * result, so the bytes do not depend on the CPU). */
-static void sample_directions(const sr_camera *cam, int m, const double *const *base, const double *x,
+static void sample_directions(const sr_camera *cam_in, int m, const double *const *base, const double *x,
                               double (*d)[3])
 {
+    /* a copy the stores to d cannot alias: image_ray's constants stay in
+     * registers instead of being reloaded (and 2 t / W divided) per sample */
+    const sr_camera cam_copy = *cam_in, *cam = &cam_copy;
     int k = 0;
 #ifdef __SSE2__
     for (; k + 1 < m; k += 2) {
@@ -947,10 +950,17 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         sr_table_disk_batch disk;
         const double *rows[SR_TABLE_BATCH];
         double xs[SR_TABLE_BATCH];
-        for (int k = 0; k < m; k++) {
-            rows[k] = base[ga];
-            xs[k] = c->x0 + gi + (gb + 0.5) * step;
-            next_sample(n, &gi, &ga, &gb);
+        if (n == 1) { /* the general form's x, (x0 + i) + 0.5, without the stepping */
+            for (int k = 0; k < m; k++) {
+                rows[k] = base[0];
+                xs[k] = c->x0 + (int)(q0 + k) + 0.5;
+            }
+        } else {
+            for (int k = 0; k < m; k++) {
+                rows[k] = base[ga];
+                xs[k] = c->x0 + gi + (gb + 0.5) * step;
+                next_sample(n, &gi, &ga, &gb);
+            }
         }
         sample_directions(&c->cam, m, rows, xs, d);
         if (c->lines)

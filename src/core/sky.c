@@ -215,20 +215,31 @@ static void image_sample(const sky_image *im, double theta, double phi, float ou
 /* Cube-map coordinates of d: face 0..5 is +x, -x, +y, -y, +z, -z (the axis
  * of d's largest component); (a, b) in [-1, 1] are the other two components,
  * in axis order, over the largest (the gnomonic projection onto the face). */
+/* a = p / q, b = r / q: one divpd where the CPU has SSE2 (each lane the
+ * scalar IEEE quotient; a glow read per pixel waits on them). */
+static void divide_pair(double p, double r, double q, double *a, double *b) {
+#ifdef __SSE2__
+    double ab[2];
+    _mm_storeu_pd(ab, _mm_div_pd(_mm_set_pd(r, p), _mm_set1_pd(q)));
+    *a = ab[0];
+    *b = ab[1];
+#else
+    *a = p / q;
+    *b = r / q;
+#endif
+}
+
 static int cube_of(const double d[3], double *a, double *b) {
     double ax = fabs(d[0]), ay = fabs(d[1]), az = fabs(d[2]);
     if (ax >= ay && ax >= az) {
-        *a = d[1] / ax;
-        *b = d[2] / ax;
+        divide_pair(d[1], d[2], ax, a, b);
         return d[0] > 0.0 ? 0 : 1;
     }
     if (ay >= az) {
-        *a = d[0] / ay;
-        *b = d[2] / ay;
+        divide_pair(d[0], d[2], ay, a, b);
         return d[1] > 0.0 ? 2 : 3;
     }
-    *a = d[0] / az;
-    *b = d[1] / az;
+    divide_pair(d[0], d[1], az, a, b);
     return d[2] > 0.0 ? 4 : 5;
 }
 
@@ -919,8 +930,8 @@ void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3
         for (int q = 0; q < len; q++) {
             const double *d = dir[k0 + q];
             texel[q] = NULL;
-            if (!want[k0 + q] || !isfinite(d[0]) || !isfinite(d[1]) || !isfinite(d[2]) ||
-                (d[0] == 0.0 && d[1] == 0.0 && d[2] == 0.0))
+            const double size = fabs(d[0]) + fabs(d[1]) + fabs(d[2]); /* NaN, infinite or 0: refused, as one by one */
+            if (!want[k0 + q] || !(size > 0.0 && size < INFINITY))
                 continue;
             double a, b;
             const int face = cube_of(d, &a, &b);

@@ -14,6 +14,9 @@
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "stars.h"
 #include "table.h"
@@ -467,6 +470,26 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
     return SR_OK;
 }
 
+#if defined(__SSE2__) && STAR_REACH == 2
+/* A footprint's row of light, wholly inside the row with a float to spare:
+ * its 5 pixels x 3 channels are 15 floats in a row, added four at a time.
+ * Each lane is the scalar loop's (wx[k] wy) rgb[ch], the sixteenth a zero. */
+static void add_footprint_row(float *light, const star_splat *sp, float wy)
+{
+    const __m128 y = _mm_set1_ps(wy), wx = _mm_loadu_ps(sp->wx), wx4 = _mm_set1_ps(sp->wx[4]);
+    const __m128 c = _mm_loadu_ps(sp->rgb); /* r g b, then wx[0], masked off where it would land */
+    const __m128 first3 = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+    const __m128 w[4] = {_mm_mul_ps(_mm_shuffle_ps(wx, wx, _MM_SHUFFLE(1, 0, 0, 0)), y),
+                         _mm_mul_ps(_mm_shuffle_ps(wx, wx, _MM_SHUFFLE(2, 2, 1, 1)), y),
+                         _mm_mul_ps(_mm_shuffle_ps(wx, wx, _MM_SHUFFLE(3, 3, 3, 2)), y),
+                         _mm_and_ps(_mm_mul_ps(wx4, y), first3)};
+    const __m128 rgb[4] = {_mm_shuffle_ps(c, c, _MM_SHUFFLE(0, 2, 1, 0)), _mm_shuffle_ps(c, c, _MM_SHUFFLE(1, 0, 2, 1)),
+                           _mm_shuffle_ps(c, c, _MM_SHUFFLE(2, 1, 0, 2)), _mm_and_ps(c, first3)};
+    for (int q = 0; q < 4; q++)
+        _mm_storeu_ps(light + 4 * q, _mm_add_ps(_mm_loadu_ps(light + 4 * q), _mm_mul_ps(w[q], rgb[q])));
+}
+#endif
+
 void stars_row_light(const star_field *field, int j, float *light, int *lo, int *hi)
 {
     const int cw = field->cw;
@@ -484,6 +507,14 @@ void stars_row_light(const star_field *field, int j, float *light, int *lo, int 
             if (dy < 0 || dy > 2 * STAR_REACH)
                 continue;
             const int px0 = sp->col0 - field->x0;
+#if defined(__SSE2__) && STAR_REACH == 2
+            if (px0 >= 0 && px0 + 2 * STAR_REACH + 1 < cw) {
+                add_footprint_row(light + 3 * px0, sp, sp->wy[dy]);
+                *lo = px0 < *lo ? px0 : *lo;
+                *hi = px0 + 2 * STAR_REACH > *hi ? px0 + 2 * STAR_REACH : *hi;
+                continue;
+            }
+#endif
             for (int k = 0; k <= 2 * STAR_REACH; k++) {
                 const int i = px0 + k;
                 if (i < 0 || i >= cw)
@@ -505,13 +536,17 @@ void stars_paint_row(const star_field *field, const sr_colour_table *colours, in
     float *light = field->scratch + (size_t)(omp_get_thread_num() % field->threads) * (size_t)field->cw * 3;
     int lo, hi;
     stars_row_light(field, j, light, &lo, &hi);
-    for (int i = lo; i <= hi; i++) /* screened over what the row shows */
+    for (int i = lo; i <= hi; i++) { /* screened over what the row shows */
+        const float *l = &light[3 * i];
+        if (l[0] == 0 && l[1] == 0 && l[2] == 0)
+            continue; /* no light: screening leaves every byte as it was (tone(0) = 0) */
         for (int ch = 0; ch < 3; ch++) {
             const double under = row[3 * i + ch] / 255.0, t = sr_tone(colours, light[3 * i + ch]);
             const double v = 1.0 - (1.0 - under) * (1.0 - t);
             row[3 * i + ch] = (uint8_t)(v >= 1 ? 255 : v <= 0 ? 0 : v * 255.0 + 0.5);
             light[3 * i + ch] = 0;
         }
+    }
 }
 
 void stars_free(star_field *field)
