@@ -7,8 +7,11 @@ set(CMAKE_C_EXTENSIONS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# Never -ffast-math: it removes the NaN checks that end a bad ray.
-set(CMAKE_C_FLAGS_RELEASE "-O2")
+# Never -ffast-math: it removes the NaN checks that end a bad ray. -O3, not
+# -O2: the per-pixel pass is held up by its instruction count, and -O3
+# unrolls its many three-component loops (15 % fewer instructions, 12 %
+# less time on the 1080p pass, the same bytes: build/bench_pass).
+set(CMAKE_C_FLAGS_RELEASE "-O3")
 option(SYMRAY_NATIVE "Tune for this CPU (-march=native)" OFF)
 add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter)
 # Nothing reads errno after a math call, and with it set the compiler must

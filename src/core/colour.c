@@ -136,7 +136,7 @@ void sr_colour_blackbody(const sr_colour_table *t, double T, double scale, doubl
     sr_colour_blackbody_ln(t, log(T), scale, rgb);
 }
 
-void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale, double rgb[3])
+static void blackbody_parts_ln(const sr_colour_table *t, double ln_T, sr_blackbody_parts *out)
 {
     double u = (ln_T - t->log_t0) * t->inv_dlog;
     if (!(u > 0))
@@ -147,9 +147,21 @@ void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale,
         u = SR_COLOUR_ENTRIES - 1;
     }
     double f = u - i;
-    double y = exp(t->log_y[i] + f * (t->log_y[i + 1] - t->log_y[i])) * scale;
+    out->y = exp(t->log_y[i] + f * (t->log_y[i + 1] - t->log_y[i]));
     for (int k = 0; k < 3; k++)
-        rgb[k] = (t->chroma[i][k] + f * (t->chroma[i + 1][k] - t->chroma[i][k])) * y;
+        out->chroma[k] = t->chroma[i][k] + f * (t->chroma[i + 1][k] - t->chroma[i][k]);
+}
+
+void sr_colour_blackbody_parts(const sr_colour_table *t, double T, sr_blackbody_parts *out)
+{
+    blackbody_parts_ln(t, log(T), out);
+}
+
+void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale, double rgb[3])
+{
+    sr_blackbody_parts p;
+    blackbody_parts_ln(t, ln_T, &p);
+    sr_colour_blackbody_scaled(&p, scale, rgb);
 }
 
 double sr_colour_luminance(const sr_colour_table *t, double T)

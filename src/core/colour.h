@@ -30,6 +30,20 @@ const sr_colour_table *sr_colour_table_get(void);
 void sr_colour_blackbody(const sr_colour_table *t, double T, double scale, double rgb[3]);
 /* The same from ln T (what a caller that already has ln T calls). */
 void sr_colour_blackbody_ln(const sr_colour_table *t, double ln_T, double scale, double rgb[3]);
+/* sr_colour_blackbody's two parts, for callers that draw one temperature
+ * at many scales (a star's images): its chromaticity and its luminance at
+ * scale 1; sr_colour_blackbody_scaled then gives sr_colour_blackbody's
+ * very bits for any scale. */
+typedef struct {
+    double chroma[3], y;
+} sr_blackbody_parts;
+void sr_colour_blackbody_parts(const sr_colour_table *t, double T, sr_blackbody_parts *out);
+static inline void sr_colour_blackbody_scaled(const sr_blackbody_parts *p, double scale, double rgb[3])
+{
+    const double y = p->y * scale;
+    for (int k = 0; k < 3; k++)
+        rgb[k] = p->chroma[k] * y;
+}
 double sr_colour_luminance(const sr_colour_table *t, double T);
 
 /* The one tone curve: linear light to a display value in [0, 1], 1 - e^-x

@@ -412,6 +412,8 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
         sr_sky_star_at(sky, i, dir, &T, &brightness);
         if (!cam->moving && misses_the_view(cam, e1, dir, sin_view))
             continue;
+        sr_blackbody_parts colour;
+        double colour_shift = NAN; /* the shift colour is for: a static eye's images share one */
         for (int q = 0; q < memo->count[i]; q++) {
             const star_ray *ray = &memo->ray[i * SR_STAR_MAX_IMAGES + q];
             if (ray->hidden)
@@ -433,8 +435,11 @@ sr_status stars_prepare(const sr_scene *s, const sr_sky *sky, const sr_camera *c
                 sp->wy[k] = (float)(wy[k] / sy);
             }
             /* a blackbody at s T, its luminance at rest brightness x gain, times |mu| */
-            sr_colour_blackbody(colours, p->shift * T,
-                                gain * brightness * p->magnification / memo->luminance[i], rgb);
+            if (!(p->shift == colour_shift)) {
+                sr_colour_blackbody_parts(colours, p->shift * T, &colour);
+                colour_shift = p->shift;
+            }
+            sr_colour_blackbody_scaled(&colour, gain * brightness * p->magnification / memo->luminance[i], rgb);
             for (int k = 0; k < 3; k++)
                 sp->rgb[k] = (float)rgb[k];
         }
