@@ -171,6 +171,15 @@ target_link_libraries(ray_maps PRIVATE symray_io symray_bench)
 # same reports as executables of their own (the reports' READMEs name them).
 add_library(symray_bench STATIC bench/common.c bench/precision.c bench/paper.c bench/paper_figs.c)
 target_include_directories(symray_bench PUBLIC bench)
+# the reports print the flags they were built with (bench_build)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" SYMRAY_BUILD_TYPE_UPPER)
+separate_arguments(SYMRAY_BUILD_FLAGS UNIX_COMMAND "${CMAKE_C_FLAGS} ${CMAKE_C_FLAGS_${SYMRAY_BUILD_TYPE_UPPER}}")
+if(SYMRAY_NATIVE)
+  list(APPEND SYMRAY_BUILD_FLAGS -march=native)
+endif()
+list(JOIN SYMRAY_BUILD_FLAGS " " SYMRAY_BUILD_FLAGS)
+set(SYMRAY_BUILD_FLAGS "${CMAKE_BUILD_TYPE}: ${SYMRAY_BUILD_FLAGS}")
+target_compile_definitions(symray_bench PRIVATE "SYMRAY_BUILD_FLAGS=\"${SYMRAY_BUILD_FLAGS}\"")
 # The one exception to the layers: the paper's Fig. 2/3 drive the registry's
 # steppers past escape and capture (bench/paper.c), which needs integrator.h.
 target_include_directories(symray_bench PRIVATE src/core)

@@ -325,8 +325,11 @@ void bench_load(char *out, size_t cap)
 
 void bench_build(char *out, size_t cap)
 {
+#ifndef SYMRAY_BUILD_FLAGS
+#define SYMRAY_BUILD_FLAGS "flags unknown"
+#endif
 #ifdef __OPTIMIZE__
-    const char *opt = "optimised";
+    const char *opt = "optimised (" SYMRAY_BUILD_FLAGS ")";
 #else
     const char *opt = "NOT optimised (a debug build: these times mean little)";
 #endif
