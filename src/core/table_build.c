@@ -743,6 +743,7 @@ sr_status sr_table_build(const sr_table_spec *spec, int threads, sr_table **out,
         sr_table_free(t);
         return sr_fail(err, SR_ERR_MEMORY, "", "out of memory building a deflection table");
     }
+    sr_table_derive_inversion(t);
     *out = t;
     return SR_OK;
 }

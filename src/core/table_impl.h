@@ -121,6 +121,11 @@ struct sr_table {
     uint64_t serial; /* sr_table_serial */
     double t_first;   /* tan(eps/2) of the first node; below it (either side of the edge) undecided */
     double t_decided; /* tan(eps/2) of the first node not undecided: the knife edge's half-width */
+    /* what the table's inversion (sr_table_beta_for_swept) asks of every
+     * star image, worked out once when the table is built: */
+    double beta_c_of_lookups; /* atan2(sin_bc, cos_bc), the edge angle as the lookups recover it */
+    double u_decided;         /* ln t_decided */
+    long first_decided;       /* the first escaped interval starting at or past u_decided (n_iv: none) */
     double u_lo, inv_cell;
     long n_iv, n_cells;
     interval *iv;
@@ -183,5 +188,9 @@ static inline double poly_slope(const interval *iv, double x)
         d = d * x + k * iv->c[k];
     return d;
 }
+
+/* Fills the fields the inversion reads (beta_c_of_lookups, u_decided,
+ * first_decided) once the intervals are in place (table_lookup.c). */
+void sr_table_derive_inversion(sr_table *t);
 
 #endif

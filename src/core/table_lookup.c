@@ -419,6 +419,16 @@ int sr_table_ray(const sr_table *t, const double position[3], const double direc
     return 0;
 }
 
+void sr_table_derive_inversion(sr_table *t)
+{
+    t->beta_c_of_lookups = atan2(t->sin_bc, t->cos_bc);
+    t->u_decided = log(t->t_decided);
+    long k = 0;
+    while (k < t->n_iv && (t->iv[k].status != SR_RAY_ESCAPED || !(t->iv[k].u0 >= t->u_decided)))
+        k++;
+    t->first_decided = k;
+}
+
 void sr_table_get_info(const sr_table *t, sr_table_info *info)
 {
     *info = t->info;
@@ -446,7 +456,7 @@ static void flat_swept_slope(const sr_table *t, double beta, double *swept, doub
 /* swept and dswept/du at u = ln tan((beta - beta_c)/2); -1 unless escaped. */
 static int swept_at_u(const sr_table *t, double u, double *swept, double *dswept_du)
 {
-    if (!(u >= log(t->t_decided)) || !(exp(u) >= t->t_first))
+    if (!(u >= t->u_decided) || !(exp(u) >= t->t_first))
         return -1;
     const interval *iv = find_interval(t, u);
     if (iv->status != SR_RAY_ESCAPED)
@@ -463,7 +473,7 @@ int sr_table_swept_slope(const sr_table *t, double beta, double *swept, double *
         flat_swept_slope(t, beta, swept, slope);
         return 0;
     }
-    const double beta_c = atan2(t->sin_bc, t->cos_bc), eps = beta - beta_c;
+    const double beta_c = t->beta_c_of_lookups, eps = beta - beta_c;
     double dsdu;
     if (!(eps > 0) || swept_at_u(t, log(tan(0.5 * eps)), swept, &dsdu) != 0)
         return -1;
@@ -490,10 +500,7 @@ int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
      * at or above target and whose end below it, by bisection on the
      * intervals' first coefficients (swept at their starts), then Newton's
      * steps on its polynomial over x in [0, 1], kept inside a bracket */
-    long k0 = 0, n = t->n_iv;
-    const double u_decided = log(t->t_decided);
-    while (k0 < n && (t->iv[k0].status != SR_RAY_ESCAPED || !(t->iv[k0].u0 >= u_decided)))
-        k0++;
+    const long k0 = t->first_decided, n = t->n_iv;
     if (k0 >= n || !(target < t->iv[k0].c[0]) || !(target >= 0))
         return -1; /* nearer the edge than the table resolves, or not a swept angle */
     long lo_k = k0, hi_k = n - 1;
@@ -530,7 +537,7 @@ int sr_table_beta_for_swept(const sr_table *t, double target, double *beta)
         if (step <= 1e-15) /* converged: Newton's last step is below x's rounding */
             break;
     }
-    const double beta_c = atan2(t->sin_bc, t->cos_bc), u = iv->u0 + x / iv->inv_w;
+    const double beta_c = t->beta_c_of_lookups, u = iv->u0 + x / iv->inv_w;
     *beta = beta_c + 2.0 * atan(exp(u));
     return 0;
 }
