@@ -262,6 +262,22 @@ static const sr_sky_footprint *traced_footprint(const render_ctx *c, const doubl
  * can take tens of ms, a row of them tens of seconds past a deadline. */
 static int cancel_raised(const render_ctx *c) { return c->cancel && *c->cancel; }
 
+/* A sky colour at the scene's exposure (sky_gain), clipped at white;
+ * exposure 0 leaves every sky's pixels as they were. */
+static void expose(const render_ctx *c, float rgb[3])
+{
+    if (c->sky_gain != 1.0f)
+        for (int k = 0; k < 3; k++)
+            rgb[k] = fminf(1.0f, rgb[k] * c->sky_gain);
+}
+
+/* Whether shade's colour for an escaped sample is the glow under the point
+ * stars (sr_sky_sample_diffuse), which the batch paths read a batch at a time. */
+static int sky_is_glow(const render_ctx *c)
+{
+    return c->point_stars && !c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER;
+}
+
 /* What a sample shows for its fate: the sky (or its order's colour; the
  * uniform sky's light at its shift, doppler being the sample's D), black
  * for the hole (captured, and undecided rays hugging the photon sphere),
@@ -285,9 +301,7 @@ static void shade(const render_ctx *c, sr_ray_status st, const double sky[3], do
                 sr_sky_sample_diffuse(c->sky, sky, rgb);
             else
                 sr_sky_sample_footprint(c->sky, sky, fp, rgb);
-            if (c->sky_gain != 1.0f) /* exposure 0 leaves every sky's pixels as they were */
-                for (int k = 0; k < 3; k++)
-                    rgb[k] = fminf(1.0f, rgb[k] * c->sky_gain);
+            expose(c, rgb);
         }
         return;
     case SR_RAY_CAPTURED:
@@ -311,7 +325,7 @@ static void shade_batch(const render_ctx *c, int m, const sr_ray_status *fate, c
                         const double *swept, const double *doppler, float (*rgb)[3])
 {
     int k = 0;
-    if (c->point_stars && !c->uniform_sky && c->scene->output != SR_OUTPUT_ORDER) {
+    if (sky_is_glow(c)) {
         unsigned char escaped[SR_TABLE_BATCH];
         for (k = 0; k < m; k++)
             escaped[k] = fate[k] == SR_RAY_ESCAPED;
@@ -319,9 +333,8 @@ static void shade_batch(const render_ctx *c, int m, const sr_ray_status *fate, c
         for (k = 0; k < m; k++) {
             if (!escaped[k])
                 shade(c, fate[k], sky[k], swept[k], doppler[k], NULL, rgb[k]);
-            else if (c->sky_gain != 1.0f)
-                for (int ch = 0; ch < 3; ch++)
-                    rgb[k][ch] = fminf(1.0f, rgb[k][ch] * c->sky_gain);
+            else
+                expose(c, rgb[k]);
         }
         return;
     }
@@ -373,8 +386,10 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 
 /* A sample with a disk: the disk's crossings over what lies behind them
  * (the sky, or the shadow), which is not looked at where the disk hides it. */
+/* glow, if not NULL: the escaped sample's glow, read already (its batch's;
+ * sky_is_glow), which shade would read again. */
 static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
-                            const sr_sky_footprint *fp, float rgb[3])
+                            const sr_sky_footprint *fp, const float *glow, float rgb[3])
 {
     const sr_scene *s = c->scene;
     sr_disk_report rep;
@@ -382,7 +397,10 @@ static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray
     const int hidden = rep.hit >= 0 && (s->disk.opacity == SR_OPACITY_OPAQUE || s->output != SR_OUTPUT_IMAGE ||
                                         s->disk.emission == SR_EMISSION_CHECKER);
     float under[3] = {0, 0, 0};
-    if (!hidden) {
+    if (!hidden && glow) {
+        memcpy(under, glow, sizeof under);
+        expose(c, under);
+    } else if (!hidden) {
         shade(c, res->status, res->sky, res->swept, doppler, fp, under);
         if (s->output == SR_OUTPUT_REDSHIFT && res->status == SR_RAY_ESCAPED)
             for (int ch = 0; ch < 3; ch++)
@@ -811,7 +829,7 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
                 sr_sky_footprint fps;
                 const sr_sky_footprint *fp = traced_footprint(c, d_cam, su.direction, &res, &fps);
                 if (c->disk)
-                    shade_with_disk(c, su.direction, &res, D, fp, rgb);
+                    shade_with_disk(c, su.direction, &res, D, fp, NULL, rgb);
                 else
                     shade(c, res.status, res.sky, res.swept, D, fp, rgb);
                 for (int k = 0; k < 3; k++)
@@ -913,7 +931,7 @@ static void next_sample(int n, int *i, int *a, int *b)
  * (counted in the tally). */
 static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
                              const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
-                             const sr_sky_footprint *fp, float rgb[3])
+                             const sr_sky_footprint *fp, const float *glow, float rgb[3])
 {
     sr_ray_result res;
     if (n < 0) {
@@ -931,7 +949,7 @@ static void shade_table_disk(const render_ctx *c, const double d[3], double dopp
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, doppler, fp, rgb);
+    shade_with_disk(c, d, &res, doppler, fp, n < 0 ? NULL : glow, rgb);
 }
 
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
@@ -986,6 +1004,15 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
         if (!c->disk && !st) { /* the common frame: no disk, no lines */
             shade_batch(c, m, fate, (const double (*)[3])sky, swept, D, rgb);
         } else {
+            /* a disk's escaped samples the table answers: their glow read as one batch */
+            float glow[SR_TABLE_BATCH][3];
+            unsigned char read[SR_TABLE_BATCH] = {0};
+            const int batch_glow = c->disk && !st && sky_is_glow(c);
+            if (batch_glow) {
+                for (int k = 0; k < m; k++)
+                    read[k] = fate[k] == SR_RAY_ESCAPED && disk.n[k] >= 0;
+                sr_sky_sample_diffuse_batch(c->sky, m, (const double (*)[3])sky, read, glow);
+            }
             for (int k = 0; k < m; k++) {
                 sr_sky_footprint fps;
                 const sr_sky_footprint *fp = NULL;
@@ -995,7 +1022,7 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
                 }
                 if (c->disk)
                     shade_table_disk(c, d[k], D[k], fate[k], sky[k], swept[k], disk.n[k], disk.crossing[k],
-                                     disk.b[k], t, fp, rgb[k]);
+                                     disk.b[k], t, fp, read[k] ? glow[k] : NULL, rgb[k]);
                 else
                     shade(c, fate[k], sky[k], swept[k], D[k], fp, rgb[k]);
             }
