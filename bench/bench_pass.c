@@ -21,7 +21,13 @@
  * (floor + sky) says how far the pass is from what it must do. Prints a
  * markdown table.
  *
- * Run: build/bench_pass [--threads N] [--repeat N]
+ * Run: build/bench_pass [--threads N] [--repeat N] [--pass-only]
+ *
+ * --pass-only: the pass alone on --threads, its CPU and wall, the fastest
+ * and the median of --repeat, and a hash of the frame's bytes: the form to
+ * alternate against another build's (the machine's speed drifts by up to
+ * 2x within minutes, so compare two builds run turn about, and the hash
+ * says whether they drew the same bytes).
  */
 #define _GNU_SOURCE /* sincos */
 #include <math.h>
@@ -86,11 +92,53 @@ static uint8_t to_byte(float v)
     return v > 0 ? v < 1 ? (uint8_t)(v * 255.0f + 0.5f) : 255 : 0;
 }
 
+/* The pass alone, repeat times on threads: fastest and median CPU and wall,
+ * and the frame's FNV-1a hash. */
+static int pass_only(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, sr_table_cache *cache, int threads,
+                     int repeat)
+{
+    sr_render_control ctl = {.threads = threads, .tables = cache};
+    sr_render_stats st;
+    sr_error err = {0};
+    double w[100], c[100];
+    if (sr_render(scene, sky, rgb, &ctl, &st, &err) != SR_OK) { /* the table, the stars' images */
+        fprintf(stderr, "bench_pass: %s\n", err.message);
+        return 1;
+    }
+    for (int r = 0; r < repeat; r++) {
+        const double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
+        if (sr_render(scene, sky, rgb, &ctl, &st, &err) != SR_OK)
+            return 1;
+        w[r] = bench_wall_seconds() - t0;
+        c[r] = bench_process_cpu_seconds() - c0;
+    }
+    uint64_t h = 1469598103934665603u;
+    for (long i = 0; i < (long)WIDTH * HEIGHT * 3; i++)
+        h = (h ^ rgb[i]) * 1099511628211u;
+    double wmin = w[0], cmin = c[0];
+    for (int r = 1; r < repeat; r++) {
+        wmin = w[r] < wmin ? w[r] : wmin;
+        cmin = c[r] < cmin ? c[r] : cmin;
+    }
+    printf("pass, %d thread(s), %d runs: CPU fastest %.1f ms, median %.1f ms; wall fastest %.1f ms, median %.1f ms; "
+           "frame hash %016llx\n",
+           threads, repeat, 1e3 * cmin, 1e3 * bench_median(c, (size_t)repeat), 1e3 * wmin,
+           1e3 * bench_median(w, (size_t)repeat), (unsigned long long)h);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
-    int threads = 2, repeat = 5;
-    if (bench_frame_args(argc, argv, "bench_pass", &threads, &repeat) != 0)
+    int threads = 2, repeat = 5, only = 0, n = 0;
+    for (int k = 0; k < argc; k++) /* --pass-only, then the frame benches' common flags */
+        if (k > 0 && strcmp(argv[k], "--pass-only") == 0)
+            only = 1;
+        else
+            argv[n++] = argv[k];
+    if (bench_frame_args(n, argv, "bench_pass", &threads, &repeat) != 0) {
+        fprintf(stderr, "       and --pass-only: the pass alone, fastest and median, and the frame's hash\n");
         return 2;
+    }
     const long pixels = (long)WIDTH * HEIGHT;
     sr_scene scene;
     sr_scene_defaults(&scene);
@@ -105,6 +153,13 @@ int main(int argc, char **argv)
     sr_error err = {0};
     if (!sky || !rgb || !sky_pt || !escaped || !w || !c || !cache)
         return 1;
+    if (only) {
+        const int rc = pass_only(&scene, sky, rgb, cache, threads, repeat);
+        sr_table_cache_free(cache);
+        sr_sky_free(sky);
+        free(rgb), free(sky_pt), free(escaped), free(w), free(c);
+        return rc;
+    }
 
     /* the pass, table cached: one thread (CPU), then N (wall, CPU) */
     double pass1 = 0, passn = 0, passn_cpu = 0;
