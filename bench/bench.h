@@ -95,9 +95,12 @@ double bench_angle_between(const double a[3], const double b[3]);
 /* Median of n values (sorts v in place). */
 double bench_median(double *v, size_t n);
 /* The per-pixel pass of scene through ctl: one render that fills ctl's
- * table cache, then repeat (1-100) timed ones; the medians of their wall
- * and process CPU seconds, the last one's stats (stats may be NULL).
- * Returns 1, or 0 with the error on stderr after name. */
+ * table cache, then repeat (1-100) timed ones, their wall and process CPU
+ * seconds into wall[repeat] and cpu[repeat], the last one's stats (stats
+ * may be NULL). Returns 1, or 0 with the error on stderr after name. */
+int bench_pass_runs(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
+                    const sr_render_control *ctl, int repeat, double *wall, double *cpu, sr_render_stats *stats);
+/* bench_pass_runs' medians. */
 int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
                     const sr_render_control *ctl, int repeat, double *wall, double *cpu, sr_render_stats *stats);
 /* A frame cold (a new table cache each run: the table built, then the

@@ -97,21 +97,10 @@ static uint8_t to_byte(float v)
 static int pass_only(const sr_scene *scene, const sr_sky *sky, uint8_t *rgb, sr_table_cache *cache, int threads,
                      int repeat)
 {
-    sr_render_control ctl = {.threads = threads, .tables = cache};
-    sr_render_stats st;
-    sr_error err = {0};
+    const sr_render_control ctl = {.threads = threads, .tables = cache};
     double w[100], c[100];
-    if (sr_render(scene, sky, rgb, &ctl, &st, &err) != SR_OK) { /* the table, the stars' images */
-        fprintf(stderr, "bench_pass: %s\n", err.message);
+    if (!bench_pass_runs("bench_pass", scene, sky, rgb, &ctl, repeat, w, c, NULL))
         return 1;
-    }
-    for (int r = 0; r < repeat; r++) {
-        const double t0 = bench_wall_seconds(), c0 = bench_process_cpu_seconds();
-        if (sr_render(scene, sky, rgb, &ctl, &st, &err) != SR_OK)
-            return 1;
-        w[r] = bench_wall_seconds() - t0;
-        c[r] = bench_process_cpu_seconds() - c0;
-    }
     uint64_t h = 1469598103934665603u;
     for (long i = 0; i < (long)WIDTH * HEIGHT * 3; i++)
         h = (h ^ rgb[i]) * 1099511628211u;

@@ -151,10 +151,9 @@ double bench_median(double *v, size_t n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
+int bench_pass_runs(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
                     const sr_render_control *ctl, int repeat, double *wall, double *cpu, sr_render_stats *stats)
 {
-    double w[100], c[100];
     sr_render_stats st;
     sr_error err = {0};
     if (repeat < 1 || repeat > 100)
@@ -169,13 +168,22 @@ int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, 
             fprintf(stderr, "%s: %s\n", name, err.message);
             return 0;
         }
-        w[r] = bench_wall_seconds() - t0;
-        c[r] = bench_process_cpu_seconds() - c0;
+        wall[r] = bench_wall_seconds() - t0;
+        cpu[r] = bench_process_cpu_seconds() - c0;
     }
-    *wall = bench_median(w, (size_t)repeat);
-    *cpu = bench_median(c, (size_t)repeat);
     if (stats)
         *stats = st;
+    return 1;
+}
+
+int bench_warm_pass(const char *name, const sr_scene *scene, const sr_sky *sky, uint8_t *rgb,
+                    const sr_render_control *ctl, int repeat, double *wall, double *cpu, sr_render_stats *stats)
+{
+    double w[100], c[100];
+    if (!bench_pass_runs(name, scene, sky, rgb, ctl, repeat, w, c, stats))
+        return 0;
+    *wall = bench_median(w, (size_t)repeat);
+    *cpu = bench_median(c, (size_t)repeat);
     return 1;
 }
 

@@ -17,11 +17,9 @@
 #include <omp.h>
 #include <stdio.h>
 #include <string.h>
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
 #include "disk.h"
+#include "pairs.h"
 #include "stars.h"
 #include "table.h"
 
@@ -385,9 +383,9 @@ static void shade_disk(const render_ctx *c, const double d[3], const sr_disk_rep
 }
 
 /* A sample with a disk: the disk's crossings over what lies behind them
- * (the sky, or the shadow), which is not looked at where the disk hides it. */
-/* glow, if not NULL: the escaped sample's glow, read already (its batch's;
- * sky_is_glow), which shade would read again. */
+ * (the sky, or the shadow), which is not looked at where the disk hides it.
+ * glow, if not NULL: the escaped sample's glow, read already with its batch
+ * (sky_is_glow), which shade would read again. */
 static void shade_with_disk(const render_ctx *c, const double d[3], const sr_ray_result *res, double doppler,
                             const sr_sky_footprint *fp, const float *glow, float rgb[3])
 {
@@ -470,9 +468,8 @@ static inline void sample_direction(const sr_camera *cam, const double base[3], 
 }
 
 /* The directions of m samples at image points x[k] on rows base[k], as
- * sample_direction gives them, two at a time where the CPU has SSE2 (one
- * sqrtpd and one divpd for two samples: each lane is the scalar IEEE
- * result, so the bytes do not depend on the CPU). */
+ * sample_direction gives them, their square roots and divides two at a
+ * time (pairs.h: each lane the scalar IEEE result). */
 static void sample_directions(const sr_camera *cam_in, int m, const double *const *base, const double *x,
                               double (*d)[3])
 {
@@ -480,18 +477,14 @@ static void sample_directions(const sr_camera *cam_in, int m, const double *cons
      * registers instead of being reloaded (and 2 t / W divided) per sample */
     const sr_camera cam_copy = *cam_in, *cam = &cam_copy;
     int k = 0;
-#ifdef __SSE2__
     for (; k + 1 < m; k += 2) {
-        /* built in a register: two scalar stores read back as one 16-byte load
-         * would stall on store forwarding (a sizeable share of the pass) */
-        const double sq0 = image_ray(cam, base[k], x[k], d[k]), sq1 = image_ray(cam, base[k + 1], x[k + 1], d[k + 1]);
-        double inv[2];
-        _mm_storeu_pd(inv, _mm_div_pd(_mm_set1_pd(1.0), _mm_sqrt_pd(_mm_set_pd(sq1, sq0))));
+        double inv[2], len[2];
+        sqrt2(image_ray(cam, base[k], x[k], d[k]), image_ray(cam, base[k + 1], x[k + 1], d[k + 1]), &len[0], &len[1]);
+        divide2(1.0, len[0], 1.0, len[1], &inv[0], &inv[1]);
         for (int j = 0; j < 2; j++)
             for (int i = 0; i < 3; i++)
                 d[k + j][i] *= inv[j];
     }
-#endif
     for (; k < m; k++)
         sample_direction(cam, base[k], x[k], d[k]);
 }
@@ -761,21 +754,9 @@ static void note_estimate(tally *t, double estimate)
         t->worst = estimate;
 }
 
-static inline void count(const render_ctx *c, tally *t, sr_ray_status fate, double swept)
-{
-    t->escaped += fate == SR_RAY_ESCAPED;
-    t->captured += fate == SR_RAY_CAPTURED;
-    t->failed += fate == SR_RAY_FAILED;
-    t->undecided += fate == SR_RAY_UNDECIDED;
-    t->max_steps += fate == SR_RAY_MAX_STEPS;
-    if (fate == SR_RAY_ESCAPED && c->scene->output == SR_OUTPUT_ORDER) { /* for the legend */
-        int order = order_of(swept);
-        t->orders |= (uint64_t)1 << (order < 63 ? order : 63);
-    }
-}
-
-/* count for a batch of m samples: the fates tallied by kind first. */
-static void count_batch(const render_ctx *c, tally *t, int m, const sr_ray_status *fate, const double *swept)
+/* The fates of m samples into the tally (and, for output order, the orders
+ * the legend lists), tallied by kind first. */
+static void count(const render_ctx *c, tally *t, int m, const sr_ray_status *fate, const double *swept)
 {
     long by_fate[SR_RAY_UNDECIDED + 1] = {0};
     for (int k = 0; k < m; k++)
@@ -834,7 +815,7 @@ static void row_direct(const render_ctx *c, const double (*base)[3], uint8_t *ro
                     shade(c, res.status, res.sky, res.swept, D, fp, rgb);
                 for (int k = 0; k < 3; k++)
                     acc[k] += rgb[k];
-                count(c, t, res.status, res.swept);
+                count(c, t, 1, &res.status, &res.swept);
                 t->rays++;
                 t->steps += res.steps;
             }
@@ -863,7 +844,7 @@ static void row_diag(const render_ctx *c, const double (*base)[3], uint8_t *row,
                 sr_ray_result res;
                 sr_trace_ray(&c->scene->integrator, &su, &res, NULL, NULL, NULL);
                 note_estimate(t, res.error_estimate);
-                count(c, t, res.status, res.swept);
+                count(c, t, 1, &res.status, &res.swept);
                 t->rays++;
                 t->steps += res.steps;
                 if (o == SR_OUTPUT_STATUS) {
@@ -924,11 +905,9 @@ static void next_sample(int n, int *i, int *a, int *b)
     ++*i;
 }
 
-/* Mode table: row j's samples (pixel by pixel, n x n each) in batches through
- * the table, whose lookups run faster side by side (sr_table_sample_batch). */
 /* A table sample with a disk: its crossings from the table (n of them, in
  * x), or, where the table cannot answer them (n < 0), the ray traced
- * (counted in the tally). */
+ * (counted in the tally). glow: shade_with_disk's, for n >= 0 only. */
 static void shade_table_disk(const render_ctx *c, const double d[3], double doppler, sr_ray_status fate,
                              const double sky[3], double swept, int n, const sr_crossing *x, double b, tally *t,
                              const sr_sky_footprint *fp, const float *glow, float rgb[3])
@@ -949,9 +928,11 @@ static void shade_table_disk(const render_ctx *c, const double d[3], double dopp
         res.b = b;
         memcpy(res.crossing, x, (size_t)n * sizeof *x);
     }
-    shade_with_disk(c, d, &res, doppler, fp, n < 0 ? NULL : glow, rgb);
+    shade_with_disk(c, d, &res, doppler, fp, glow, rgb);
 }
 
+/* Mode table: row j's samples (pixel by pixel, n x n each) in batches through
+ * the table, whose lookups run faster side by side (sr_table_sample_batch). */
 static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row, tally *t)
 {
     const int W = c->cw, n = c->scene->camera.samples;
@@ -1027,7 +1008,7 @@ static void row_table(const render_ctx *c, const double (*base)[3], uint8_t *row
                     shade(c, fate[k], sky[k], swept[k], D[k], fp, rgb[k]);
             }
         }
-        count_batch(c, t, m, fate, swept);
+        count(c, t, m, fate, swept);
         if (n == 1) { /* a sample a pixel: put_pixel's sum of one and quotient by 1 are exact, left out */
             uint8_t *px = row + 3 * q0;
             for (int k = 0; k < m; k++)

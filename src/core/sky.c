@@ -41,6 +41,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "pairs.h"
 #include "symray.h"
 
 #define PI      3.14159265358979323846
@@ -215,31 +216,17 @@ static void image_sample(const sky_image *im, double theta, double phi, float ou
 /* Cube-map coordinates of d: face 0..5 is +x, -x, +y, -y, +z, -z (the axis
  * of d's largest component); (a, b) in [-1, 1] are the other two components,
  * in axis order, over the largest (the gnomonic projection onto the face). */
-/* a = p / q, b = r / q: one divpd where the CPU has SSE2 (each lane the
- * scalar IEEE quotient; a glow read per pixel waits on them). */
-static void divide_pair(double p, double r, double q, double *a, double *b) {
-#ifdef __SSE2__
-    double ab[2];
-    _mm_storeu_pd(ab, _mm_div_pd(_mm_set_pd(r, p), _mm_set1_pd(q)));
-    *a = ab[0];
-    *b = ab[1];
-#else
-    *a = p / q;
-    *b = r / q;
-#endif
-}
-
 static int cube_of(const double d[3], double *a, double *b) {
     double ax = fabs(d[0]), ay = fabs(d[1]), az = fabs(d[2]);
     if (ax >= ay && ax >= az) {
-        divide_pair(d[1], d[2], ax, a, b);
+        divide2(d[1], ax, d[2], ax, a, b); /* paired: a glow read per pixel waits on them */
         return d[0] > 0.0 ? 0 : 1;
     }
     if (ay >= az) {
-        divide_pair(d[0], d[2], ay, a, b);
+        divide2(d[0], ay, d[2], ay, a, b);
         return d[1] > 0.0 ? 2 : 3;
     }
-    divide_pair(d[0], d[1], az, a, b);
+    divide2(d[0], az, d[1], az, a, b);
     return d[2] > 0.0 ? 4 : 5;
 }
 
@@ -262,25 +249,65 @@ static int cube_cell(double a, int n) {
     return c < 0 ? 0 : (c >= n ? n - 1 : c);
 }
 
-/* Bilinear read of an RGB cube map of n x n texels per face plus a border
- * texel on each side ((n + 2)^2 per face); texel (i, j) is centred at
- * a = 2 (i - 1/2) / n - 1, so the border lies just beyond the face edge and
- * two faces agree along their shared edge. face, a, b: cube_of's. */
-static void cube_sample(const float *rgb, int n, int face, double a, double b, float out[3]) {
-    int m = n + 2;
+/* Where (a, b) on a face falls: the corner texel p00 of its four (the
+ * others at p00 + 3, + 3 (n + 2), + 3 (n + 3)), returned, and the blend's
+ * weights tx, ty. face, a, b: cube_of's. */
+static const float *cube_texel(const float *rgb, int n, int face, double a, double b, double *tx, double *ty) {
+    const int m = n + 2;
     double x = (a + 1.0) * 0.5 * n + 0.5, y = (b + 1.0) * 0.5 * n + 0.5; /* in [0.5, n + 0.5] */
     x = x < 0.0 ? 0.0 : (x > n ? n : x);
     y = y < 0.0 ? 0.0 : (y > n ? n : y);
-    int i0 = (int)x, j0 = (int)y;
-    double tx = x - i0, ty = y - j0;
-    const float *f = rgb + (size_t)face * m * m * 3;
-    const float *p00 = f + ((size_t)j0 * m + i0) * 3, *p01 = p00 + 3;
-    const float *p10 = p00 + (size_t)m * 3, *p11 = p10 + 3;
+    const int i0 = (int)x, j0 = (int)y;
+    *tx = x - i0;
+    *ty = y - j0;
+    return rgb + (size_t)face * m * m * 3 + ((size_t)j0 * m + i0) * 3;
+}
+
+/* The bilinear blend of the four texels from p00 (cube_texel's), in floats'
+ * differences and doubles' blends, clamped to [0, 1] if clamp is set. With
+ * SSE2 the three channels go side by side, each lane the scalar steps' IEEE
+ * result; it reads a fourth float past each texel pair (the next texel's
+ * red, dropped: the map carries one float of padding at its end). */
+static inline __attribute__((always_inline)) void cube_blend(const float *p00, int n, double tx, double ty, int clamp,
+                                                           float out[3]) {
+    const float *p01 = p00 + 3, *p10 = p00 + (size_t)(n + 2) * 3, *p11 = p10 + 3;
+#ifdef __SSE2__
+    const __m128 a00 = _mm_loadu_ps(p00), a10 = _mm_loadu_ps(p10);
+    const __m128 dx0 = _mm_sub_ps(_mm_loadu_ps(p01), a00), dx1 = _mm_sub_ps(_mm_loadu_ps(p11), a10);
+    const __m128d vx = _mm_set1_pd(tx), vy = _mm_set1_pd(ty);
+    const __m128d top_rg = _mm_add_pd(_mm_cvtps_pd(a00), _mm_mul_pd(_mm_cvtps_pd(dx0), vx));
+    const __m128d bot_rg = _mm_add_pd(_mm_cvtps_pd(a10), _mm_mul_pd(_mm_cvtps_pd(dx1), vx));
+    const __m128d top_b =
+        _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a00, a00)), _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx0, dx0)), vx));
+    const __m128d bot_b =
+        _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a10, a10)), _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx1, dx1)), vx));
+    const __m128 rg = _mm_cvtpd_ps(_mm_add_pd(top_rg, _mm_mul_pd(_mm_sub_pd(bot_rg, top_rg), vy)));
+    const __m128 b = _mm_cvtpd_ps(_mm_add_pd(top_b, _mm_mul_pd(_mm_sub_pd(bot_b, top_b), vy)));
+    __m128 v = _mm_movelh_ps(rg, b);
+    if (clamp) /* clamp01: max(0, v), min(1, v) return v itself for a NaN, as its compares do */
+        v = _mm_min_ps(_mm_set1_ps(1.0f), _mm_max_ps(_mm_setzero_ps(), v));
+    float lanes[4];
+    _mm_storeu_ps(lanes, v);
+    out[0] = lanes[0], out[1] = lanes[1], out[2] = lanes[2];
+#else
     for (int k = 0; k < 3; k++) {
         double top = p00[k] + (p01[k] - p00[k]) * tx;
         double bot = p10[k] + (p11[k] - p10[k]) * tx;
         out[k] = (float)(top + (bot - top) * ty);
+        if (clamp)
+            out[k] = (float)clamp01(out[k]);
     }
+#endif
+}
+
+/* Bilinear read of an RGB cube map of n x n texels per face plus a border
+ * texel on each side ((n + 2)^2 per face) and one float of padding;
+ * texel (i, j) is centred at a = 2 (i - 1/2) / n - 1, so the border lies
+ * just beyond the face edge and two faces agree along their shared edge. */
+static void cube_sample(const float *rgb, int n, int face, double a, double b, float out[3]) {
+    double tx, ty;
+    const float *p00 = cube_texel(rgb, n, face, a, b, &tx, &ty);
+    cube_blend(p00, n, tx, ty, 0, out);
 }
 
 /* ------------------------------------------------------------- star index */
@@ -620,7 +647,7 @@ static void milky_way(const double d[3], float out[3]) {
  * (cube_dir is valid a little beyond a face). */
 static float *glow_build(void) {
     const int m = GLOW_N + 2;
-    /* one float more: the batch sampler reads texels four floats at a time */
+    /* one float more: cube_blend reads texels four floats at a time */
     float *rgb = calloc((size_t)6 * m * m * 3 + 1, sizeof *rgb);
     if (!rgb) return NULL;
     float *t = rgb;
@@ -893,26 +920,32 @@ void sr_sky_free(sr_sky *sky) {
 
 /* ----------------------------------------------------------------- sampler */
 
+/* Whether the glow can be read along d: finite and not zero (one sum of
+ * magnitudes tells: NaN, an infinity or all zeros fail it). */
+static int glow_direction(const double d[3]) {
+    const double size = fabs(d[0]) + fabs(d[1]) + fabs(d[2]);
+    return size > 0.0 && size < INFINITY;
+}
+
 void sr_sky_sample_diffuse(const sr_sky *sky, const double dir[3], float rgb[3]) {
     rgb[0] = rgb[1] = rgb[2] = 0.0f;
     if (!sky || (sky->type != SKY_STARS && sky->type != SKY_CATALOGUE)) {
         sr_sky_sample(sky, dir, rgb);
         return;
     }
-    if (!sky->glow || !isfinite(dir[0]) || !isfinite(dir[1]) || !isfinite(dir[2]) ||
-        (dir[0] == 0.0 && dir[1] == 0.0 && dir[2] == 0.0))
+    if (!sky->glow || !glow_direction(dir))
         return;
-    double a, b;
-    int face = cube_of(dir, &a, &b);
-    cube_sample(sky->glow, GLOW_N, face, a, b, rgb);
-    for (int k = 0; k < 3; k++) rgb[k] = (float)clamp01(rgb[k]);
+    double a, b, tx, ty;
+    const int face = cube_of(dir, &a, &b);
+    const float *p00 = cube_texel(sky->glow, GLOW_N, face, a, b, &tx, &ty);
+    cube_blend(p00, GLOW_N, tx, ty, 1, rgb);
 }
 
 /* A batch's glow reads are scattered over a 4.8 MB texture (lensing maps
  * neighbouring pixels far apart on the sky near the shadow), past the core's
  * L2: the texels' addresses are found and their lines prefetched for the
- * whole batch before any is read, so the misses overlap. Same arithmetic as
- * cube_sample, bit for bit. */
+ * whole batch before any is read, so the misses overlap. The same texel and
+ * blend as sr_sky_sample_diffuse (cube_texel, cube_blend), bit for bit. */
 enum { GLOW_BATCH = 64 };
 
 void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3], const unsigned char *want,
@@ -930,18 +963,11 @@ void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3
         for (int q = 0; q < len; q++) {
             const double *d = dir[k0 + q];
             texel[q] = NULL;
-            const double size = fabs(d[0]) + fabs(d[1]) + fabs(d[2]); /* NaN, infinite or 0: refused, as one by one */
-            if (!want[k0 + q] || !(size > 0.0 && size < INFINITY))
+            if (!want[k0 + q] || !glow_direction(d))
                 continue;
             double a, b;
             const int face = cube_of(d, &a, &b);
-            double x = (a + 1.0) * 0.5 * GLOW_N + 0.5, y = (b + 1.0) * 0.5 * GLOW_N + 0.5;
-            x = x < 0.0 ? 0.0 : (x > GLOW_N ? GLOW_N : x);
-            y = y < 0.0 ? 0.0 : (y > GLOW_N ? GLOW_N : y);
-            const int i0 = (int)x, j0 = (int)y;
-            tx[q] = x - i0;
-            ty[q] = y - j0;
-            texel[q] = sky->glow + (size_t)face * m * m * 3 + ((size_t)j0 * m + i0) * 3;
+            texel[q] = cube_texel(sky->glow, GLOW_N, face, a, b, &tx[q], &ty[q]);
             __builtin_prefetch(texel[q]);
             __builtin_prefetch(texel[q] + 5); /* the pair may straddle a line */
             __builtin_prefetch(texel[q] + (size_t)m * 3);
@@ -951,36 +977,8 @@ void sr_sky_sample_diffuse_batch(const sr_sky *sky, int n, const double (*dir)[3
             float *out = rgb[k0 + q];
             if (!want[k0 + q]) continue;
             out[0] = out[1] = out[2] = 0.0f;
-            const float *p00 = texel[q];
-            if (!p00) continue;
-            const float *p01 = p00 + 3, *p10 = p00 + (size_t)m * 3, *p11 = p10 + 3;
-#ifdef __SSE2__
-            /* the three channels side by side, each lane cube_sample's scalar
-             * IEEE steps (float differences, double blends); the fourth lane
-             * (the next texel's red) is read and dropped */
-            const __m128 a00 = _mm_loadu_ps(p00), a10 = _mm_loadu_ps(p10);
-            const __m128 dx0 = _mm_sub_ps(_mm_loadu_ps(p01), a00), dx1 = _mm_sub_ps(_mm_loadu_ps(p11), a10);
-            const __m128d vx = _mm_set1_pd(tx[q]), vy = _mm_set1_pd(ty[q]);
-            const __m128d top_rg = _mm_add_pd(_mm_cvtps_pd(a00), _mm_mul_pd(_mm_cvtps_pd(dx0), vx));
-            const __m128d bot_rg = _mm_add_pd(_mm_cvtps_pd(a10), _mm_mul_pd(_mm_cvtps_pd(dx1), vx));
-            const __m128d top_b = _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a00, a00)),
-                                             _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx0, dx0)), vx));
-            const __m128d bot_b = _mm_add_pd(_mm_cvtps_pd(_mm_movehl_ps(a10, a10)),
-                                             _mm_mul_pd(_mm_cvtps_pd(_mm_movehl_ps(dx1, dx1)), vx));
-            const __m128 rg = _mm_cvtpd_ps(_mm_add_pd(top_rg, _mm_mul_pd(_mm_sub_pd(bot_rg, top_rg), vy)));
-            const __m128 b = _mm_cvtpd_ps(_mm_add_pd(top_b, _mm_mul_pd(_mm_sub_pd(bot_b, top_b), vy)));
-            /* clamp01: max(0, v), min(1, v) return v itself for a NaN, as the scalar compares do */
-            const __m128 v = _mm_min_ps(_mm_set1_ps(1.0f), _mm_max_ps(_mm_setzero_ps(), _mm_movelh_ps(rg, b)));
-            float lanes[4];
-            _mm_storeu_ps(lanes, v);
-            out[0] = lanes[0], out[1] = lanes[1], out[2] = lanes[2];
-#else
-            for (int k = 0; k < 3; k++) {
-                double top = p00[k] + (p01[k] - p00[k]) * tx[q];
-                double bot = p10[k] + (p11[k] - p10[k]) * tx[q];
-                out[k] = (float)clamp01((float)(top + (bot - top) * ty[q]));
-            }
-#endif
+            if (!texel[q]) continue;
+            cube_blend(texel[q], GLOW_N, tx[q], ty[q], 1, out);
         }
     }
 }

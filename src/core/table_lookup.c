@@ -7,10 +7,8 @@
  */
 #include <math.h>
 #include <string.h>
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
 
+#include "pairs.h"
 #include "table_impl.h"
 
 #define PI_TABLE 3.14159265358979323846
@@ -172,31 +170,6 @@ static int stays_on_eyes_side(double e1z, double end_z, double swept)
 {
     const double clear = 1e-9;
     return swept < 3.0 && ((e1z > clear && end_z > clear) || (e1z < -clear && end_z < -clear));
-}
-
-/* The batch's square roots and divides, two to an instruction where the
- * CPU has SSE2 (they share the CPU's slowest unit), each lane the scalar
- * IEEE result: the bytes do not depend on the CPU. */
-static inline void sqrt2(double a0, double a1, double *r0, double *r1)
-{
-#ifdef __SSE2__
-    double r[2];
-    _mm_storeu_pd(r, _mm_sqrt_pd(_mm_set_pd(a1, a0)));
-    *r0 = r[0], *r1 = r[1];
-#else
-    *r0 = sqrt(a0), *r1 = sqrt(a1);
-#endif
-}
-
-static inline void divide2(double a0, double b0, double a1, double b1, double *q0, double *q1)
-{
-#ifdef __SSE2__
-    double q[2];
-    _mm_storeu_pd(q, _mm_div_pd(_mm_set_pd(a1, a0), _mm_set_pd(b1, b0)));
-    *q0 = q[0], *q1 = q[1];
-#else
-    *q0 = a0 / b0, *q1 = a1 / b1;
-#endif
 }
 
 /* The batch's stages; disk non-NULL adds the crossings stage (its inputs,
