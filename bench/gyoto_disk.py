@@ -5,6 +5,7 @@ per-pixel disk answers on the same camera (run by bench/gyoto_disk.sh; needs
   gyoto_disk.py compare W H MAPS GYOTO.fits GYOTO_TIGHT.fits PNG_DIR
   gyoto_disk.py variant W H MAPS GYOTO.fits CPU LABEL   (one row: a GYOTO setting's pixels, g error, cost)
   gyoto_disk.py run COMMAND...   (prints its CPU and wall seconds)
+  gyoto_disk.py scenery TOL PATH R THETA FOV W EXTRA   (GYOTO's scene of the disk; EXTRA follows OuterRadius)
 
 With --impact-coords in GYOTO's FITS (its second HDU), also where GYOTO put
 each hit: how far off the plane and how far from exact's radius.
@@ -18,6 +19,7 @@ comparison as markdown and writes the side-by-side PNGs into PNG_DIR. Every
 difference is measured against symray's `exact` (the closed form), never
 against another integrator.
 """
+import math
 import os
 import resource
 import subprocess
@@ -248,6 +250,48 @@ def variant(w, h, maps_path, path, cpu, label):
                                                               bad.sum(), mx, med, 1e6 * float(cpu) / (w * h)))
 
 
+M = 0.5  # symray's rg = 1, GYOTO's lengths in M = rg / 2
+
+
+def scenery_xml(tol, r, theta, fov, n, astrobj, tail):
+    """GYOTO's scenery for symray's camera: a Schwarzschild hole (KerrBL at
+    spin 0), the eye at r rg, colatitude theta rad, phi 0, looking at the
+    hole (GYOTO's Rectilinear pinhole) with a field of fov deg over n x n
+    pixels, the Astrobj block astrobj, rkf78 at AbsTol = RelTol = tol, then
+    the lines tail (quantities and the like), each of its lines indented."""
+    return f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
+<Scenery>
+  <Metric kind="KerrBL"><Spin>0.</Spin></Metric>
+  <Screen>
+    <Position>1000. {float(r) / M!r} {theta!r} 0.</Position>
+    <Time unit="geometrical_time">1000.</Time>
+    <FieldOfView unit="degree">{fov}</FieldOfView>
+    <AngleKind>Rectilinear</AngleKind>
+    <Resolution>{n}</Resolution>
+  </Screen>
+{astrobj}
+  <Integrator>runge_kutta_fehlberg78</Integrator>
+  <AbsTol>{tol}</AbsTol>
+  <RelTol>{tol}</RelTol>
+{tail}
+</Scenery>
+"""
+
+
+def disk_scenery(tol, path, r, theta, fov, n, extra):
+    """The disk's scene at tolerance tol into path: Page-Thorne from 3 to 15
+    rg, extra after OuterRadius (RMax, and whatever a variant changes), the
+    eye at colatitude theta deg; GYOTO's g and its User4 (the emission)."""
+    astrobj = f"""  <Astrobj kind="PageThorneDisk">
+    <InnerRadius>{3 / M!r}</InnerRadius>
+    <OuterRadius>{15 / M!r}</OuterRadius>{extra}
+  </Astrobj>"""
+    tail = """  <MinimumTime>-1000.</MinimumTime>
+  <Quantities>User4 Redshift</Quantities>"""
+    with open(path, "w") as f:
+        f.write(scenery_xml(tol, r, math.radians(float(theta)), fov, n, astrobj, tail))
+
+
 def run(argv):
     """Runs argv; prints the CPU seconds (user + system) it and its children
     used, and its wall seconds."""
@@ -265,6 +309,8 @@ def run(argv):
 if __name__ == "__main__":
     if len(sys.argv) > 2 and sys.argv[1] == "run":
         run(sys.argv[2:])
+    elif len(sys.argv) == 9 and sys.argv[1] == "scenery":
+        disk_scenery(*sys.argv[2:9])
     elif len(sys.argv) == 8 and sys.argv[1] == "variant":
         variant(int(sys.argv[2]), int(sys.argv[3]), sys.argv[4], sys.argv[5], sys.argv[6], sys.argv[7])
     elif len(sys.argv) == 8 and sys.argv[1] == "compare":

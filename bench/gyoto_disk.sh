@@ -52,32 +52,7 @@ mkdir -p "$OUT" "$PNG_DIR"
 # GYOTO's scene at tolerance $1 into $OUT/gyoto-$1$3.xml; $2: what follows
 # OuterRadius in the Astrobj (RMax, and for the variants whatever they change)
 scenery() {
-    "$PY" - "$1" "$OUT/gyoto-$1${3:-}.xml" "$R" "$THETA" "$FOV" "$W" "$2" << 'EOF'
-import math, sys
-tol, path, r, theta, fov, w, extra = sys.argv[1:]
-m = 0.5  # symray's rg = 1, GYOTO's lengths in M = rg / 2
-open(path, "w").write(f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
-<Scenery>
-  <Metric kind="KerrBL"><Spin>0.</Spin></Metric>
-  <Screen>
-    <Position>1000. {float(r) / m!r} {math.radians(float(theta))!r} 0.</Position>
-    <Time unit="geometrical_time">1000.</Time>
-    <FieldOfView unit="degree">{fov}</FieldOfView>
-    <AngleKind>Rectilinear</AngleKind>
-    <Resolution>{w}</Resolution>
-  </Screen>
-  <Astrobj kind="PageThorneDisk">
-    <InnerRadius>{3 / m!r}</InnerRadius>
-    <OuterRadius>{15 / m!r}</OuterRadius>{extra}
-  </Astrobj>
-  <Integrator>runge_kutta_fehlberg78</Integrator>
-  <AbsTol>{tol}</AbsTol>
-  <RelTol>{tol}</RelTol>
-  <MinimumTime>-1000.</MinimumTime>
-  <Quantities>User4 Redshift</Quantities>
-</Scenery>
-""")
-EOF
+    "$PY" "$ROOT/bench/gyoto_disk.py" scenery "$1" "$OUT/gyoto-$1${3:-}.xml" "$R" "$THETA" "$FOV" "$W" "$2"
 }
 
 JMIN=$(( (W - H) / 2 + 1 )) JMAX=$(( (W + H) / 2 ))

@@ -64,7 +64,7 @@ import time
 
 import numpy as np
 
-from gyoto_disk import run  # one timer of a command, shared with the disk's bench
+from gyoto_disk import M, run, scenery_xml  # the lengths' unit, a command's timer and the scene, shared with the disk's bench
 
 FIELDS = ("fate", "sx", "sy", "sz", "dx", "dy", "dz", "b", "swept")
 ESCAPED, CAPTURED = 0, 1  # sr_ray_status
@@ -78,7 +78,6 @@ def load_maps(path, n):
 
 
 def scenery(tol, path, r, fov, n, sky):
-    m = 0.5  # symray's rg = 1, GYOTO's lengths in M = rg / 2
     # The Astrobj is one no photon meets: a FixedStar of radius 0.5 M at the
     # centre, inside the horizon (2 M), where every falling photon has already
     # stopped. Its Impact test is then two distance evaluations a step (its
@@ -90,28 +89,14 @@ def scenery(tol, path, r, fov, n, sky):
     # cost; with no surface to find, the steps are left to the tolerance
     # (GYOTO's own DeltaMaxOverR = 1, a step at most r, stays: lifting it
     # changes nothing measurable) -- GYOTO at its fastest on this camera.
-    open(path, "w").write(f"""<?xml version="1.0" encoding="UTF-8" standalone="no"?>
-<Scenery>
-  <Metric kind="KerrBL"><Spin>0.</Spin></Metric>
-  <Screen>
-    <Position>1000. {float(r) / m!r} {math.pi / 2!r} 0.</Position>
-    <Time unit="geometrical_time">1000.</Time>
-    <FieldOfView unit="degree">{fov}</FieldOfView>
-    <AngleKind>Rectilinear</AngleKind>
-    <Resolution>{n}</Resolution>
-  </Screen>
-  <Astrobj kind="FixedStar">
+    astrobj = f"""  <Astrobj kind="FixedStar">
     <Position>0. 0. 0.</Position>
     <Radius>{0.5!r}</Radius>
-    <RMax>{float(sky) / m!r}</RMax>
+    <RMax>{float(sky) / M!r}</RMax>
     <DeltaMaxOverDistance>1e300</DeltaMaxOverDistance>
-  </Astrobj>
-  <Integrator>runge_kutta_fehlberg78</Integrator>
-  <AbsTol>{tol}</AbsTol>
-  <RelTol>{tol}</RelTol>
-  <Quantities>MinDistance</Quantities>
-</Scenery>
-""")
+  </Astrobj>"""
+    with open(path, "w") as f:
+        f.write(scenery_xml(tol, r, math.pi / 2, fov, n, astrobj, "  <Quantities>MinDistance</Quantities>"))
 
 
 def basis(th, ph):
